@@ -1,0 +1,207 @@
+"""The element plug-in interface: a group of elements of one type, evaluated together.
+
+An element type is an `ElementGroup` subclass. The domain makes one group per type holding every
+element of that type, and calls it with stacked arrays, element axis first:
+
+* ``set_domain(coords)`` once, ``coords`` of shape ``(n, nodes_per_element, ndm)``;
+* ``update(u, v)`` in every iteration with the total trial displacements and velocities of the
+  element DOFs, shape ``(n, nedof)``, ordered node by node and, within a node, as the components
+  returned by `node_dofs`. Trial state is computed from the committed state and these, never
+  accumulated from a previous trial, so calling ``update`` twice with the same input gives the
+  same state;
+* ``resisting_force() -> (n, nedof)``, the whole internal force F(u, v) (rate-dependent parts
+  such as velocity-dependent friction included), and its derivatives ``tangent_stiffness()`` =
+  dF/du and ``damping()`` = dF/dv (``None`` when F does not depend on v), both
+  ``(n, nedof, nedof)`` in global axes, for the last ``update``; the integrator combines them
+  with its own coefficients (for Newmark, K_T + gamma/(beta dt) C_T) into a consistent
+  effective tangent. ``initial_stiffness()``; ``mass()`` (constant, or ``None``);
+* ``commit_state()``, ``revert_to_last_commit()``, ``revert_to_start()``;
+* ``response_components()`` and ``get_response(name) -> (n, ncomp)`` for recorders.
+
+Parameters are declared once per class in `params` (a dict of `Param`); the model validates each
+element's keywords against it when the element is added, and the group receives them stacked in
+``self.p[name]`` with shape ``(n, *Param.shape)``.
+
+Minimal worked example - a linear spring between two nodes along global X::
+
+    import numpy as np
+    from elements.base import ElementGroup, Param, positive
+    from fem import registry
+
+    class XSpring(ElementGroup):
+        params = {"k": Param(check=positive, doc="stiffness (force/length)")}
+        linear = True
+
+        @classmethod
+        def node_dofs(cls, ndm, ndf):
+            return (0,)                       # only ux at each node
+
+        def update(self, u, v):
+            self.du = u[:, 1] - u[:, 0]
+
+        def resisting_force(self):
+            f = self.p["k"] * self.du
+            return np.stack([-f, f], axis=1)
+
+        def tangent_stiffness(self):
+            k = self.p["k"][:, None, None]
+            return k * np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+    registry.register("x_spring", XSpring)   # or an entry point in group "fem.elements"
+
+A packaged plug-in declares the entry point instead of calling `register`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Param:
+    """Declaration of one element parameter.
+
+    `default` is `REQUIRED` for a parameter that must be given; `shape` is the shape of one
+    element's value (``()`` for a scalar); `check`, if given, maps the value to an error message
+    (or ``None`` when the value is fine); `kind` is ``float``, ``bool`` or ``object`` (kept as a
+    Python object per element, stacked in a list).
+    """
+
+    default: Any = REQUIRED
+    shape: tuple = ()
+    check: Callable[[Any], str | None] | None = None
+    kind: type = float
+    doc: str = ""
+
+
+def positive(x) -> str | None:
+    return None if np.all(np.asarray(x) > 0) else "must be positive"
+
+
+def non_negative(x) -> str | None:
+    return None if np.all(np.asarray(x) >= 0) else "must be non-negative"
+
+
+class ElementGroup:
+    """Base class of every element type (see the module docstring for the interface)."""
+
+    type_name: str = "?"
+    nodes_per_element: int = 2
+    requires_length: bool = False
+    linear: bool = False
+    params: dict[str, Param] = {}
+
+    # ----------------------------------------------------------------- class-level description
+    @classmethod
+    def node_dofs(cls, ndm: int, ndf: int) -> tuple[int, ...]:
+        """Components (0-based, within a node's ndf DOFs) this type uses at each node."""
+        return tuple(range(ndf))
+
+    @classmethod
+    def check_params(cls, params: dict, ndm: int, ndf: int) -> dict:
+        """Validate one element's keywords; return them complete (defaults filled in).
+
+        Raises ``ValueError`` whose message names the parameter; the model adds the tag.
+        """
+        unknown = sorted(set(params) - set(cls.params))
+        if unknown:
+            valid = ", ".join(sorted(cls.params)) or "none"
+            raise ValueError(f"unknown parameter(s) {', '.join(unknown)} (valid: {valid})")
+        out = {}
+        for name, spec in cls.params.items():
+            value = params.get(name, spec.default)
+            if value is REQUIRED:
+                raise ValueError(f"parameter {name!r} is required ({spec.doc or 'no default'})")
+            if value is not None and spec.kind is not object:
+                try:
+                    arr = np.asarray(value, dtype=spec.kind)
+                except (TypeError, ValueError):
+                    raise ValueError(f"parameter {name!r} must be numeric, got {value!r}") from None
+                if arr.shape != tuple(spec.shape):
+                    raise ValueError(
+                        f"parameter {name!r} must have shape {tuple(spec.shape)}, got {arr.shape}"
+                    )
+                if spec.kind is float and not np.all(np.isfinite(arr)):
+                    raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
+                value = arr if arr.shape else arr.item()
+            if value is not None and spec.check is not None:
+                problem = spec.check(value)
+                if problem:
+                    raise ValueError(f"parameter {name!r} {problem}, got {value!r}")
+            out[name] = value
+        cls.check_element(out, ndm, ndf)
+        return out
+
+    @classmethod
+    def check_element(cls, params: dict, ndm: int, ndf: int) -> None:
+        """Cross-parameter checks of one element (raise ``ValueError``); override as needed."""
+
+    @classmethod
+    def check_geometry(cls, coords: np.ndarray, params: dict) -> None:
+        """Checks that need the node coordinates, shape ``(nodes_per_element, ndm)``."""
+
+    # ----------------------------------------------------------------------- construction
+    def __init__(self, tags, params: list[dict], ndm: int, ndf: int):
+        self.tags = np.asarray(tags, dtype=np.int64)
+        self.n = len(self.tags)
+        self.ndm, self.ndf = ndm, ndf
+        self.dofs_per_node = len(self.node_dofs(ndm, ndf))
+        self.nedof = self.nodes_per_element * self.dofs_per_node
+        self.p: dict[str, Any] = {}
+        for name, spec in self.params.items():
+            values = [prm[name] for prm in params]
+            if spec.kind is object or any(v is None for v in values):
+                self.p[name] = values
+            else:
+                self.p[name] = np.array(values, dtype=spec.kind).reshape(self.n, *spec.shape)
+
+    def set_domain(self, coords: np.ndarray) -> None:
+        """Receive node coordinates, shape ``(n, nodes_per_element, ndm)``."""
+        self.coords = np.asarray(coords, dtype=float)
+
+    # --------------------------------------------------------------------------- state
+    def update(self, u: np.ndarray, v: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def resisting_force(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def tangent_stiffness(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def initial_stiffness(self) -> np.ndarray:
+        """Stiffness at the start of the analysis; the tangent for linear types."""
+        return self.tangent_stiffness()
+
+    def mass(self) -> np.ndarray | None:
+        return None
+
+    def damping(self) -> np.ndarray | None:
+        """dF/dv of the last update, or None when the resisting force is rate independent."""
+        return None
+
+    def commit_state(self) -> None:
+        pass
+
+    def revert_to_last_commit(self) -> None:
+        pass
+
+    def revert_to_start(self) -> None:
+        pass
+
+    # ------------------------------------------------------------------------ responses
+    def response_components(self) -> dict[str, tuple[str, ...]]:
+        """Names of the responses this type reports, each with its component names."""
+        return {"force": tuple(f"f{i}" for i in range(self.nedof))}
+
+    def get_response(self, name: str) -> np.ndarray:
+        """Response `name` of every element, shape ``(n, ncomp)``, for the committed state."""
+        if name == "force":
+            return self.resisting_force()
+        raise KeyError(f"element type {self.type_name!r} has no response {name!r}")

@@ -1,0 +1,184 @@
+"""Linear elastic beam-columns (3D, 12 DOF; 2D, 6 DOF), optionally with shear deformation.
+
+Local DOFs per node: 3D (ux, uy, uz, rx, ry, rz), 2D (ux, uy, rz), in the local axes of
+`elements.transforms`. Bending in the local x-y plane uses Iz (and shear area Avy), in the x-z
+plane Iy (Avz). A shear area of ``None`` means no shear deformation (Euler-Bernoulli); with one,
+the Timoshenko stiffness with phi = 12 E I / (G Av L^2) is used (Przemieniecki 1968, ch. 4).
+Mass: ``mass_per_length`` lumped half at each end on the translations. Units: any consistent set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from elements import transforms
+from elements.base import ElementGroup, Param, non_negative, positive
+
+
+def _bending_block(ei: np.ndarray, length: np.ndarray, phi: np.ndarray, sign: float) -> np.ndarray:
+    """Stiffness of (v_i, theta_i, v_j, theta_j), shape (n, 4, 4); sign -1 for the x-z plane."""
+    L = length
+    c = ei / (L**3 * (1.0 + phi))
+    s = sign
+    a, b, d = 12 * c, s * 6 * L * c, L**2 * c
+    k = np.empty((len(L), 4, 4))
+    k[:, 0] = np.stack([a, b, -a, b], 1)
+    k[:, 1] = np.stack([b, (4 + phi) * d, -b, (2 - phi) * d], 1)
+    k[:, 2] = -k[:, 0]
+    k[:, 3] = np.stack([b, (2 - phi) * d, -b, (4 + phi) * d], 1)
+    return k
+
+
+def _phi(e, i, g, av, length) -> np.ndarray:
+    if av is None:
+        return np.zeros_like(length)
+    return 12.0 * e * i / (g * np.asarray(av, float) * length**2)
+
+
+def _shear_area(values: list | np.ndarray) -> np.ndarray | None:
+    """Stack optional shear areas; None for elements without shear deformation -> infinite."""
+    if isinstance(values, np.ndarray):
+        return values
+    if all(v is None for v in values):
+        return None
+    return np.array([np.inf if v is None else v for v in values], dtype=float)
+
+
+class _ElasticBeam(ElementGroup):
+    nodes_per_element = 2
+    requires_length = True
+    linear = True
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        x_axis, self.length = transforms.element_axis(self.coords)
+        self.t_node = transforms.node_rotation(
+            self._rotation(x_axis), self.node_dofs(self.ndm, self.ndf), self.ndm
+        )
+        self.k_global = transforms.matrix_to_global(self.t_node, self._local_stiffness())
+        self.u = np.zeros((self.n, self.nedof))
+
+    def _rotation(self, x_axis):
+        return transforms.rotation(x_axis)
+
+    def update(self, u, v):
+        self.u = u
+
+    def resisting_force(self):
+        return np.einsum("nij,nj->ni", self.k_global, self.u)
+
+    def tangent_stiffness(self):
+        return self.k_global
+
+    def mass(self):
+        m = np.asarray(self.p["mass_per_length"]) * self.length
+        if not np.any(m):
+            return None
+        out = np.zeros((self.n, self.nedof, self.nedof))
+        trans = [c for c in range(self.dofs_per_node) if c < self.ndm]
+        for node in range(2):
+            for c in trans:
+                k = node * self.dofs_per_node + c
+                out[:, k, k] = 0.5 * m
+        return out
+
+    def response_components(self):
+        names = ("N", "Vy", "Vz", "T", "My", "Mz") if self.ndm == 3 else ("N", "V", "M")
+        return {"local_force": tuple(f"{n}_{e}" for e in "ij" for n in names),
+                "force": tuple(f"f{i}" for i in range(self.nedof))}
+
+    def get_response(self, name):
+        if name == "local_force":
+            return transforms.to_local(self.t_node, self.resisting_force())
+        return super().get_response(name)
+
+
+class ElasticBeam3D(_ElasticBeam):
+    """Elastic 3D beam-column; parameters E, G, A, Iy, Iz, J, optional Avy, Avz, vecxz."""
+
+    params = {
+        "E": Param(check=positive, doc="Young's modulus"),
+        "G": Param(check=positive, doc="shear modulus"),
+        "A": Param(check=positive, doc="area"),
+        "Iy": Param(check=positive, doc="second moment of area about local y"),
+        "Iz": Param(check=positive, doc="second moment of area about local z"),
+        "J": Param(check=positive, doc="torsion constant"),
+        "Avy": Param(None, check=positive, doc="shear area along local y (None: rigid in shear)"),
+        "Avz": Param(None, check=positive, doc="shear area along local z (None: rigid in shear)"),
+        "vecxz": Param(None, shape=(3,), doc="vector in the local x-z plane (default: Z, or X "
+                                             "for members parallel to Z)"),
+        "mass_per_length": Param(0.0, check=non_negative, doc="mass per unit length"),
+    }
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        if ndm != 3 or ndf != 6:
+            raise ValueError("elastic_beam_3d needs a 3D model with 6 DOFs per node")
+        return (0, 1, 2, 3, 4, 5)
+
+    @classmethod
+    def check_geometry(cls, coords, params):
+        if params["vecxz"] is not None:
+            x = coords[1] - coords[0]
+            v = np.asarray(params["vecxz"], float)
+            if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
+                raise ValueError(f"vecxz {tuple(v)} is parallel to the element axis")
+
+    def _rotation(self, x_axis):
+        vec = transforms.default_vecxz(x_axis)
+        for e, v in enumerate(self.p["vecxz"]):
+            if v is not None:
+                vec[e] = v
+        return transforms.rotation(x_axis, vec)
+
+    def _local_stiffness(self):
+        p, L = self.p, self.length
+        E, G = p["E"], p["G"]
+        k = np.zeros((self.n, 12, 12))
+        ea, gj = E * p["A"] / L, G * p["J"] / L
+        k[:, 0, 0], k[:, 6, 6], k[:, 0, 6], k[:, 6, 0] = ea, ea, -ea, -ea
+        k[:, 3, 3], k[:, 9, 9], k[:, 3, 9], k[:, 9, 3] = gj, gj, -gj, -gj
+        avy, avz = _shear_area(p["Avy"]), _shear_area(p["Avz"])
+        kz = _bending_block(E * p["Iz"], L, _phi(E, p["Iz"], G, avy, L), +1.0)  # v, rz
+        ky = _bending_block(E * p["Iy"], L, _phi(E, p["Iy"], G, avz, L), -1.0)  # w, ry
+        iz, iy = np.array([1, 5, 7, 11]), np.array([2, 4, 8, 10])
+        k[:, iz[:, None], iz[None, :]] = kz
+        k[:, iy[:, None], iy[None, :]] = ky
+        return k
+
+
+class ElasticBeam2D(_ElasticBeam):
+    """Elastic 2D beam-column; parameters E, A, Iz, optional G and Av for shear deformation."""
+
+    params = {
+        "E": Param(check=positive, doc="Young's modulus"),
+        "A": Param(check=positive, doc="area"),
+        "Iz": Param(check=positive, doc="second moment of area"),
+        "G": Param(None, check=positive, doc="shear modulus (needed with Av)"),
+        "Av": Param(None, check=positive, doc="shear area (None: rigid in shear)"),
+        "mass_per_length": Param(0.0, check=non_negative, doc="mass per unit length"),
+    }
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        if ndm != 2 or ndf != 3:
+            raise ValueError("elastic_beam_2d needs a 2D model with 3 DOFs per node")
+        return (0, 1, 2)
+
+    @classmethod
+    def check_element(cls, params, ndm, ndf):
+        if params["Av"] is not None and params["G"] is None:
+            raise ValueError("parameter 'G' is required when a shear area 'Av' is given")
+
+    def _local_stiffness(self):
+        p, L = self.p, self.length
+        k = np.zeros((self.n, 6, 6))
+        ea = p["E"] * p["A"] / L
+        k[:, 0, 0], k[:, 3, 3], k[:, 0, 3], k[:, 3, 0] = ea, ea, -ea, -ea
+        av = _shear_area(p["Av"])
+        g = np.array([1.0 if x is None else x for x in p["G"]]) if isinstance(p["G"], list) \
+            else p["G"]
+        phi = _phi(p["E"], p["Iz"], g, av, L)
+        ib = np.array([1, 2, 4, 5])
+        k[:, ib[:, None], ib[None, :]] = _bending_block(p["E"] * p["Iz"], L, phi, +1.0)
+        return k

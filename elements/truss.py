@@ -1,0 +1,61 @@
+"""Linear elastic truss (axial bar) in 2D or 3D, small displacements.
+
+Uses the translational DOFs of its two nodes. Axial force N = E A / L (u_j - u_i) . x_local,
+positive in tension. ``mass_per_length`` is lumped half at each node.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from elements import transforms
+from elements.base import ElementGroup, Param, non_negative, positive
+
+
+class Truss(ElementGroup):
+    params = {
+        "E": Param(check=positive, doc="Young's modulus"),
+        "A": Param(check=positive, doc="area"),
+        "mass_per_length": Param(0.0, check=non_negative, doc="mass per unit length"),
+    }
+    requires_length = True
+    linear = True
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        return tuple(range(ndm))
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        self.axis, self.length = transforms.element_axis(self.coords)
+        b = np.concatenate([-self.axis, self.axis], axis=1)  # d(elongation)/d(u), (n, 2 ndm)
+        self.b = b
+        self.k_axial = self.p["E"] * self.p["A"] / self.length
+        self.k_global = self.k_axial[:, None, None] * b[:, :, None] * b[:, None, :]
+        self.u = np.zeros((self.n, self.nedof))
+
+    def update(self, u, v):
+        self.u = u
+
+    def axial_force(self) -> np.ndarray:
+        return self.k_axial * np.einsum("ni,ni->n", self.b, self.u)
+
+    def resisting_force(self):
+        return self.axial_force()[:, None] * self.b
+
+    def tangent_stiffness(self):
+        return self.k_global
+
+    def mass(self):
+        m = self.p["mass_per_length"] * self.length
+        if not np.any(m):
+            return None
+        return 0.5 * m[:, None, None] * np.eye(self.nedof)
+
+    def response_components(self):
+        return {"axial_force": ("N",), "force": tuple(f"f{i}" for i in range(self.nedof))}
+
+    def get_response(self, name):
+        if name == "axial_force":
+            return self.axial_force()[:, None]
+        return super().get_response(name)

@@ -1,0 +1,44 @@
+"""Analysis drivers: new step (predictor) -> solve (algorithm) -> commit -> record.
+
+A recorder is any object with ``record(domain)``; it is called after every committed step.
+When a step fails the domain is reverted to the last converged step, which recorders have
+already seen, and `AnalysisError` says where (step, time) and why.
+"""
+
+from __future__ import annotations
+
+from fem.algorithms import Newton
+from fem.errors import AnalysisError, ConvergenceError, ElementError, SingularMatrixError
+from fem.linsolve import LinearSolver
+from integrators.load_control import LoadControl
+
+
+class StaticAnalysis:
+    """Static analysis of `model` with `integrator` (default load control, 10 steps to 1.0)."""
+
+    def __init__(self, model, integrator=None, algorithm=None, solver=None, recorders=()):
+        self.model = model
+        self.domain = model.domain()
+        self.integrator = integrator or LoadControl(0.1)
+        self.algorithm = algorithm or Newton()
+        self.solver = solver or LinearSolver(self.domain.label)
+        self.recorders = list(recorders)
+        self.integrator.attach(self.domain)
+        self.iterations: list[int] = []
+
+    def analyze(self, steps: int = 10) -> int:
+        """Run `steps` steps; returns the number run. Raises `AnalysisError` on failure."""
+        for step in range(1, int(steps) + 1):
+            self.integrator.new_step(None)
+            try:
+                its = self.algorithm.solve(self.integrator, self.solver)
+            except (ConvergenceError, ElementError, SingularMatrixError) as exc:
+                t = self.domain.trial.time
+                self.integrator.revert()
+                raise AnalysisError(f"static step {step} (pseudo-time {t:g}) failed: {exc}",
+                                    time=t, step=step) from exc
+            self.integrator.commit()
+            self.iterations.append(its)
+            for r in self.recorders:
+                r.record(self.domain)
+        return int(steps)

@@ -1,0 +1,80 @@
+"""Sparse assembly through maps built once per model.
+
+For a block of n element matrices of size m (an element group, or the nodal masses as 1x1
+"elements"), the reduced matrix T_f^T K T_f is linear in the stacked entries k (n*m*m values).
+The assembler precomputes, once, a sparse map A (nnz x n*m*m) from those entries to the data
+array of the reduced CSR matrix, and B (nfree x n*m) from element force vectors to the reduced
+residual. Each assembly is then one sparse matrix-vector product per block: no Python loop over
+elements or DOFs, and constraints (rigid beams, equal DOFs) are applied exactly on the way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def _expand_rows(t: sp.csr_matrix, rows: np.ndarray):
+    """For each entry p of `rows`: the owner p, column and coefficient of each nonzero of t[row]."""
+    start = t.indptr[rows]
+    count = t.indptr[rows + 1] - start
+    owner = np.repeat(np.arange(len(rows)), count)
+    first = np.cumsum(count) - count
+    pos = np.repeat(start - first, count) + np.arange(count.sum())
+    return owner, t.indices[pos], t.data[pos]
+
+
+def block_triplets(t: sp.csr_matrix, dof_idx: np.ndarray):
+    """Reduced (row, col, coef, entry) of every element entry of a block; ``dof_idx`` (n, m)."""
+    n, m = dof_idx.shape
+    owner, col, coef = _expand_rows(t, dof_idx.ravel())
+    elem, local = owner // m, owner % m
+    per_elem = np.bincount(elem, minlength=n)
+    start = np.cumsum(per_elem) - per_elem
+    reps = per_elem[elem]
+    x = np.repeat(np.arange(len(elem)), reps)
+    y = np.repeat(start[elem], reps) + np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps,
+                                                                         reps)
+    entry = elem[x] * (m * m) + local[x] * m + local[y]
+    return col[x], col[y], coef[x] * coef[y], entry, (owner, col, coef)
+
+
+class Assembler:
+    """Reduced CSR pattern and the maps from element blocks into it.
+
+    `t_f` is the (nall x nfree) constraint transformation, `blocks` a list of ``dof_idx``
+    arrays (n, m) of full DOF indices. The pattern holds every block's entries plus the
+    diagonal.
+    """
+
+    def __init__(self, t_f: sp.csr_matrix, blocks: list[np.ndarray]):
+        self.nfree = t_f.shape[1]
+        nf = self.nfree
+        trip = [block_triplets(t_f, idx) for idx in blocks]
+        diag = np.arange(nf, dtype=np.int64)
+        keys = np.unique(np.concatenate([r * nf + c for r, c, *_ in trip] + [diag * nf + diag]))
+        self.rows, self.indices = np.divmod(keys, nf) if nf else (keys, keys)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=nf))])
+        self.nnz = len(keys)
+        self.diag_slots = np.searchsorted(keys, diag * nf + diag)
+        self.matrix_maps, self.vector_maps = [], []
+        for idx, (r, c, coef, entry, (owner, col, vcoef)) in zip(blocks, trip, strict=True):
+            n, m = idx.shape
+            slots = np.searchsorted(keys, r * nf + c)
+            self.matrix_maps.append(
+                sp.csr_matrix((coef, (slots, entry)), shape=(self.nnz, n * m * m)))
+            self.vector_maps.append(sp.csr_matrix((vcoef, (col, owner)), shape=(nf, n * m)))
+
+    def matrix_data(self, block: int, k: np.ndarray) -> np.ndarray:
+        """CSR data of the reduced matrix of block `block` from its element matrices (n, m, m)."""
+        return self.matrix_maps[block] @ np.ascontiguousarray(k, dtype=float).ravel()
+
+    def vector(self, block: int, f: np.ndarray) -> np.ndarray:
+        """Reduced vector of block `block` from its element vectors (n, m)."""
+        return self.vector_maps[block] @ np.ascontiguousarray(f, dtype=float).ravel()
+
+    def matrix(self, data: np.ndarray) -> sp.csr_matrix:
+        """A CSR matrix with this pattern and `data` (shares the index arrays)."""
+        mat = sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nfree, self.nfree))
+        mat.has_sorted_indices = True
+        return mat

@@ -1,0 +1,288 @@
+"""The analysis domain: element groups, DOF map, assembler and the trial/committed state.
+
+Built from a `Model` (see `Model.domain`). State is kept in reduced coordinates: displacements
+``q``, velocities ``qd`` and accelerations ``qdd`` of the free DOFs, plus the values ``up``,
+``vp`` of the prescribed DOFs, which follow from the load patterns at the trial time. Full
+nodal vectors are ``U = T_f q + T_p up``. Integrators set the trial state (`set_trial`), ask
+for forces and matrices, and commit or revert; they never see elements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem import registry
+from fem.assembler import Assembler
+from fem.dofs import DofMap, bandwidth_order, constraint_rows
+from fem.errors import ModelError
+
+
+class DofLabel:
+    """Names reduced DOFs for messages: ``label(i) -> "node 12 DOF uy"``."""
+
+    def __init__(self, domain, subset=None):
+        self._d, self._subset = domain, subset
+
+    def subset(self, indices) -> DofLabel:
+        """Labels for a system made of the reduced DOFs `indices` only."""
+        return DofLabel(self._d, np.asarray(indices))
+
+    def node_dof(self, i: int) -> tuple[int, str]:
+        if self._subset is not None:
+            i = self._subset[i]
+        return self._d.full_node_dof(int(self._d.dofmap.free[i]))
+
+    def __call__(self, i: int) -> str:
+        node, dof = self.node_dof(i)
+        return f"node {node} DOF {dof}"
+
+
+@dataclass
+class State:
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    def copy(self) -> State:
+        return State(self.time, self.q.copy(), self.qd.copy(), self.qdd.copy())
+
+
+class Domain:
+    def __init__(self, model):
+        self.model = model
+        self.ndm, self.ndf = model.ndm, model.ndf
+        self.node_tags = np.array(list(model.nodes.keys()), dtype=np.int64)
+        self.node_index = {int(t): i for i, t in enumerate(self.node_tags)}
+        self.coords = np.array(list(model.nodes.values()), dtype=float).reshape(-1, self.ndm)
+        self.nall = len(self.node_tags) * self.ndf
+        self._build_groups()
+        self._build_dofs()
+        self._build_loads()
+        n = self.dofmap.nfree
+        self.trial = State(0.0, np.zeros(n), np.zeros(n), np.zeros(n))
+        self.committed = self.trial.copy()
+        self.set_trial(self.trial.q, self.trial.qd, self.trial.qdd, 0.0)
+
+    # ------------------------------------------------------------------ construction
+    def full_node_dof(self, a: int) -> tuple[int, str]:
+        return int(self.node_tags[a // self.ndf]), self.model.dof_names[a % self.ndf]
+
+    def _full_label(self, a: int) -> str:
+        node, dof = self.full_node_dof(a)
+        return f"node {node} DOF {dof}"
+
+    def _build_groups(self) -> None:
+        by_type: dict[str, list[int]] = {}
+        for tag, rec in self.model.elements.items():
+            by_type.setdefault(rec.type_name, []).append(tag)
+        self.groups, self.group_dofs = [], []
+        for type_name in sorted(by_type):
+            tags = by_type[type_name]
+            cls = registry.get(type_name)
+            recs = [self.model.elements[t] for t in tags]
+            group = cls(tags, [r.params for r in recs], self.ndm, self.ndf)
+            nodes = np.array([[self.node_index[n] for n in r.nodes] for r in recs])
+            group.set_domain(self.coords[nodes])
+            comps = np.array(cls.node_dofs(self.ndm, self.ndf))
+            idx = (nodes[:, :, None] * self.ndf + comps[None, None, :]).reshape(len(tags), -1)
+            self.groups.append(group)
+            self.group_dofs.append(idx)
+        self.group_by_type = {g.type_name: g for g in self.groups}
+
+    def _build_dofs(self) -> None:
+        model, ndf = self.model, self.ndf
+        prescribed = {self.node_index[t] * ndf + c for t, cs in model.fixities.items() for c in cs}
+        self.imposed = {}  # full DOF -> [(pattern, value)]
+        for pattern in model.patterns.values():
+            for (tag, c), value in pattern.imposed.items():
+                a = self.node_index[tag] * ndf + c
+                self.imposed.setdefault(a, []).append((pattern, value))
+        prescribed |= set(self.imposed)
+        rows = constraint_rows(model, self.node_index)
+        self.dofmap = dm = DofMap(self.nall, rows, prescribed, self._full_label)
+
+        mass = np.zeros(self.nall)
+        for tag, vec in model.masses.items():
+            mass[self.node_index[tag] * ndf: self.node_index[tag] * ndf + ndf] += vec
+        self.nodal_mass = mass
+        massive = np.flatnonzero(mass > 0)
+        used = np.concatenate([idx.ravel() for idx in self.group_dofs] + [massive])
+        active = dm.referenced(used)
+
+        dm.set_free(active)  # provisional numbering, for the bandwidth-reducing order
+        blocks = self.group_dofs + [massive[:, None]]
+        provisional = Assembler(dm.T_f, blocks)
+        dm.set_free(active, bandwidth_order(dm.nfree, provisional.rows, provisional.indices))
+        self.assembler = Assembler(dm.T_f, blocks)
+        self.label = DofLabel(self)
+        self.mass_block = len(self.groups)
+        self.nodal_mass_data = self.assembler.matrix_data(self.mass_block,
+                                                          mass[massive][:, None, None])
+        self.prescribed = dm.prescribed
+        self.presc_pos = {int(a): i for i, a in enumerate(self.prescribed)}
+        self.active = active
+
+    def _build_loads(self) -> None:
+        self.load_vectors = []  # (pattern, reduced reference load)
+        t_f = self.dofmap.T_f
+        for pattern in self.model.patterns.values():
+            f = np.zeros(self.nall)
+            for tag, vec in pattern.loads.items():
+                a0 = self.node_index[tag] * self.ndf
+                f[a0: a0 + self.ndf] += vec
+            loaded = np.flatnonzero(f)
+            dead = loaded[~self.active[loaded] & ~self.dofmap.is_slave[loaded]]
+            dead = dead[~np.isin(dead, self.prescribed)]
+            if len(dead):
+                raise ModelError(f"load pattern {pattern.name!r}: load on "
+                                 f"{self._full_label(int(dead[0]))}, which no element or mass "
+                                 "connects to")
+            self.load_vectors.append((pattern, t_f.T @ f, f))
+
+    @property
+    def nfree(self) -> int:
+        return self.dofmap.nfree
+
+    # ------------------------------------------------------------------ loads
+    def external_force(self, time: float) -> np.ndarray:
+        """Reduced nodal load vector at `time` (each pattern's reference load x its series)."""
+        out = np.zeros(self.nfree)
+        for pattern, f, _ in self.load_vectors:
+            out += float(pattern.series(time)) * f
+        return out
+
+    def prescribed_values(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Values and rates of the prescribed DOFs at `time` (zero where fixed)."""
+        up, vp = np.zeros(len(self.prescribed)), np.zeros(len(self.prescribed))
+        for a, terms in self.imposed.items():
+            i = self.presc_pos[a]
+            for pattern, value in terms:
+                up[i] += value * float(pattern.series(time))
+                vp[i] += value * float(pattern.series.derivative(time))
+        return up, vp
+
+    # ------------------------------------------------------------------ state
+    def set_trial(self, q, qd=None, qdd=None, time: float | None = None) -> None:
+        """Set the trial state and update every element from it (committed state + trial)."""
+        tr = self.trial
+        if time is not None:
+            tr.time = float(time)
+            self.up, self.vp = self.prescribed_values(tr.time)
+        if q is not tr.q:
+            tr.q[:] = q
+        if qd is not None and qd is not tr.qd:
+            tr.qd[:] = qd
+        if qdd is not None and qdd is not tr.qdd:
+            tr.qdd[:] = qdd
+        t_f, t_p = self.dofmap.T_f, self.dofmap.T_p
+        self.U = t_f @ tr.q + t_p @ self.up
+        self.V = t_f @ tr.qd + t_p @ self.vp
+        for group, idx in zip(self.groups, self.group_dofs, strict=True):
+            group.update(self.U[idx], self.V[idx])
+
+    def commit(self) -> None:
+        for g in self.groups:
+            g.commit_state()
+        self.committed = self.trial.copy()
+
+    def revert(self) -> None:
+        """Back to the last committed state (elements included)."""
+        for g in self.groups:
+            g.revert_to_last_commit()
+        self.trial = self.committed.copy()
+        self.set_trial(self.trial.q, time=self.trial.time)
+
+    def revert_to_start(self) -> None:
+        for g in self.groups:
+            g.revert_to_start()
+        n = self.nfree
+        self.trial = State(0.0, np.zeros(n), np.zeros(n), np.zeros(n))
+        self.committed = self.trial.copy()
+        self.set_trial(self.trial.q, time=0.0)
+
+    def reset_time(self, time: float = 0.0) -> None:
+        """Restart the clock (e.g. after gravity) keeping the committed displacements."""
+        self.committed.time = self.trial.time = float(time)
+
+    # ------------------------------------------------------------------ assembly
+    def resisting_force(self, groups=None) -> np.ndarray:
+        """Reduced internal force vector of the trial state."""
+        out = np.zeros(self.nfree)
+        for b, g in self._blocks(groups):
+            out += self.assembler.vector(b, g.resisting_force())
+        return out
+
+    def stiffness_data(self, kind: str = "tangent", groups=None) -> np.ndarray:
+        """CSR data of the reduced stiffness: ``kind`` "tangent" or "initial"."""
+        out = np.zeros(self.assembler.nnz)
+        for b, g in self._blocks(groups):
+            k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
+            out += self.assembler.matrix_data(b, k)
+        return out
+
+    def mass_data(self) -> np.ndarray:
+        """CSR data of the reduced mass matrix (nodal masses plus element masses)."""
+        if not hasattr(self, "_mass_data"):
+            data = self.nodal_mass_data.copy()
+            for b, g in self._blocks(None):
+                m = g.mass()
+                if m is not None:
+                    data += self.assembler.matrix_data(b, m)
+            self._mass_data = data
+        return self._mass_data
+
+    def element_damping_data(self) -> np.ndarray | None:
+        data, found = np.zeros(self.assembler.nnz), False
+        for b, g in self._blocks(None):
+            c = g.damping()
+            if c is not None:
+                data += self.assembler.matrix_data(b, c)
+                found = True
+        return data if found else None
+
+    def matrix(self, data: np.ndarray):
+        return self.assembler.matrix(data)
+
+    def _blocks(self, groups):
+        for b, g in enumerate(self.groups):
+            if groups is None or g.type_name in groups or g in groups:
+                yield b, g
+
+    # ------------------------------------------------------------------ results
+    def full_vector(self, reduced: np.ndarray, prescribed: np.ndarray | None = None):
+        out = self.dofmap.T_f @ reduced
+        if prescribed is not None:
+            out += self.dofmap.T_p @ prescribed
+        return out
+
+    def reactions(self) -> np.ndarray:
+        """Full vector of support reactions (static: internal force minus applied load) at the
+        prescribed DOFs, zero elsewhere. Forces on slaves of a fixed master are moved to it."""
+        f = np.zeros(self.nall)
+        for idx, g in zip(self.group_dofs, self.groups, strict=True):
+            np.add.at(f, idx.ravel(), g.resisting_force().ravel())
+        for pattern, _, full in self.load_vectors:
+            f -= float(pattern.series(self.trial.time)) * full
+        out = np.zeros(self.nall)
+        out[self.prescribed] = self.dofmap.T_p.T @ f
+        return out
+
+    def node_values(self, what: str, tag: int, dof: str | None = None):
+        """Committed ``"disp"``, ``"vel"``, ``"accel"`` or ``"reaction"`` of node `tag`."""
+        if tag not in self.node_index:
+            raise ModelError(f"node {tag} does not exist")
+        c = self.committed
+        up, vp = self.prescribed_values(c.time)
+        full = {
+            "disp": lambda: self.full_vector(c.q, up),
+            "vel": lambda: self.full_vector(c.qd, vp),
+            "accel": lambda: self.full_vector(c.qdd),
+            "reaction": self.reactions,
+        }[what]()
+        values = full.reshape(-1, self.ndf)[self.node_index[tag]]
+        if dof is None:
+            return values.copy()
+        return float(values[self.model._dof_index(dof, f"node {tag}")])

@@ -1,0 +1,103 @@
+"""The one place that factorizes: sparse LU (SuperLU) with factorization reuse.
+
+`LinearSolver.solve(K, b)` refactorizes only when K's values differ from those of the last
+factorization (the pattern is fixed per domain), so linear models, modified Newton and repeated
+right-hand sides cost one factorization. A singular matrix - a mechanism or an unrestrained DOF
+- raises `SingularMatrixError` naming a node and DOF that take part in it.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fem.errors import SingularMatrixError
+
+PIVOT_TOLERANCE = 1e-13  # |pivot| / max|diagonal| below this is taken as a mechanism
+
+
+class LinearSolver:
+    """Direct sparse solver. `label(i)` names reduced DOF i (e.g. ``"node 3 uy"``)."""
+
+    def __init__(self, label=None):
+        self.label = label or (lambda i: f"equation {i}")
+        self._data = None
+        self._lu = None
+        self.factorizations = 0
+
+    def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        if k.shape[0] == 0:
+            return np.zeros(0)
+        if self._lu is None or self._data is None or not np.array_equal(self._data, k.data):
+            self._factorize(k)
+        x = self._lu.solve(np.asarray(b, dtype=float))
+        if not np.all(np.isfinite(x)):
+            self.reset()
+            self._raise_singular(k, "the solution is not finite")
+        return x
+
+    def reset(self) -> None:
+        self._data = self._lu = None
+
+    def _factorize(self, k: sp.csr_matrix) -> None:
+        self.reset()
+        scale = float(np.max(np.abs(k.diagonal()))) if k.nnz else 0.0
+        if not np.all(np.isfinite(k.data)):
+            bad = np.flatnonzero(~np.isfinite(k.diagonal()))
+            where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
+            raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
+                                      **self._where(int(bad[0]) if len(bad) else None))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", spla.MatrixRankWarning)
+                lu = spla.splu(k.tocsc())
+        except (RuntimeError, spla.MatrixRankWarning):
+            self._raise_singular(k, "the matrix is exactly singular")
+        pivots = np.abs(lu.U.diagonal())
+        small = np.flatnonzero(pivots <= PIVOT_TOLERANCE * scale)
+        if len(small) or scale == 0.0:
+            self._raise_singular(k, "a pivot vanishes")
+        self._lu, self._data = lu, k.data.copy()
+        self.factorizations += 1
+
+    def _where(self, i):
+        if i is None:
+            return {}
+        node_dof = getattr(self.label, "node_dof", None)
+        if node_dof is None:
+            return {}
+        node, dof = node_dof(i)
+        return {"node": node, "dof": dof}
+
+    def _raise_singular(self, k: sp.csr_matrix, why: str):
+        i = mechanism_dof(k)
+        raise SingularMatrixError(
+            f"singular stiffness ({why}): {self.label(i)} is part of a mechanism or unrestrained "
+            "- check its fixities, constraints and connecting elements", **self._where(i))
+
+
+def mechanism_dof(k: sp.csr_matrix) -> int:
+    """The DOF with the largest motion in the (near) null space of K.
+
+    A DOF with zero diagonal is returned directly; otherwise two steps of inverse iteration on
+    K + delta I (delta small) bring out the mechanism mode.
+    """
+    diag = k.diagonal()
+    scale = float(np.max(np.abs(diag))) if len(diag) else 1.0
+    zero = np.flatnonzero(np.abs(diag) <= PIVOT_TOLERANCE * max(scale, 1e-300))
+    if len(zero):
+        return int(zero[0])
+    n = k.shape[0]
+    shifted = (k + sp.identity(n) * (1e-10 * scale)).tocsc()
+    try:
+        lu = spla.splu(shifted)
+    except RuntimeError:
+        return 0
+    x = np.random.default_rng(0).standard_normal(n)
+    for _ in range(3):
+        x = lu.solve(x)
+        x /= np.max(np.abs(x))
+    return int(np.argmax(np.abs(x)))

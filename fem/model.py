@@ -1,0 +1,288 @@
+"""The model: nodes, fixities, masses, elements, constraints and load patterns.
+
+OpenSees vocabulary in Python form::
+
+    m = Model(ndm=3)                      # 6 DOFs per node (ux, uy, uz, rx, ry, rz)
+    m.node(1, 0.0, 0.0, 0.0)
+    m.node(2, 0.0, 0.0, 3660.0)
+    m.fix(1)                              # all DOFs; or m.fix(1, "ux", "uy")
+    m.mass(2, 0.0136)                     # translational mass; or per DOF: m.mass(2, rz=...)
+    m.element("elastic_beam_3d", 1, (1, 2), E=200.0, G=80.0, A=1e4, Iy=1e8, Iz=1e8, J=2e8)
+    p = m.pattern("lateral", series=Linear())
+    p.load(2, fx=10.0)
+
+Node and element tags are integers in any order (kept sorted). Every method checks its input
+and raises `ModelError` naming the tag or parameter before changing anything, so nothing is
+half-added. The analysis state lives in the `Domain` built from the model (`Model.domain`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from sortedcontainers import SortedDict
+
+from fem import registry
+from fem.errors import ModelError
+from fem.loads import LoadPattern, TimeSeries
+
+DOF_NAMES = {
+    (2, 2): ("ux", "uy"),
+    (2, 3): ("ux", "uy", "rz"),
+    (3, 3): ("ux", "uy", "uz"),
+    (3, 6): ("ux", "uy", "uz", "rx", "ry", "rz"),
+}
+FORCE_NAMES = {
+    (2, 2): ("fx", "fy"),
+    (2, 3): ("fx", "fy", "mz"),
+    (3, 3): ("fx", "fy", "fz"),
+    (3, 6): ("fx", "fy", "fz", "mx", "my", "mz"),
+}
+
+
+@dataclass(frozen=True)
+class ElementRecord:
+    type_name: str
+    nodes: tuple[int, ...]
+    params: dict
+
+
+@dataclass(frozen=True)
+class EqualDOF:
+    master: int
+    slave: int
+    dofs: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class RigidBeam:
+    """Slave node moves with the master as a rigid body (linearized, small rotations)."""
+
+    master: int
+    slave: int
+
+
+def _tag(value, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ModelError(f"{what} tag must be an integer, got {value!r}")
+    return int(value)
+
+
+class Model:
+    """A structural model in `ndm` dimensions with `ndf` DOFs per node."""
+
+    def __init__(self, ndm: int = 3, ndf: int | None = None):
+        if ndf is None:
+            ndf = {2: 3, 3: 6}.get(ndm)
+        if (ndm, ndf) not in DOF_NAMES:
+            raise ModelError(f"unsupported ndm={ndm!r}, ndf={ndf!r} (use ndm 2 with ndf 2 or 3, "
+                             "or ndm 3 with ndf 3 or 6)")
+        self.ndm, self.ndf = ndm, ndf
+        self.dof_names = DOF_NAMES[(ndm, ndf)]
+        self.force_names = FORCE_NAMES[(ndm, ndf)]
+        self.nodes: SortedDict = SortedDict()
+        self.fixities: dict[int, set[int]] = {}
+        self.masses: dict[int, np.ndarray] = {}
+        self.elements: SortedDict = SortedDict()
+        self.constraints: list[EqualDOF | RigidBeam] = []
+        self._slave_dofs: dict[tuple[int, int], str] = {}
+        self.patterns: dict = {}
+        self._version = 0
+        self._domain = None
+        self._domain_version = -1
+
+    # ------------------------------------------------------------------ helpers
+    def _changed(self) -> None:
+        self._version += 1
+
+    def _require_node(self, tag, what: str) -> int:
+        tag = _tag(tag, "node")
+        if tag not in self.nodes:
+            raise ModelError(f"{what}: node {tag} does not exist")
+        return tag
+
+    def _dof_index(self, name: str, what: str) -> int:
+        try:
+            return self.dof_names.index(name)
+        except ValueError:
+            raise ModelError(f"{what}: unknown DOF {name!r} (this model has "
+                             f"{', '.join(self.dof_names)})") from None
+
+    def _component_values(self, what: str, components: dict, force: bool) -> dict[int, float]:
+        names = self.force_names if force else self.dof_names
+        out = {}
+        for name, value in components.items():
+            if name not in names:
+                raise ModelError(f"{what}: unknown component {name!r} (use {', '.join(names)})")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ModelError(f"{what}: component {name} must be finite, got {value!r}")
+            out[names.index(name)] = value
+        if not out:
+            raise ModelError(f"{what}: no components given (use {', '.join(names)})")
+        return out
+
+    def _require_unconstrained(self, node: int, comp: int, what: str) -> None:
+        name = self.dof_names[comp]
+        if (node, comp) in self._slave_dofs:
+            raise ModelError(f"node {node} DOF {name} is already constrained by "
+                             f"{self._slave_dofs[(node, comp)]}; it cannot take {what}")
+
+    # ------------------------------------------------------------------ nodes
+    def node(self, tag: int, *coords: float, mass: float | None = None) -> int:
+        """Add node `tag` at `coords` (ndm values); `mass` sets its translational mass."""
+        tag = _tag(tag, "node")
+        if tag in self.nodes:
+            raise ModelError(f"node {tag} already exists")
+        if len(coords) != self.ndm:
+            raise ModelError(f"node {tag}: expected {self.ndm} coordinates, got {len(coords)}")
+        try:
+            xyz = tuple(float(c) for c in coords)
+        except (TypeError, ValueError):
+            raise ModelError(f"node {tag}: coordinates must be numbers, got {coords!r}") from None
+        if not all(math.isfinite(c) for c in xyz):
+            raise ModelError(f"node {tag}: coordinates must be finite, got {coords!r}")
+        if mass is not None:
+            self._mass_vector(tag, mass, {})
+        self.nodes[tag] = xyz
+        if mass is not None:
+            self.mass(tag, mass)
+        self._changed()
+        return tag
+
+    def fix(self, tag: int, *dofs: str) -> None:
+        """Fix DOFs of node `tag` by name (``"ux"``, ...); no names fixes every DOF."""
+        tag = self._require_node(tag, "fix")
+        comps = (range(self.ndf) if not dofs
+                 else [self._dof_index(d, f"fix node {tag}") for d in dofs])
+        for c in comps:
+            self._require_unconstrained(tag, c, "a fixity")
+        self.fixities.setdefault(tag, set()).update(comps)
+        self._changed()
+
+    def _mass_vector(self, tag: int, m: float | None, per_dof: dict) -> np.ndarray:
+        vec = np.zeros(self.ndf)
+        if m is not None:
+            vec[: self.ndm] = float(m)
+        for name, value in per_dof.items():
+            vec[self._dof_index(name, f"mass of node {tag}")] = float(value)
+        if not np.all(np.isfinite(vec)):
+            raise ModelError(f"node {tag}: mass must be finite")
+        if np.any(vec < 0):
+            raise ModelError(f"node {tag}: mass must not be negative, got {vec.tolist()}")
+        return vec
+
+    def mass(self, tag: int, m: float | None = None, **per_dof: float) -> None:
+        """Add lumped mass at node `tag`: `m` on every translation, or per DOF by name."""
+        tag = self._require_node(tag, "mass")
+        vec = self._mass_vector(tag, m, per_dof)
+        self.masses[tag] = self.masses.get(tag, np.zeros(self.ndf)) + vec
+        self._changed()
+
+    # ------------------------------------------------------------------ elements
+    def element(self, type_name: str, tag: int, nodes, **params) -> int:
+        """Add element `tag` of a registered type connecting `nodes`; keywords are parameters."""
+        tag = _tag(tag, "element")
+        if tag in self.elements:
+            raise ModelError(f"element {tag} already exists")
+        cls = registry.get(type_name)
+        nodes = tuple(nodes)
+        if len(nodes) != cls.nodes_per_element:
+            raise ModelError(f"element {tag} ({type_name}): needs {cls.nodes_per_element} "
+                             f"nodes, got {len(nodes)}")
+        nodes = tuple(self._require_node(n, f"element {tag} ({type_name})") for n in nodes)
+        if len(set(nodes)) != len(nodes):
+            raise ModelError(f"element {tag} ({type_name}): a node appears twice in {nodes}")
+        try:
+            cls.node_dofs(self.ndm, self.ndf)
+            full = cls.check_params(params, self.ndm, self.ndf)
+            coords = np.array([self.nodes[n] for n in nodes])
+            if cls.requires_length and np.linalg.norm(coords[-1] - coords[0]) == 0.0:
+                raise ValueError(f"zero length (nodes {nodes[0]} and {nodes[-1]} coincide); "
+                                 "this element type needs a length")
+            cls.check_geometry(coords, full)
+        except ValueError as exc:
+            raise ModelError(f"element {tag} ({type_name}): {exc}") from None
+        self.elements[tag] = ElementRecord(type_name, nodes, full)
+        self._changed()
+        return tag
+
+    # ------------------------------------------------------------------ constraints
+    def _add_slave_dofs(self, slave: int, comps, what: str) -> None:
+        for c in comps:
+            if c in self.fixities.get(slave, ()):
+                raise ModelError(f"{what}: node {slave} DOF {self.dof_names[c]} is fixed; a "
+                                 "fixed DOF cannot be a constrained (slave) DOF")
+            for pattern in self.patterns.values():
+                if (slave, c) in pattern.imposed:
+                    raise ModelError(f"{what}: node {slave} DOF {self.dof_names[c]} has an "
+                                     f"imposed displacement in pattern {pattern.name!r}")
+            self._require_unconstrained(slave, c, what)
+
+    def equal_dof(self, master: int, slave: int, *dofs: str) -> None:
+        """Make DOFs `dofs` (names; none = all) of `slave` equal to those of `master`."""
+        master = self._require_node(master, "equal_dof")
+        slave = self._require_node(slave, "equal_dof")
+        if master == slave:
+            raise ModelError(f"equal_dof: master and slave are the same node {master}")
+        comps = (tuple(range(self.ndf)) if not dofs
+                 else tuple(self._dof_index(d, "equal_dof") for d in dofs))
+        what = f"equal_dof {master} -> {slave}"
+        self._add_slave_dofs(slave, comps, what)
+        self.constraints.append(EqualDOF(master, slave, comps))
+        for c in comps:
+            self._slave_dofs[(slave, c)] = what
+        self._changed()
+
+    def rigid_beam(self, master: int, slave: int) -> None:
+        """Tie `slave` to `master` as a rigid body: exact constraint u_s = u_m + theta_m x r.
+
+        Every DOF of the slave becomes a function of the master's DOFs (linearized rigid-body
+        kinematics, as OpenSees's ``rigidLink beam``); the model needs rotational DOFs.
+        """
+        master = self._require_node(master, "rigid_beam")
+        slave = self._require_node(slave, "rigid_beam")
+        if master == slave:
+            raise ModelError(f"rigid_beam: master and slave are the same node {master}")
+        if self.ndf not in (3, 6) or (self.ndm, self.ndf) == (3, 3):
+            raise ModelError("rigid_beam needs rotational DOFs (ndm=2 with ndf=3, or ndm=3 "
+                             "with ndf=6)")
+        what = f"rigid_beam {master} -> {slave}"
+        self._add_slave_dofs(slave, range(self.ndf), what)
+        self.constraints.append(RigidBeam(master, slave))
+        for c in range(self.ndf):
+            self._slave_dofs[(slave, c)] = what
+        self._changed()
+
+    # ------------------------------------------------------------------ loads
+    def pattern(self, name, series: TimeSeries) -> LoadPattern:
+        """A new load pattern `name` scaled by `series`; add loads with its `load` method."""
+        if name in self.patterns:
+            raise ModelError(f"load pattern {name!r} already exists")
+        if not isinstance(series, TimeSeries):
+            raise ModelError(f"load pattern {name!r}: series must be a TimeSeries, got "
+                             f"{type(series).__name__}")
+        pattern = LoadPattern(name, series, self)
+        self.patterns[name] = pattern
+        self._changed()
+        return pattern
+
+    # ------------------------------------------------------------------ analysis state
+    def domain(self):
+        """The analysis domain of this model, built on first use and after any change."""
+        from fem.domain import Domain
+
+        if self._domain is None or self._domain_version != self._version:
+            self._domain = Domain(self)
+            self._domain_version = self._version
+        return self._domain
+
+    def node_disp(self, tag: int, dof: str | None = None):
+        """Committed displacement of node `tag` (all DOFs, or one by name)."""
+        return self.domain().node_values("disp", tag, dof)
+
+    def node_reaction(self, tag: int, dof: str | None = None):
+        """Support reaction at node `tag` (all DOFs, or one by name), static part."""
+        return self.domain().node_values("reaction", tag, dof)
