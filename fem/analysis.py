@@ -1,8 +1,10 @@
 """Analysis drivers: new step (predictor) -> solve (algorithm) -> commit -> record.
 
-A recorder is any object with ``record(domain)``; it is called after every committed step.
-When a step fails the domain is reverted to the last converged step, which recorders have
-already seen, and `AnalysisError` says where (step, time) and why.
+A recorder is any object with ``record(domain)``; it is called after every committed step, when
+``domain.step_info`` holds that step's ``step``, ``time``, ``dt`` and ``iterations``. When a
+step fails the domain is reverted to the last converged step, which recorders have already
+seen, and `AnalysisError` says where (step, time) and why. ``progress``, if given, is called
+with the fraction of the analysis done after every step.
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ class StaticAnalysis:
         self.integrator.attach(self.domain)
         self.iterations: list[int] = []
 
-    def analyze(self, steps: int = 10) -> int:
+    def analyze(self, steps: int = 10, progress=None) -> int:
         """Run `steps` steps; returns the number run. Raises `AnalysisError` on failure."""
-        for step in range(1, int(steps) + 1):
+        steps = int(steps)
+        for step in range(1, steps + 1):
             self.integrator.new_step(None)
             try:
                 its = self.algorithm.solve(self.integrator, self.solver)
@@ -39,6 +42,10 @@ class StaticAnalysis:
                                     time=t, step=step) from exc
             self.integrator.commit()
             self.iterations.append(its)
+            d = self.domain
+            d.step_info = {"step": step, "time": d.committed.time, "dt": None, "iterations": its}
             for r in self.recorders:
-                r.record(self.domain)
+                r.record(d)
+            if progress is not None:
+                progress(step / steps)
         return int(steps)
