@@ -146,6 +146,12 @@ class ElementGroup:
     def check_geometry(cls, coords: np.ndarray, params: dict) -> None:
         """Checks that need the node coordinates, shape ``(nodes_per_element, ndm)``."""
 
+    @classmethod
+    def example(cls, ndm: int) -> tuple[np.ndarray, dict, float]:
+        """A typical element for generic tests: node coordinates ``(nodes_per_element, ndm)``,
+        parameters, and a displacement scale at which its response is interesting."""
+        raise NotImplementedError(f"element type {cls.type_name!r} provides no example")
+
     # ----------------------------------------------------------------------- construction
     def __init__(self, tags, params: list[dict], ndm: int, ndf: int):
         self.tags = np.asarray(tags, dtype=np.int64)

@@ -122,7 +122,13 @@ class ElasticBeam3D(_ElasticBeam):
             x = coords[1] - coords[0]
             v = np.asarray(params["vecxz"], float)
             if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
-                raise ValueError(f"vecxz {tuple(v)} is parallel to the element axis")
+                raise ValueError(f"vecxz {tuple(v.tolist())} is parallel to the element axis")
+
+    @classmethod
+    def example(cls, ndm):
+        coords = np.array([[0.0, 0.0, 0.0], [300.0, 400.0, 1200.0]])
+        return coords, dict(E=200.0, G=80.0, A=1e4, Iy=2e8, Iz=1e8, J=5e7, Avy=3e3,
+                            vecxz=(1.0, 0.0, 0.0)), 1.0
 
     def _rotation(self, x_axis):
         vec = transforms.default_vecxz(x_axis)
@@ -164,6 +170,11 @@ class ElasticBeam2D(_ElasticBeam):
         if ndm != 2 or ndf != 3:
             raise ValueError("elastic_beam_2d needs a 2D model with 3 DOFs per node")
         return (0, 1, 2)
+
+    @classmethod
+    def example(cls, ndm):
+        return np.array([[0.0, 0.0], [300.0, 400.0]]), dict(E=200.0, A=1e4, Iz=1e8, G=80.0,
+                                                             Av=3e3), 1.0
 
     @classmethod
     def check_element(cls, params, ndm, ndf):

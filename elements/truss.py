@@ -25,6 +25,11 @@ class Truss(ElementGroup):
     def node_dofs(cls, ndm, ndf):
         return tuple(range(ndm))
 
+    @classmethod
+    def example(cls, ndm):
+        coords = np.array([[0.0] * ndm, [300.0, 400.0, 1200.0][:ndm]])
+        return coords, dict(E=200.0, A=100.0), 1.0
+
     def set_domain(self, coords):
         super().set_domain(coords)
         self.axis, self.length = transforms.element_axis(self.coords)

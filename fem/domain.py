@@ -64,6 +64,7 @@ class Domain:
         n = self.dofmap.nfree
         self.trial = State(0.0, np.zeros(n), np.zeros(n), np.zeros(n))
         self.committed = self.trial.copy()
+        self.excitation_active = False  # set by transient analyses (see ground_acceleration)
         self.set_trial(self.trial.q, self.trial.qd, self.trial.qdd, 0.0)
 
     # ------------------------------------------------------------------ construction
@@ -246,6 +247,30 @@ class Domain:
     def matrix(self, data: np.ndarray):
         return self.assembler.matrix(data)
 
+    def mass_matrix(self):
+        """The reduced mass matrix (CSR, cached; masses are constant)."""
+        if not hasattr(self, "_mass_matrix"):
+            self._mass_matrix = self.matrix(self.mass_data())
+        return self._mass_matrix
+
+    # ------------------------------------------------------------------ ground motion
+    def influence_vector(self, direction: int) -> np.ndarray:
+        """Reduced influence vector r of a rigid unit ground translation along global axis
+        `direction` (0 = X, 1 = Y, 2 = Z); see `fem.groundmotion.influence_vector`."""
+        from fem.groundmotion import influence_vector
+
+        return influence_vector(self, direction)
+
+    @property
+    def ground_acceleration(self) -> np.ndarray:
+        """Ground acceleration (ndm,) at the committed time, model units; zero without
+        uniform excitation and outside transient analyses (absolute = relative + r a_g)."""
+        from fem.groundmotion import ground_acceleration
+
+        if not self.excitation_active:
+            return np.zeros(self.ndm)
+        return ground_acceleration(self, self.committed.time)
+
     def _blocks(self, groups):
         for b, g in enumerate(self.groups):
             if groups is None or g.type_name in groups or g in groups:
@@ -285,4 +310,4 @@ class Domain:
         values = full.reshape(-1, self.ndf)[self.node_index[tag]]
         if dof is None:
             return values.copy()
-        return float(values[self.model._dof_index(dof, f"node {tag}")])
+        return float(values[self.model._dof_index(dof, f"node {tag}", force=True)])

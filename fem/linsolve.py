@@ -17,6 +17,13 @@ import scipy.sparse.linalg as spla
 from fem.errors import SingularMatrixError
 
 PIVOT_TOLERANCE = 1e-13  # |pivot| / max|diagonal| below this is taken as a mechanism
+# Structural tangents are (nearly) symmetric with a strong diagonal: a symmetric fill-reducing
+# order with diagonal pivots preferred is ~5x faster and sparser than SuperLU's default; the
+# default (COLAMD, partial pivoting) is the fallback when that meets a small pivot.
+FACTOR_OPTIONS = (
+    dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01, options={"SymmetricMode": True}),
+    dict(),
+)
 
 
 class LinearSolver:
@@ -50,18 +57,19 @@ class LinearSolver:
             where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
             raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
                                       **self._where(int(bad[0]) if len(bad) else None))
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", spla.MatrixRankWarning)
-                lu = spla.splu(k.tocsc())
-        except (RuntimeError, spla.MatrixRankWarning):
-            self._raise_singular(k, "the matrix is exactly singular")
-        pivots = np.abs(lu.U.diagonal())
-        small = np.flatnonzero(pivots <= PIVOT_TOLERANCE * scale)
-        if len(small) or scale == 0.0:
-            self._raise_singular(k, "a pivot vanishes")
-        self._lu, self._data = lu, k.data.copy()
-        self.factorizations += 1
+        kc = k.tocsc()
+        for options in FACTOR_OPTIONS:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", spla.MatrixRankWarning)
+                    lu = spla.splu(kc, **options)
+            except (RuntimeError, spla.MatrixRankWarning):
+                continue
+            if scale > 0 and np.min(np.abs(lu.U.diagonal())) > PIVOT_TOLERANCE * scale:
+                self._lu, self._data = lu, k.data.copy()
+                self.factorizations += 1
+                return
+        self._raise_singular(k, "a pivot vanishes")
 
     def _where(self, i):
         if i is None:

@@ -27,6 +27,7 @@ from sortedcontainers import SortedDict
 from fem import registry
 from fem.errors import ModelError
 from fem.loads import LoadPattern, TimeSeries
+from fem.responses import ResponseSet
 
 DOF_NAMES = {
     (2, 2): ("ux", "uy"),
@@ -89,6 +90,8 @@ class Model:
         self.constraints: list[EqualDOF | RigidBeam] = []
         self._slave_dofs: dict[tuple[int, int], str] = {}
         self.patterns: dict = {}
+        self.responses = ResponseSet()  # named derived responses (fem.responses)
+        self.excitations: list = []
         self._version = 0
         self._domain = None
         self._domain_version = -1
@@ -103,7 +106,10 @@ class Model:
             raise ModelError(f"{what}: node {tag} does not exist")
         return tag
 
-    def _dof_index(self, name: str, what: str) -> int:
+    def _dof_index(self, name: str, what: str, force: bool = False) -> int:
+        """Component index of a DOF name (or, with `force`, also of a force name: fx, mz...)."""
+        if force and name in self.force_names:
+            return self.force_names.index(name)
         try:
             return self.dof_names.index(name)
         except ValueError:
@@ -242,13 +248,13 @@ class Model:
         Every DOF of the slave becomes a function of the master's DOFs (linearized rigid-body
         kinematics, as OpenSees's ``rigidLink beam``); the model needs rotational DOFs.
         """
+        if self.ndf not in (3, 6) or (self.ndm, self.ndf) == (3, 3):
+            raise ModelError("rigid_beam needs rotational DOFs (ndm=2 with ndf=3, or ndm=3 "
+                             "with ndf=6)")
         master = self._require_node(master, "rigid_beam")
         slave = self._require_node(slave, "rigid_beam")
         if master == slave:
             raise ModelError(f"rigid_beam: master and slave are the same node {master}")
-        if self.ndf not in (3, 6) or (self.ndm, self.ndf) == (3, 3):
-            raise ModelError("rigid_beam needs rotational DOFs (ndm=2 with ndf=3, or ndm=3 "
-                             "with ndf=6)")
         what = f"rigid_beam {master} -> {slave}"
         self._add_slave_dofs(slave, range(self.ndf), what)
         self.constraints.append(RigidBeam(master, slave))
@@ -268,6 +274,32 @@ class Model:
         self.patterns[name] = pattern
         self._changed()
         return pattern
+
+    def uniform_excitation(self, direction, motion, *, g: float | None = None,
+                           factor: float = 1.0):
+        """Rigid ground motion along `direction` ("x", "y" or "z"); call once per direction.
+
+        `motion` is a `fem.groundmotion.GroundMotion` (a record in g needs `g`, standard
+        gravity in model units: 9806.65 for mm/s^2) or any `TimeSeries` giving the ground
+        acceleration in model units; `factor` scales it. Transient analyses then work relative
+        to the ground. Declaring an excitation does not rebuild the domain, so it may follow a
+        gravity analysis.
+        """
+        from fem.groundmotion import excitation
+
+        exc = excitation(direction, motion, self.ndm, g=g, factor=factor)
+        if any(e.direction == exc.direction for e in self.excitations):
+            raise ModelError(f"uniform excitation along {'xyz'[exc.direction]} is already "
+                             "declared")
+        self.excitations.append(exc)
+        return exc
+
+    # ------------------------------------------------------------------ named responses
+    def response(self, name: str, function, units: str = "", description: str = ""):
+        """Declare the named response `name` = ``function(state)``, a number in `units`, where
+        `state` is a `fem.responses.StateView` of the committed state (results files store it
+        at every step). Does not change the model."""
+        return self.responses.add(name, function, units, description)
 
     # ------------------------------------------------------------------ analysis state
     def domain(self):
