@@ -5,12 +5,16 @@ Uses each type's `example()`: the tangent equals finite differences of the resis
 committed state and the trial kinematics, and revert restores the committed state.
 """
 
+from importlib.metadata import entry_points
+
 import numpy as np
 import pytest
 
 from fem import registry
 
-TYPES = registry.names()
+# the product's types (tests may register fixtures of their own at run time)
+TYPES = sorted(ep.name for ep in entry_points(group=registry.ENTRY_POINT_GROUP))
+SEEDS = (7, 8, 9, 10)  # several random states, so that state-dependent branches are visited
 
 
 def supported_dims(cls):
@@ -43,10 +47,11 @@ def test_every_type_has_an_example():
     assert not missing, f"element types without a usable example(): {missing}"
 
 
+@pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name,ndm,ndf", CASES)
-def test_tangent_matches_finite_differences(name, ndm, ndf):
+def test_tangent_matches_finite_differences(name, ndm, ndf, seed):
     group, scale = make_group(name, ndm, ndf)
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(seed)
     u0 = scale * rng.uniform(-1, 1, (1, group.nedof))
     v0 = scale * rng.uniform(-1, 1, (1, group.nedof))
     group.update(u0, v0)

@@ -1,0 +1,86 @@
+"""Circular gap: a coupled gap on the relative horizontal displacement of two nodes.
+
+With delta = u_j - u_i restricted to the global horizontal plane (X-Y in 3D, Z up; X in 2D)
+and n = delta / |delta|, the element is free inside the circle |delta| < gap and, once
+|delta| >= gap, pushes the nodes back with a radial force::
+
+    force on node j = -k (|delta| - gap) n,  on node i the opposite (resisting force +/-)
+
+an exact circle (no polygon of uniaxial gaps; what ABAQUS's GAPCYL does). Tangent of the
+relative displacement, |delta| > gap (zero inside)::
+
+    K = k (1 - gap/|delta|) (I - n n^T) + k n n^T        (the first term: hoop stiffness)
+
+In 2D it reduces to a gap on |ux_j - ux_i|. The nodes may coincide; when they are not at the
+same height the equal and opposite horizontal forces form a couple that the structure around
+must carry (as with any zero-length element). Parameters: `gap` (radius, length >= 0), `k`
+(force/length). Responses: ``radial_force`` (k (|delta| - gap), >= 0), ``deformation``
+(delta), ``closed`` (0/1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from elements.base import Param, non_negative, positive
+from elements.link import TwoNodeLink
+
+
+class CircularGap(TwoNodeLink):
+    params = {
+        "gap": Param(check=non_negative, doc="radius of the free circle (length)"),
+        "k": Param(check=positive, doc="radial stiffness after contact (force/length)"),
+    }
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        return (0, 1) if ndm == 3 else (0,)
+
+    @classmethod
+    def example(cls, ndm):
+        return np.zeros((2, ndm)), dict(gap=0.01, k=250.0), 0.02
+
+    def __init__(self, tags, params, ndm, ndf):
+        super().__init__(tags, params, ndm, ndf)
+        self.closed = np.zeros(self.n, bool)
+        self.radial = np.zeros(self.n)
+
+    def basic_matrix(self):
+        m = self.dofs_per_node
+        eye = np.eye(m)
+        return np.broadcast_to(np.concatenate([-eye, eye], axis=1), (self.n, m, 2 * m)).copy()
+
+    def basic_update(self):
+        delta = self.ub
+        m = delta.shape[1]
+        size = np.linalg.norm(delta, axis=1)
+        gap, k = self.p["gap"], self.p["k"]
+        self.closed = size >= gap
+        safe = np.where(size > 0, size, 1.0)
+        nhat = delta / safe[:, None]
+        self.radial = np.where(self.closed, k * (size - gap), 0.0)
+        self.qb = self.radial[:, None] * nhat
+        nn = nhat[:, :, None] * nhat[:, None, :]
+        hoop = np.where(size > 0, 1.0 - gap / safe, 1.0)  # gap == 0 at delta == 0: k I
+        eye = np.eye(m)
+        kb = k[:, None, None] * (hoop[:, None, None] * (eye - nn) + nn)
+        kb[size == 0] = k[size == 0, None, None] * eye
+        self.kb = np.where(self.closed[:, None, None], kb, 0.0)
+
+    def initial_basic_stiffness(self):
+        m = self.dofs_per_node
+        return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None] * np.eye(m)
+
+    def response_components(self):
+        comps = ("dx", "dy") if self.ndm == 3 else ("dx",)
+        return {"force": tuple(f"f{i}" for i in range(self.nedof)), "radial_force": ("q",),
+                "deformation": comps, "closed": ("closed",)}
+
+    def get_response(self, name):
+        if name == "radial_force":
+            return self.radial[:, None].copy()
+        if name == "deformation":
+            return self.ub.copy()
+        if name == "closed":
+            return self.closed[:, None].astype(float)
+        return super().get_response(name)

@@ -1,0 +1,286 @@
+"""Friction pendulum link: one series element of the triple FP model (spec sections 3 and 5).
+
+A two-node link (3D: 6 DOFs per node; 2D: 3) written in the basic system of `elements.link`
+(local x from node i to node j: the bearing's vertical axis; compression = shortening).
+
+Vertical (axial) behaviour, compression only::
+
+    N = kv max(-u_axial, 0)      (axial compression, force; basic axial force q = -N)
+
+In tension (uplift) N = 0, so the axial and shear forces and their tangents are zero; the link
+carries load again on recontact.
+
+Horizontal (shear) behaviour, spec eq. 16 without the restrainer term (the gap elements supply
+it), with u, v the shear deformation and its rate (2-vectors in 3D: friction acts on a circle)::
+
+    F = (N / R) u + f,   f = mu(|v|) N Z                      (hysteresis="bouc_wen")
+                         f = return mapping, strength mu(|v|) N, elastic stiffness k_elastic
+                                                                (hysteresis="plastic")
+
+with mu(|v|) of spec eq. 12 (`materials.friction.VelocityDependent`) evaluated at the trial
+velocity the integrator gives to `update`, and Z the Bouc-Wen variable (`materials.bouc_wen`,
+spec eq. 17; the coupled Park-Wen form in 3D), integrated implicitly over each step. During
+uplift Z is held at zero (and the plastic slip follows the deformation), so a link starts
+sticking again, with zero friction force, when it recontacts.
+
+Rotations: torsion and both bending moments (2D: the moment) are elastic with `k_rot`.
+
+Tangents are consistent: dF/du includes dZ/du of the implicit step and dF/d(axial) through N;
+`damping()` returns dF/dv, the velocity dependence of the friction.
+
+Parameters (units: any consistent set; the project uses kN, mm, s):
+
+============== ======================================================================
+R              radius of the sliding surface (length); pendulum stiffness N/R
+mu_slow        friction coefficient at vanishing sliding speed (fmin)
+mu_fast        friction coefficient at high speed (fmax); default: mu_slow (constant)
+rate           a of eq. 12 (time/length, s/mm); default 0
+kv             vertical (axial) stiffness in compression (force/length)
+hysteresis     "bouc_wen" (default) or "plastic" (return mapping)
+uy             Bouc-Wen yield displacement (length); default 0.01 (mm, the paper's value)
+A, gamma, beta Bouc-Wen constants; defaults 1, 0.9, 0.1 (need gamma >= abs(beta))
+eta            Bouc-Wen exponent (>= 1); default 2
+k_elastic      unloading (elastic) stiffness of the plastic model (force/length); required
+               with hysteresis="plastic", e.g. mu_slow W / uy (spec section 5)
+k_eff          first-guess horizontal stiffness (force/length), default 0: the shear
+               stiffness of `initial_stiffness`, and added to the tangent only while the
+               axial deformation is exactly zero (the unloaded start, where the exact
+               tangent is zero in shear), so Newton can start from rest when nothing else
+               restrains the horizontal DOFs. It never changes a force.
+shear_location distance of the shear deformation from node i (length); default L/2
+k_rot          rotational stiffness (force length/rad) of torsion and bending; default 0
+mass           total mass, lumped half at each node's translations; default 0
+vecxz          3D only: vector in the local x-z plane (default: global Y for a vertical
+               link, which makes the basic shears act along global X and Y)
+============== ======================================================================
+
+Responses: ``basic_force`` and ``basic_deformation`` (axial (tension positive), shears,
+rotations; local axes: for a vertical 3D link with the default orientation the shears act along
+global X and Y, in 2D along local y, which is -X for a link pointing up), ``Z`` (the hysteretic
+variable; f / (mu N) for the plastic model), ``sliding`` (1 when the friction is on its yield
+surface: |Z| >= 0.99 of its bound, or a plastic step, and N > 0), ``axial_force`` (N, the axial
+compression, positive).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from elements.base import Param, non_negative, positive
+from elements.link import TwoNodeLink, frame_basic_matrix, link_axes
+from fem.errors import ElementError
+from materials.bouc_wen import BoucWen
+from materials.friction import VelocityDependent
+from materials.plastic_friction import PlasticFriction
+
+HYSTERESIS = ("bouc_wen", "plastic")
+
+
+def _hysteresis(value) -> str | None:
+    return None if value in HYSTERESIS else f"must be one of {', '.join(HYSTERESIS)}"
+
+
+def _at_least_one(x) -> str | None:
+    return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
+
+
+class FPLink(TwoNodeLink):
+    """Friction pendulum link (see the module docstring for physics, parameters, responses)."""
+
+    params = {
+        "R": Param(check=positive, doc="radius of the sliding surface (length)"),
+        "mu_slow": Param(check=non_negative, doc="friction coefficient at low speed"),
+        "mu_fast": Param(None, check=non_negative, doc="friction coefficient at high speed"),
+        "rate": Param(0.0, check=non_negative, doc="rate parameter a (time/length)"),
+        "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
+        "hysteresis": Param("bouc_wen", kind=object, check=_hysteresis,
+                            doc="'bouc_wen' or 'plastic'"),
+        "uy": Param(0.01, check=positive, doc="Bouc-Wen yield displacement (length)"),
+        "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
+        "gamma": Param(0.9, doc="Bouc-Wen gamma"),
+        "beta": Param(0.1, doc="Bouc-Wen beta"),
+        "eta": Param(2.0, check=_at_least_one, doc="Bouc-Wen exponent"),
+        "k_elastic": Param(None, check=positive, doc="elastic stiffness of the plastic model"),
+        "k_eff": Param(0.0, check=non_negative, doc="first-guess horizontal stiffness"),
+        "shear_location": Param(None, check=non_negative,
+                                doc="distance of the shear deformation from node i"),
+        "k_rot": Param(0.0, check=non_negative, doc="rotational stiffness (force length/rad)"),
+        "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
+        "vecxz": Param(None, shape=(3,), doc="3D: vector in the local x-z plane"),
+    }
+    local_max_iter = 50  # cap of the Bouc-Wen local Newton (only used for eta != 2)
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        if (ndm, ndf) not in ((3, 6), (2, 3)):
+            raise ValueError("fp_link needs a 3D model with 6 DOFs per node or a 2D model "
+                             "with 3")
+        return tuple(range(ndf))
+
+    @classmethod
+    def check_element(cls, params, ndm, ndf):
+        if params["gamma"] < abs(params["beta"]):
+            raise ValueError(f"Bouc-Wen parameters need gamma >= |beta| (got gamma="
+                             f"{params['gamma']!r}, beta={params['beta']!r})")
+        if params["hysteresis"] == "plastic" and params["k_elastic"] is None:
+            raise ValueError("parameter 'k_elastic' is required with hysteresis='plastic'")
+        if params["vecxz"] is not None and ndm != 3:
+            raise ValueError("parameter 'vecxz' applies to 3D models only")
+
+    @classmethod
+    def check_geometry(cls, coords, params):
+        length = float(np.linalg.norm(coords[1] - coords[0]))
+        s = params["shear_location"]
+        if s is not None and s > length:
+            raise ValueError(f"parameter 'shear_location' ({s!r}) exceeds the element length "
+                             f"{length:g}")
+        if params["vecxz"] is not None:
+            x = coords[1] - coords[0] if length > 0 else np.array([0.0, 0.0, 1.0])
+            v = np.asarray(params["vecxz"], float)
+            if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
+                raise ValueError(f"vecxz {tuple(v.tolist())} is parallel to the element axis")
+
+    @classmethod
+    def example(cls, ndm):
+        top = [0.0, 0.0, 25.0] if ndm == 3 else [0.0, 25.0]
+        coords = np.array([[0.0] * ndm, top])
+        params = dict(R=382.0, mu_slow=0.02, mu_fast=0.04, rate=0.112, kv=80.0, uy=0.01,
+                      shear_location=10.0, k_rot=50.0, mass=5e-7)
+        return coords, params, 0.02
+
+    # ----------------------------------------------------------------------- construction
+    def __init__(self, tags, params, ndm, ndf):
+        super().__init__(tags, params, ndm, ndf)
+        p = self.p
+        self.m = 2 if ndm == 3 else 1
+        self.shear = np.arange(1, 1 + self.m)
+        self.rot = np.arange(1 + self.m, 6 if ndm == 3 else 3)
+        mu_fast = self._filled("mu_fast", p["mu_slow"])
+        self.friction = VelocityDependent(p["mu_slow"], mu_fast, p["rate"])
+        kind = np.array(p["hysteresis"])
+        self.bw = np.flatnonzero(kind == "bouc_wen")
+        self.pl = np.flatnonzero(kind == "plastic")
+        bw = self.bw
+        self.bouc_wen = BoucWen(p["uy"][bw], p["A"][bw], p["gamma"][bw], p["beta"][bw],
+                                p["eta"][bw], ndim=self.m, tags=self.tags[bw],
+                                owner=self.type_name, max_iter=self.local_max_iter)
+        self.z_bound = (p["A"] / (p["gamma"] + p["beta"])) ** (1.0 / p["eta"])
+        self.plastic = PlasticFriction(self._filled("k_elastic", np.nan)[self.pl], ndim=self.m)
+        self.z = np.zeros((self.n, self.m))
+        self.sliding = np.zeros(self.n, bool)
+        self.N = np.zeros(self.n)
+
+    def _filled(self, name, fill) -> np.ndarray:
+        """Parameter `name` as a float array, None values replaced by `fill`."""
+        values = self.p[name]
+        if isinstance(values, np.ndarray):
+            return values.astype(float)
+        fill = np.broadcast_to(np.asarray(fill, float), (self.n,))
+        return np.array([fill[i] if v is None else v for i, v in enumerate(values)], float)
+
+    def basic_matrix(self):
+        vecxz = self.p["vecxz"]
+        if isinstance(vecxz, list):  # some elements without: NaN rows mean "default"
+            vecxz = np.array([np.full(3, np.nan) if v is None else v for v in vecxz], float)
+        lam, length = link_axes(self.coords, vecxz if self.ndm == 3 else None)
+        self.shear_distance = self._filled("shear_location", 0.5 * length)
+        return frame_basic_matrix(lam, length, self.shear_distance)
+
+    # --------------------------------------------------------------------------- state
+    def basic_update(self):
+        ub, vb, p = self.ub, self.vb, self.p
+        if not (np.all(np.isfinite(ub)) and np.all(np.isfinite(vb))):
+            bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
+            raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
+                               f"in element(s) {self.tags[bad[:5]].tolist()}",
+                               element_type=self.type_name, tags=self.tags[bad])
+        n, m, s, r = self.n, self.m, self.shear, self.rot
+        kv, radius = p["kv"], p["R"]
+        axial = ub[:, 0]
+        contact = axial <= 0.0
+        N = kv * np.maximum(-axial, 0.0)
+        dN = np.where(contact, -kv, 0.0)  # dN / d(axial deformation)
+        us, vs = ub[:, s], vb[:, s]
+        speed = np.linalg.norm(vs, axis=1)
+        mu, dmu = self.friction.coefficient(speed)
+        qy = mu * N
+
+        f, z = np.zeros((n, m)), np.zeros((n, m))
+        df_du, df_dqy = np.zeros((n, m, m)), np.zeros((n, m))
+        sliding = np.zeros(n, bool)
+        bw, pl = self.bw, self.pl
+        if len(bw):
+            zb, dz = self.bouc_wen.set_trial(us[bw], reset=~contact[bw])
+            z[bw], df_dqy[bw] = zb, zb
+            f[bw] = qy[bw, None] * zb
+            df_du[bw] = qy[bw, None, None] * dz
+            sliding[bw] = np.linalg.norm(zb, axis=1) >= 0.99 * self.z_bound[bw]
+        if len(pl):
+            f[pl], df_du[pl], df_dqy[pl], sliding[pl] = self.plastic.set_trial(us[pl], qy[pl])
+            z[pl] = f[pl] / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
+        self.z, self.sliding, self.N = z, sliding & (N > 0), N
+
+        qb = np.zeros((n, self.nb))
+        qb[:, 0] = -N
+        qb[:, s] = (N / radius)[:, None] * us + f  # spec eq. 16, restrainer term excluded
+        qb[:, r] = p["k_rot"][:, None] * ub[:, r]
+
+        eye = np.eye(m)
+        kb = np.zeros((n, self.nb, self.nb))
+        kb[:, 0, 0] = -dN
+        kb[:, s, 0] = dN[:, None] * (us / radius[:, None] + mu[:, None] * df_dqy)
+        k_shear = (N / radius)[:, None, None] * eye + df_du
+        k_shear += (p["k_eff"] * (axial == 0.0))[:, None, None] * eye
+        kb[:, s[:, None], s[None, :]] = k_shear
+        kb[:, r, r] = p["k_rot"][:, None]
+        self.qb, self.kb = qb, kb
+
+        self.cb = None
+        if not self.friction.constant:
+            direction = vs / np.where(speed > 0, speed, 1.0)[:, None]
+            cb = np.zeros((n, self.nb, self.nb))
+            cb[:, s[:, None], s[None, :]] = ((N * dmu)[:, None, None] * df_dqy[:, :, None]
+                                             * direction[:, None, :])
+            self.cb = cb
+
+    def initial_basic_stiffness(self):
+        k = np.zeros((self.n, self.nb, self.nb))
+        k[:, 0, 0] = self.p["kv"]
+        k[:, self.shear, self.shear] = self.p["k_eff"][:, None]
+        k[:, self.rot, self.rot] = self.p["k_rot"][:, None]
+        return k
+
+    def commit_state(self):
+        self.bouc_wen.commit_state()
+        self.plastic.commit_state()
+
+    def revert_to_last_commit(self):
+        self.bouc_wen.revert_to_last_commit()
+        self.plastic.revert_to_last_commit()
+
+    def revert_to_start(self):
+        self.bouc_wen.revert_to_start()
+        self.plastic.revert_to_start()
+
+    # ------------------------------------------------------------------------ responses
+    def response_components(self):
+        if self.ndm == 3:
+            names = ("axial", "shear_y", "shear_z", "torsion", "moment_y", "moment_z")
+            z_names = ("Zy", "Zz")
+        else:
+            names, z_names = ("axial", "shear", "moment"), ("Z",)
+        return {"force": tuple(f"f{i}" for i in range(self.nedof)), "basic_force": names,
+                "basic_deformation": names, "Z": z_names, "sliding": ("sliding",),
+                "axial_force": ("N",)}
+
+    def get_response(self, name):
+        values = {
+            "basic_force": lambda: self.qb,
+            "basic_deformation": lambda: self.ub,
+            "Z": lambda: self.z,
+            "sliding": lambda: self.sliding[:, None].astype(float),
+            "axial_force": lambda: self.N[:, None],
+        }
+        if name in values:
+            return values[name]().copy()
+        return super().get_response(name)

@@ -1,0 +1,72 @@
+"""Gap: a pin-ended two-node element acting along its own axis (spec sections 5 and 6).
+
+Uses the translational DOFs of its nodes. With e the elongation (u_j - u_i) . x of the line
+between the nodes (length; positive when the element lengthens)::
+
+    compression gap (default):   closed when -e >= gap,  axial force q = k (e + gap)   (<= 0)
+    tension gap (tension=True):  closed when  e >= gap,  axial force q = k (e - gap)   (>= 0)
+
+and zero force and zero tangent while open. Nodal forces are q (-x, x) (axial force tension
+positive, as for the truss). Parameters: `gap` (initial gap, length >= 0), `k` (stiffness after
+closing, force/length), `tension` (bool, default False), `mass` (total, lumped half at each node;
+default 0). Responses: ``axial_force`` (q), ``deformation`` (e), ``closed`` (0/1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from elements import transforms
+from elements.base import Param, non_negative, positive
+from elements.link import TwoNodeLink, axial_basic_matrix
+
+
+class Gap(TwoNodeLink):
+    params = {
+        "gap": Param(0.0, check=non_negative, doc="initial gap (length)"),
+        "k": Param(check=positive, doc="stiffness after closing (force/length)"),
+        "tension": Param(False, kind=bool, doc="close on elongation instead of shortening"),
+        "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
+    }
+    requires_length = True
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        return tuple(range(ndm))
+
+    @classmethod
+    def example(cls, ndm):
+        coords = np.array([[0.0] * ndm, [120.0, -90.0, 30.0][:ndm]])
+        return coords, dict(gap=0.005, k=250.0), 0.02
+
+    def __init__(self, tags, params, ndm, ndf):
+        super().__init__(tags, params, ndm, ndf)
+        self.sign = np.where(self.p["tension"], 1.0, -1.0)  # +1: closes in tension
+        self.closed = np.zeros(self.n, bool)
+
+    def basic_matrix(self):
+        axis, _ = transforms.element_axis(self.coords)
+        return axial_basic_matrix(axis)
+
+    def basic_update(self):
+        penetration = self.sign * self.ub[:, 0] - self.p["gap"]
+        self.closed = penetration >= 0.0
+        k = np.where(self.closed, self.p["k"], 0.0)
+        self.qb = (self.sign * k * penetration)[:, None]
+        self.kb = k[:, None, None]
+
+    def initial_basic_stiffness(self):
+        return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None]
+
+    def response_components(self):
+        return {"force": tuple(f"f{i}" for i in range(self.nedof)), "axial_force": ("q",),
+                "deformation": ("e",), "closed": ("closed",)}
+
+    def get_response(self, name):
+        if name == "axial_force":
+            return self.qb.copy()
+        if name == "deformation":
+            return self.ub.copy()
+        if name == "closed":
+            return self.closed[:, None].astype(float)
+        return super().get_response(name)
