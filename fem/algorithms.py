@@ -2,7 +2,9 @@
 
 An algorithm drives an integrator through its hooks only (`form_tangent`, `form_unbalance`,
 `update`), so the same Newton serves static load control, displacement control and transient
-integrators alike.
+integrators alike. Variants: modified Newton (tangent of the first iteration kept), initial-
+tangent Newton (``tangent="initial"``: the elements' initial stiffness in the effective
+tangent, factorized once), and Newton with a line search along each increment.
 """
 
 from __future__ import annotations
@@ -13,14 +15,90 @@ from fem.convergence import ConvergenceTest, NormDispIncr
 from fem.errors import ConvergenceError
 
 
-class Newton:
-    """Full Newton-Raphson: a new tangent every iteration (``modified=True``: the tangent of
-    the first iteration of the step is kept, and its factorization reused)."""
+class LineSearch:
+    """Line search on s(eta) = dq . R(q + eta dq), the directional derivative of the energy.
 
-    def __init__(self, test: ConvergenceTest | None = None, modified: bool = False):
+    After the full step (eta = 1): accepted when |s(1)| <= `tolerance` |s(0)|. Otherwise, when
+    s changed sign the root is bracketed and found by regula falsi (Illinois variant); when it
+    did not, the step is extrapolated by the secant through s(0) and s(1). eta stays in
+    [`min_eta`, `max_eta`]; at most `max_iter` extra evaluations of the unbalance.
+    """
+
+    def __init__(self, tolerance: float = 0.8, max_iter: int = 10, min_eta: float = 0.1,
+                 max_eta: float = 10.0):
+        if not 0 < tolerance < 1:
+            raise ValueError(f"LineSearch tolerance must be in (0, 1), got {tolerance!r}")
+        self.tolerance, self.max_iter = float(tolerance), int(max_iter)
+        self.min_eta, self.max_eta = float(min_eta), float(max_eta)
+
+    def search(self, integrator, dq, r0, r1) -> tuple[float, np.ndarray]:
+        """Called after the full step dq was applied, with the unbalance r0 before and r1
+        after it; returns (eta now applied, unbalance there)."""
+        s0 = float(np.dot(dq, r0))
+        s1 = float(np.dot(dq, r1))
+        if s0 == 0.0 or not np.isfinite(s1) or abs(s1) <= self.tolerance * abs(s0):
+            return 1.0, r1
+        eta, s, r = 1.0, s1, r1
+        lo, s_lo, hi, s_hi = 0.0, s0, 1.0, s1
+        for _ in range(self.max_iter):
+            if np.sign(s_lo) != np.sign(s_hi):
+                trial = hi - s_hi * (hi - lo) / (s_hi - s_lo)
+            elif abs(s1) < abs(s0):
+                trial = s0 / (s0 - s1)  # secant extrapolation beyond the full step
+            else:
+                break
+            trial = float(np.clip(trial, self.min_eta, self.max_eta))
+            if trial == eta:
+                break
+            integrator.update((trial - eta) * dq)
+            r_new = integrator.form_unbalance()
+            s_new = float(np.dot(dq, r_new))
+            if not np.isfinite(s_new):
+                integrator.update((eta - trial) * dq)
+                break
+            eta, s, r = trial, s_new, r_new
+            if abs(s) <= self.tolerance * abs(s0):
+                break
+            if np.sign(s_lo) == np.sign(s_hi):  # extrapolated once; do not repeat
+                if np.sign(s) == np.sign(s0):
+                    break
+                lo, s_lo, hi, s_hi = 1.0, s1, eta, s
+            elif np.sign(s) == np.sign(s_hi):
+                hi, s_hi, s_lo = eta, s, 0.5 * s_lo
+            else:
+                lo, s_lo, s_hi = eta, s, 0.5 * s_hi
+        return eta, r
+
+
+class Newton:
+    """Newton-Raphson: a new tangent every iteration.
+
+    ``modified=True``: the tangent of the first iteration is kept (and its factorization
+    reused). ``tangent="initial"``: the integrator's effective tangent built from the elements'
+    initial stiffness (initial-tangent Newton, robust where the tangent misleads). `line_search`
+    (True or a `LineSearch`) scales each increment.
+    """
+
+    def __init__(self, test: ConvergenceTest | None = None, modified: bool = False,
+                 tangent: str = "tangent", line_search: LineSearch | bool | None = None):
+        if tangent not in ("tangent", "initial"):
+            raise ValueError(f"Newton tangent must be 'tangent' or 'initial', got {tangent!r}")
         self.test = test or NormDispIncr(1e-8, 25)
         self.modified = modified
+        self.tangent = tangent
+        self.line_search = LineSearch() if line_search is True else (line_search or None)
         self.iterations = 0
+
+    @property
+    def name(self) -> str:
+        base = {("tangent", False): "Newton", ("tangent", True): "modified Newton"}.get(
+            (self.tangent, self.modified), "initial-tangent Newton")
+        return base + (" with line search" if self.line_search else "")
+
+    def _tangent(self, integrator):
+        if self.tangent == "initial":
+            return integrator.form_tangent("initial")
+        return integrator.form_tangent()
 
     def solve(self, integrator, solver) -> int:
         """Iterate until the test converges; returns the iterations used."""
@@ -29,18 +107,26 @@ class Newton:
         r = integrator.form_unbalance()
         k = None
         for it in range(1, test.max_iter + 1):
-            if k is None or not self.modified:
-                k = integrator.form_tangent()
+            self.iterations = it
+            if k is None or not (self.modified or self.tangent == "initial"):
+                k = self._tangent(integrator)
             dq = solver.solve(k, r)
             integrator.update(dq)
             r_new = integrator.form_unbalance()
+            if self.line_search is not None:
+                eta, r_new = self.line_search.search(integrator, dq, r, r_new)
+                dq = eta * dq
             if not np.all(np.isfinite(r_new)):
-                raise ConvergenceError(f"Newton: unbalance not finite at iteration {it}",
+                raise ConvergenceError(f"{self.name}: unbalance not finite at iteration {it}",
                                        iterations=it, norms=test.norms)
-            if test.check(dq, r, r_new):
-                self.iterations = it
+            with np.errstate(over="ignore", invalid="ignore"):
+                converged = test.check(dq, r, r_new)
+            if converged:
                 return it
+            if not np.isfinite(test.norms[-1]):
+                raise ConvergenceError(f"{self.name} diverged at iteration {it} (the "
+                                       f"{test.name} norm overflowed)", iterations=it,
+                                       norms=test.norms)
             r = r_new
-        self.iterations = test.max_iter
-        raise ConvergenceError(f"Newton did not converge in {test.max_iter} iterations; "
+        raise ConvergenceError(f"{self.name} did not converge in {test.max_iter} iterations; "
                                f"{test.describe()}", iterations=test.max_iter, norms=test.norms)

@@ -3,10 +3,13 @@
 A test is given, at every iteration, the increment ``dq`` just applied, the unbalance before it
 (``r_before``, the right-hand side that produced ``dq``) and after it (``r_after``). It records
 its norm in `norms` and says whether the iteration has converged. Tolerances are absolute, in
-model units (length for displacements, force for unbalance, force x length for energy).
+model units (length for displacements, force for unbalance, force x length for energy); the
+``Relative*`` variants divide by the first iteration's value and are dimensionless.
 """
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 
@@ -63,3 +66,53 @@ class EnergyIncr(ConvergenceTest):
 
     def norm(self, dq, r_before, r_after):
         return 0.5 * abs(float(np.dot(dq, r_before)))
+
+
+class _Relative(ConvergenceTest):
+    """A norm divided by its value at the first iteration of the solve (converged at once
+    when that is zero)."""
+
+    def start(self) -> None:
+        super().start()
+        self._first = None
+
+    def check(self, dq, r_before, r_after) -> bool:
+        value = float(self.norm(dq, r_before, r_after))
+        if self._first is None:
+            self._first = value
+        relative = value / self._first if self._first > 0 else 0.0
+        self.norms.append(relative)
+        return relative <= self.tol
+
+
+class RelativeNormDispIncr(_Relative, NormDispIncr):
+    """|dq| / |dq of the first iteration|."""
+
+    name = "relative displacement increment"
+
+
+class RelativeNormUnbalance(_Relative):
+    """|unbalance after the increment| / |unbalance before the first increment|."""
+
+    name = "relative unbalanced force"
+
+    def check(self, dq, r_before, r_after) -> bool:
+        if self._first is None:
+            self._first = float(np.linalg.norm(r_before))
+        relative = float(np.linalg.norm(r_after)) / self._first if self._first > 0 else 0.0
+        self.norms.append(relative)
+        return relative <= self.tol
+
+
+class RelativeEnergyIncr(_Relative, EnergyIncr):
+    """Energy increment / the energy increment of the first iteration."""
+
+    name = "relative energy increment"
+
+
+def with_max_iter(test: ConvergenceTest, max_iter: int) -> ConvergenceTest:
+    """A fresh copy of `test` with another iteration limit."""
+    out = copy.copy(test)
+    out.max_iter = int(max_iter)
+    out.norms = []
+    return out

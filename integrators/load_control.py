@@ -2,7 +2,7 @@
 
 Loads are pattern reference values x series(t); with a `fem.loads.Linear` series the load
 factor equals t. Imposed displacements in the patterns follow the same t, so load control also
-drives displacement-controlled tests.
+drives displacement-controlled tests (see also `integrators.displacement_control`).
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from integrators.base import StaticIntegrator
 
 
 class LoadControl(StaticIntegrator):
+    dynamic = False
+
     def __init__(self, increment: float = 0.1):
         if not increment > 0:
             raise ValueError(f"LoadControl increment must be positive, got {increment!r}")
@@ -20,3 +22,7 @@ class LoadControl(StaticIntegrator):
         d = self.domain
         c = d.committed
         d.set_trial(c.q, time=c.time + (self.increment if dt is None else dt))
+
+    def form_tangent(self, kind: str = "tangent"):
+        """The stiffness of the trial state; `kind` "initial" for initial-tangent Newton."""
+        return self.domain.matrix(self.domain.stiffness_data(kind))

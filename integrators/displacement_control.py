@@ -1,0 +1,63 @@
+"""Static displacement control: imposed displacement histories at one or more DOFs.
+
+The histories are the model's imposed displacements (``model.pattern(name, series).impose(
+node, ux=1.0)``: value x series(t)); the pseudo-time t advances by `increment` per step (or by
+the step size a `fem.transient.TransientAnalysis` gives) and is the time in seconds of a slow
+cyclic test. Imposed DOFs get their series' derivative as velocity (from the domain). The free
+DOFs are in static equilibrium; their velocity is
+
+* ``velocity="none"``: the committed one (zero in a purely static analysis);
+* ``velocity="backward_euler"``: (q - q_n) / dt, so that rate-dependent elements (velocity-
+  dependent friction) between free nodes see the rate of the test; the tangent then includes
+  the elements' dF/dv / dt, consistently. The predictor extrapolates q_n + dt v_n.
+"""
+
+from __future__ import annotations
+
+from fem.errors import ModelError
+from integrators.load_control import LoadControl
+
+VELOCITIES = ("none", "backward_euler")
+
+
+class DisplacementControl(LoadControl):
+    def __init__(self, increment: float = 0.01, velocity: str = "none"):
+        super().__init__(increment)
+        if velocity not in VELOCITIES:
+            raise ModelError(f"DisplacementControl: velocity must be one of "
+                             f"{', '.join(VELOCITIES)}, got {velocity!r}")
+        self.velocity = velocity
+
+    def attach(self, domain) -> None:
+        if not domain.imposed:
+            raise ModelError("DisplacementControl: the model imposes no displacement; declare "
+                             "one with model.pattern(name, series).impose(node, ux=...)")
+        super().attach(domain)
+
+    def new_step(self, dt: float | None = None) -> None:
+        d = self.domain
+        c = d.committed
+        self.dt = self.increment if dt is None else float(dt)
+        if not self.dt > 0:
+            raise ModelError(f"DisplacementControl: step must be positive, got {self.dt!r}")
+        if self.velocity == "backward_euler":
+            d.set_trial(c.q + self.dt * c.qd, c.qd, time=c.time + self.dt)
+        else:
+            d.set_trial(c.q, c.qd, time=c.time + self.dt)
+
+    def update(self, dq) -> None:
+        d = self.domain
+        q = d.trial.q + dq
+        if self.velocity == "backward_euler":
+            d.set_trial(q, (q - d.committed.q) / self.dt)
+        else:
+            d.set_trial(q)
+
+    def form_tangent(self, kind: str = "tangent"):
+        d = self.domain
+        data = d.stiffness_data(kind)
+        if self.velocity == "backward_euler" and kind == "tangent":
+            c = d.element_damping_data()
+            if c is not None:
+                data = data + c / self.dt
+        return d.matrix(data)
