@@ -17,16 +17,24 @@ it), with u, v the shear deformation and its rate (2-vectors in 3D: friction act
                          f = return mapping, strength mu(|v|) N, elastic stiffness k_elastic
                                                                 (hysteresis="plastic")
 
-with mu(|v|) of spec eq. 12 (`materials.friction.VelocityDependent`) evaluated at the trial
-velocity the integrator gives to `update`, and Z the Bouc-Wen variable (`materials.bouc_wen`,
-spec eq. 17; the coupled Park-Wen form in 3D), integrated implicitly over each step. During
+with mu of spec eq. 12 (`materials.friction.VelocityDependent`) evaluated at the sliding
+speed s = max(0, v . n), the component of the trial velocity the integrator gives to `update`
+along the current friction direction n = Z/|Z| (plastic model: the trial force direction), and
+Z the Bouc-Wen variable (`materials.bouc_wen`, spec eq. 17; the coupled Park-Wen form in 3D),
+integrated implicitly over each step. While the link slides Z is aligned with v and s = |v|,
+as in the spec. During the short elastic transition after a reversal (|Z| < 1, v against Z)
+s = 0: with s = |v| there the friction would grow with speed while it still points the old
+way - a negative damping dF/dv = -N mu' that makes the equilibrium of the nearly massless
+nodes between links ill-posed for small time steps (Newton then cycles and bisection makes it
+worse). With s, dF/dv = N mu'(s) Z n^T is positive semi-definite. During
 uplift Z is held at zero (and the plastic slip follows the deformation), so a link starts
 sticking again, with zero friction force, when it recontacts.
 
 Rotations: torsion and both bending moments (2D: the moment) are elastic with `k_rot`.
 
-Tangents are consistent: dF/du includes dZ/du of the implicit step and dF/d(axial) through N;
-`damping()` returns dF/dv, the velocity dependence of the friction.
+Tangents are consistent: dF/du includes dZ/du of the implicit step, dF/d(axial) through N
+and the dependence of s on u through n; `damping()` returns dF/dv, the velocity dependence
+of the friction.
 
 Parameters (units: any consistent set; the project uses kN, mm, s):
 
@@ -201,23 +209,41 @@ class FPLink(TwoNodeLink):
         N = kv * np.maximum(-axial, 0.0)
         dN = np.where(contact, -kv, 0.0)  # dN / d(axial deformation)
         us, vs = ub[:, s], vb[:, s]
-        speed = np.linalg.norm(vs, axis=1)
+        bw, pl = self.bw, self.pl
+        # friction direction nf (unit) and d(nf)/du from the hysteretic state
+        z_bw = dz_bw = None
+        nf, dnf = np.zeros((n, m)), np.zeros((n, m, m))
+        if len(bw):
+            z_bw, dz_bw = self.bouc_wen.set_trial(us[bw], reset=~contact[bw])
+            size = np.linalg.norm(z_bw, axis=1)
+            safe = np.where(size > 0, size, 1.0)
+            nf[bw] = np.where((size > 0)[:, None], z_bw / safe[:, None], 0.0)
+            proj = np.eye(m) - nf[bw, :, None] * nf[bw, None, :]
+            dnf[bw] = proj @ dz_bw / safe[:, None, None]
+        if len(pl):
+            nf[pl], dnf[pl] = self.plastic.direction(us[pl])
+        # sliding speed: the velocity along the friction force, zero against it (see module doc)
+        along = np.einsum("ni,ni->n", vs, nf)
+        active = along > 0.0
+        speed = np.where(active, along, 0.0)
         mu, dmu = self.friction.coefficient(speed)
+        dmu = np.where(active, dmu, 0.0)
         qy = mu * N
 
         f, z = np.zeros((n, m)), np.zeros((n, m))
         df_du, df_dqy = np.zeros((n, m, m)), np.zeros((n, m))
         sliding = np.zeros(n, bool)
-        bw, pl = self.bw, self.pl
         if len(bw):
-            zb, dz = self.bouc_wen.set_trial(us[bw], reset=~contact[bw])
-            z[bw], df_dqy[bw] = zb, zb
-            f[bw] = qy[bw, None] * zb
-            df_du[bw] = qy[bw, None, None] * dz
-            sliding[bw] = np.linalg.norm(zb, axis=1) >= 0.99 * self.z_bound[bw]
+            z[bw], df_dqy[bw] = z_bw, z_bw
+            f[bw] = qy[bw, None] * z_bw
+            df_du[bw] = qy[bw, None, None] * dz_bw
+            sliding[bw] = np.linalg.norm(z_bw, axis=1) >= 0.99 * self.z_bound[bw]
         if len(pl):
             f[pl], df_du[pl], df_dqy[pl], sliding[pl] = self.plastic.set_trial(us[pl], qy[pl])
             z[pl] = f[pl] / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
+        # the speed depends on u through the friction direction: d(qy)/du = N dmu v^T d(nf)/du
+        dqy_du = (N * dmu)[:, None] * np.einsum("ni,nij->nj", vs, dnf)
+        df_du += df_dqy[:, :, None] * dqy_du[:, None, :]
         self.z, self.sliding, self.N = z, sliding & (N > 0), N
 
         qb = np.zeros((n, self.nb))
@@ -236,11 +262,10 @@ class FPLink(TwoNodeLink):
         self.qb, self.kb = qb, kb
 
         self.cb = None
-        if not self.friction.constant:
-            direction = vs / np.where(speed > 0, speed, 1.0)[:, None]
+        if not self.friction.constant:  # dF/dv = df/dqy (N dmu nf)^T
             cb = np.zeros((n, self.nb, self.nb))
             cb[:, s[:, None], s[None, :]] = ((N * dmu)[:, None, None] * df_dqy[:, :, None]
-                                             * direction[:, None, :])
+                                             * nf[:, None, :])
             self.cb = cb
 
     def initial_basic_stiffness(self):

@@ -131,7 +131,7 @@ class TwoNodeLink(ElementGroup):
         self.basic_update()
 
     def _to_global(self, kb):
-        return np.einsum("nai,nab,nbj->nij", self.b, kb, self.b, optimize=True)
+        return np.matmul(np.matmul(self.b.transpose(0, 2, 1), kb), self.b)  # B^T k B
 
     def resisting_force(self):
         return np.einsum("nbi,nb->ni", self.b, self.qb)

@@ -34,6 +34,18 @@ class PlasticFriction:
         self.up_c = np.zeros((self.n, self.ndim))
         self.revert_to_start()
 
+    def direction(self, u) -> tuple[np.ndarray, np.ndarray]:
+        """Unit direction of the trial force (independent of q_y) and its derivative d/du,
+        shapes ``(n, ndim)`` and ``(n, ndim, ndim)``; zero where the trial force vanishes."""
+        u = np.asarray(u, float).reshape(self.n, self.ndim)
+        f_tr = self.k[:, None] * (u - self.up_c)
+        size = np.linalg.norm(f_tr, axis=1)
+        safe = np.where(size > 0, size, 1.0)
+        nhat = np.where((size > 0)[:, None], f_tr / safe[:, None], 0.0)
+        proj = np.eye(self.ndim) - nhat[:, :, None] * nhat[:, None, :]
+        dn = np.where((size > 0)[:, None, None], (self.k / safe)[:, None, None] * proj, 0.0)
+        return nhat, dn
+
     def set_trial(self, u, q_yield):
         u = np.asarray(u, float).reshape(self.n, self.ndim)
         q_yield = np.asarray(q_yield, float)

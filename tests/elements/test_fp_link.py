@@ -103,6 +103,28 @@ def test_friction_at_given_sliding_speeds_matches_eq12(build):
     assert np.all(group.get_response("sliding") == 1.0)
 
 
+@pytest.mark.parametrize("ndm,hysteresis", [(2, "bouc_wen"), (3, "bouc_wen"), (3, "plastic")])
+def test_no_negative_damping_at_a_reversal(build, ndm, hysteresis):
+    """Slide +X fast, then reverse: while the friction still points +X the link sticks, the
+    coefficient is mu_slow (the sliding speed along the friction is zero) and dF/dv has no
+    negative eigenvalue; once the friction points the new way, it is eq. 12 at |v| again."""
+    params = dict(FP2, hysteresis=hysteresis, k_elastic=100.0)
+    group = build("fp_link", vertical(ndm), params, ndm)
+    v = 50.0
+    drive(group, np.linspace(0.0, 10.0, 41)[1:], np.full(40, v))
+    group.update(top_motion(ndm, 10.0 - 1e-4), top_motion(ndm, -v, 0.0, 0.0))
+    c = group.damping()
+    assert np.min(np.linalg.eigvalsh(0.5 * (c + c.transpose(0, 2, 1)))) >= -1e-12
+    assert np.max(np.abs(c)) == 0.0
+    xs = 10.0 - np.linspace(0.0, 5.0, 41)[1:]
+    force = drive(group, xs, np.full(40, -v))
+    mu = (W * xs[-1] / R - force[-1, 0, 0]) / W
+    assert mu == pytest.approx(0.04 - 0.02 * math.exp(-0.112 * v), rel=1e-6)
+    c = group.damping()
+    assert np.min(np.linalg.eigvalsh(0.5 * (c + c.transpose(0, 2, 1)))) >= -1e-12
+    assert np.max(np.abs(c)) > 0.0
+
+
 # ------------------------------------------------------------------ uplift and recontact
 @pytest.mark.parametrize("hysteresis", ["bouc_wen", "plastic"])
 def test_uplift_gives_zero_forces_and_recontact_carries_load(build, hysteresis):
