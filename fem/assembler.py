@@ -13,6 +13,16 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+DENSE_ENTRIES = 100_000  # maps with at most this many entries are applied as dense arrays
+
+
+def operator(mat: sp.spmatrix):
+    """`mat` for repeated products ``mat @ x``: a dense array when small (numpy's product
+    costs ~1 us, scipy's sparse one ~10 us of overhead), else CSR."""
+    if mat.shape[0] * mat.shape[1] <= DENSE_ENTRIES:
+        return mat.toarray()
+    return mat.tocsr()
+
 
 def _expand_rows(t: sp.csr_matrix, rows: np.ndarray):
     """For each entry p of `rows`: the owner p, column and coefficient of each nonzero of t[row]."""
@@ -61,9 +71,10 @@ class Assembler:
         for idx, (r, c, coef, entry, (owner, col, vcoef)) in zip(blocks, trip, strict=True):
             n, m = idx.shape
             slots = np.searchsorted(keys, r * nf + c)
-            self.matrix_maps.append(
-                sp.csr_matrix((coef, (slots, entry)), shape=(self.nnz, n * m * m)))
-            self.vector_maps.append(sp.csr_matrix((vcoef, (col, owner)), shape=(nf, n * m)))
+            self.matrix_maps.append(operator(
+                sp.csr_matrix((coef, (slots, entry)), shape=(self.nnz, n * m * m))))
+            self.vector_maps.append(operator(
+                sp.csr_matrix((vcoef, (col, owner)), shape=(nf, n * m))))
 
     def matrix_data(self, block: int, k: np.ndarray) -> np.ndarray:
         """CSR data of the reduced matrix of block `block` from its element matrices (n, m, m)."""
@@ -74,7 +85,15 @@ class Assembler:
         return self.vector_maps[block] @ np.ascontiguousarray(f, dtype=float).ravel()
 
     def matrix(self, data: np.ndarray) -> sp.csr_matrix:
-        """A CSR matrix with this pattern and `data` (shares the index arrays)."""
-        mat = sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nfree, self.nfree))
-        mat.has_sorted_indices = True
+        """A CSR matrix with this pattern and `data` (shares the index arrays).
+
+        Built from a validated template without scipy's format checks, which would cost more
+        than the assembly itself for small models."""
+        if not hasattr(self, "_template"):
+            self._template = sp.csr_matrix((np.zeros(self.nnz), self.indices, self.indptr),
+                                           shape=(self.nfree, self.nfree))
+            self._template.has_sorted_indices = True
+        mat = object.__new__(sp.csr_matrix)
+        mat.__dict__.update(self._template.__dict__)
+        mat.data = np.asarray(data, dtype=float)
         return mat

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem import registry
-from fem.assembler import Assembler
+from fem.assembler import Assembler, operator
 from fem.dofs import DofMap, bandwidth_order, constraint_rows
 from fem.errors import ModelError
 
@@ -122,6 +122,7 @@ class Domain:
         self.mass_block = len(self.groups)
         self.nodal_mass_data = self.assembler.matrix_data(self.mass_block,
                                                           mass[massive][:, None, None])
+        self._t_f, self._t_p = operator(dm.T_f), operator(dm.T_p)  # for set_trial
         self.prescribed = dm.prescribed
         self.presc_pos = {int(a): i for i, a in enumerate(self.prescribed)}
         self.active = active
@@ -178,9 +179,8 @@ class Domain:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
-        t_f, t_p = self.dofmap.T_f, self.dofmap.T_p
-        self.U = t_f @ tr.q + t_p @ self.up
-        self.V = t_f @ tr.qd + t_p @ self.vp
+        self.U = self._t_f @ tr.q + self._t_p @ self.up
+        self.V = self._t_f @ tr.qd + self._t_p @ self.vp
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
             group.update(self.U[idx], self.V[idx])
 

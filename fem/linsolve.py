@@ -1,8 +1,10 @@
-"""The one place that factorizes: sparse LU (SuperLU) with factorization reuse.
+"""The one place that factorizes: LU with factorization reuse (SuperLU; LAPACK when small).
 
 `LinearSolver.solve(K, b)` refactorizes only when K's values differ from those of the last
 factorization (the pattern is fixed per domain), so linear models, modified Newton and repeated
-right-hand sides cost one factorization. A singular matrix - a mechanism or an unrestrained DOF
+right-hand sides cost one factorization. Systems of up to `DENSE_LIMIT` equations (a bearing
+test, a one-bearing model) are factorized densely by LAPACK, where SuperLU's set-up would cost
+more than the factorization itself. A singular matrix - a mechanism or an unrestrained DOF
 - raises `SingularMatrixError` naming a node and DOF that take part in it.
 """
 
@@ -11,6 +13,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -20,10 +23,20 @@ PIVOT_TOLERANCE = 1e-13  # |pivot| / max|diagonal| below this is taken as a mech
 # Structural tangents are (nearly) symmetric with a strong diagonal: a symmetric fill-reducing
 # order with diagonal pivots preferred is ~5x faster and sparser than SuperLU's default; the
 # default (COLAMD, partial pivoting) is the fallback when that meets a small pivot.
+DENSE_LIMIT = 120
 FACTOR_OPTIONS = (
     dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01, options={"SymmetricMode": True}),
     dict(),
 )
+
+
+class _DenseLU:
+    def __init__(self, a: np.ndarray):
+        self.lu_piv = sla.lu_factor(a, check_finite=False)
+        self.pivots = np.abs(np.diag(self.lu_piv[0]))
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return sla.lu_solve(self.lu_piv, b, check_finite=False)
 
 
 class LinearSolver:
@@ -57,6 +70,14 @@ class LinearSolver:
             where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
             raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
                                       **self._where(int(bad[0]) if len(bad) else None))
+        if k.shape[0] <= DENSE_LIMIT:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", sla.LinAlgWarning)  # zero pivots: checked below
+                lu = _DenseLU(k.toarray())
+            if scale > 0 and np.min(lu.pivots) > PIVOT_TOLERANCE * scale:
+                self._accept(lu, k)
+                return
+            self._raise_singular(k, "a pivot vanishes")
         kc = k.tocsc()
         for options in FACTOR_OPTIONS:
             try:
@@ -66,10 +87,13 @@ class LinearSolver:
             except (RuntimeError, spla.MatrixRankWarning):
                 continue
             if scale > 0 and np.min(np.abs(lu.U.diagonal())) > PIVOT_TOLERANCE * scale:
-                self._lu, self._data = lu, k.data.copy()
-                self.factorizations += 1
+                self._accept(lu, k)
                 return
         self._raise_singular(k, "a pivot vanishes")
+
+    def _accept(self, lu, k) -> None:
+        self._lu, self._data = lu, k.data.copy()
+        self.factorizations += 1
 
     def _where(self, i):
         if i is None:

@@ -9,10 +9,17 @@ DOFs are in static equilibrium; their velocity is
 * ``velocity="none"``: the committed one (zero in a purely static analysis);
 * ``velocity="backward_euler"``: (q - q_n) / dt, so that rate-dependent elements (velocity-
   dependent friction) between free nodes see the rate of the test; the tangent then includes
-  the elements' dF/dv / dt, consistently. The predictor extrapolates q_n + dt v_n.
+  the elements' dF/dv / dt, consistently.
+
+In both cases the predictor extrapolates the rate of the last step, q_n + dt (q_n - q_{n-1}) /
+dt_{n-1}: in a cyclic test the free DOFs keep moving as they did, whereas q_n would put the
+whole imposed increment into the elements next to the driven node (with stiff sticking links
+beside soft sliding ones, Newton then takes ~2x the iterations).
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from fem.errors import ModelError
 from integrators.load_control import LoadControl
@@ -33,6 +40,7 @@ class DisplacementControl(LoadControl):
             raise ModelError("DisplacementControl: the model imposes no displacement; declare "
                              "one with model.pattern(name, series).impose(node, ux=...)")
         super().attach(domain)
+        self._rate = np.zeros(domain.nfree)  # (q_n - q_{n-1}) / dt_{n-1} of the free DOFs
 
     def new_step(self, dt: float | None = None) -> None:
         d = self.domain
@@ -40,10 +48,8 @@ class DisplacementControl(LoadControl):
         self.dt = self.increment if dt is None else float(dt)
         if not self.dt > 0:
             raise ModelError(f"DisplacementControl: step must be positive, got {self.dt!r}")
-        if self.velocity == "backward_euler":
-            d.set_trial(c.q + self.dt * c.qd, c.qd, time=c.time + self.dt)
-        else:
-            d.set_trial(c.q, c.qd, time=c.time + self.dt)
+        qd = self._rate if self.velocity == "backward_euler" else c.qd
+        d.set_trial(c.q + self.dt * self._rate, qd, time=c.time + self.dt)
 
     def update(self, dq) -> None:
         d = self.domain
@@ -52,6 +58,11 @@ class DisplacementControl(LoadControl):
             d.set_trial(q, (q - d.committed.q) / self.dt)
         else:
             d.set_trial(q)
+
+    def commit(self) -> None:
+        d = self.domain
+        self._rate = (d.trial.q - d.committed.q) / self.dt
+        super().commit()
 
     def form_tangent(self, kind: str = "tangent"):
         d = self.domain

@@ -118,15 +118,19 @@ class BoucWen:
     def set_trial(self, u, reset=None):
         u = np.asarray(u, float).reshape(self.n, self.ndim)
         du = u - self.u_c
-        z, dz, ok = backward_euler_step(self.z_c, du, self.uy, self.A, self.gamma, self.beta,
-                                        self.eta, self.max_iter, self.tol)
+        # a diverging global iteration can send du to ~1e200: report it as a failed step of
+        # these points (an ElementError the driver handles), not as floating-point warnings
+        with np.errstate(over="ignore", invalid="ignore"):
+            z, dz, ok = backward_euler_step(self.z_c, du, self.uy, self.A, self.gamma,
+                                            self.beta, self.eta, self.max_iter, self.tol)
+        ok &= np.isfinite(z).all(axis=1) & np.isfinite(dz).all(axis=(1, 2))
         if not ok.all():
             bad = np.flatnonzero(~ok)[:5]
             state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, du={du[i].tolist()}"
                               for i in bad)
             raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
-                               f"{self.max_iter} iterations for element(s) {state}",
-                               element_type=self.owner, tags=self.tags[~ok])
+                               f"{self.max_iter} iterations (or overflowed) for element(s) "
+                               f"{state}", element_type=self.owner, tags=self.tags[~ok])
         if reset is not None and np.any(reset):
             z[reset] = 0.0
             dz[reset] = 0.0

@@ -81,3 +81,40 @@ def add_superstructure(model, *, z0: float = 0.0, period: float = 0.20,
         for joint in tags.base_joints[1:]:
             model.rigid_beam(tags.base_master, joint)
     return tags
+
+
+@dataclass
+class BearingShareTags:
+    """Tags of `add_bearing_share`: ground, basemat and roof nodes, the column element."""
+
+    ground: int
+    basemat: int
+    roof: int
+    column: int
+
+
+def add_bearing_share(model, *, bearing_height: float = 125.0, period: float = 0.20,
+                      total_weight: float = TOTAL_WEIGHT, bearings: int = 4) -> BearingShareTags:
+    """The building reduced to one bearing and its share of it, in a 2D `model` (Y up).
+
+    For motion along one principal axis the symmetric building on identical bearings is the
+    same as one bearing carrying 1/`bearings` of it: a basemat node (1/3 of the share's weight)
+    on the bearing, a roof node (2/3) on one column of stiffness (2 pi / T)^2 m_roof, both kept
+    from rotating as the rigid basemat and roof keep them. The caller connects the bearing
+    between `ground` and `basemat` (e.g. `models.assembly.add_triple_fp`) and loads gravity.
+    """
+    if model.ndm != 2 or model.ndf != 3:
+        raise ValueError("add_bearing_share needs a 2D model with 3 DOFs per node")
+    share = total_weight / bearings
+    inertia = column_inertia(period, share * 2 / 3, columns=1)
+    ground = model.node(1, 0.0, 0.0)
+    basemat = model.node(2, 0.0, bearing_height)
+    roof = model.node(3, 0.0, bearing_height + STORY_HEIGHT)
+    model.fix(ground)
+    model.fix(basemat, "rz")
+    model.fix(roof, "rz")
+    model.mass(basemat, ux=share / 3 / G, uy=share / 3 / G)
+    model.mass(roof, ux=share * 2 / 3 / G, uy=share * 2 / 3 / G)
+    column = model.element("elastic_beam_2d", 1, (basemat, roof), E=COLUMN_E,
+                           A=STIFF * inertia / STORY_HEIGHT**2, Iz=inertia)
+    return BearingShareTags(ground, basemat, roof, column)
