@@ -1,6 +1,17 @@
-"""The ``fem`` command line (click): a thin layer over the scripting API."""
+"""The ``fem`` command line (click): a thin layer over the scripting API.
+
+Errors print one line (``error: ...``) on stderr and exit with status 1 (130 for an interrupted
+run); ``--debug`` shows the traceback instead.
+"""
 
 from __future__ import annotations
+
+import functools
+import json
+import logging
+import sys
+import traceback
+from pathlib import Path
 
 import click
 
@@ -11,6 +22,31 @@ import fem
 @click.version_option(fem.__version__, "--version", prog_name="fem")
 def main():
     """fem: response-history analysis of structures on triple friction pendulum bearings."""
+    logging.basicConfig(level=logging.WARNING, format="warning: %(message)s")
+
+
+def _one_line(exc: BaseException) -> str:
+    from fem.errors import FEMError
+
+    text = " ".join(str(exc).split())
+    return text if isinstance(exc, (FEMError, OSError)) else f"{type(exc).__name__}: {text}"
+
+
+def clean_errors(command):
+    """Add ``--debug``; without it an exception becomes one ``error:`` line and exit code 1."""
+    @click.option("--debug", is_flag=True, help="Show the full traceback of an error.")
+    @functools.wraps(command)
+    def wrapper(*args, debug: bool, **kwargs):
+        try:
+            return command(*args, debug=debug, **kwargs)
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except Exception as exc:
+            if debug:
+                raise
+            click.echo(f"error: {_one_line(exc)}", err=True)
+            sys.exit(1)
+    return wrapper
 
 
 @main.command()
@@ -25,3 +61,139 @@ def demo():
     for i, (t, f) in enumerate(zip(result.periods, result.frequencies, strict=True), 1):
         click.echo(f"  mode {i}: T = {t:.4f} s  f = {f:.3f} Hz")
     click.echo("  paper: T = 0.200 s in both principal directions")
+
+
+class _ProgressBar:
+    """One click progress bar per analysis stage, on stderr."""
+
+    STEPS = 1000
+
+    def __init__(self):
+        self._bar, self._done = None, 0
+
+    def start(self, stage: str) -> None:
+        self._bar = click.progressbar(length=self.STEPS, label=stage, file=sys.stderr,
+                                      show_eta=True, show_percent=True)
+        self._bar.__enter__()
+        self._done = 0
+
+    def update(self, fraction: float) -> None:
+        done = int(round(min(max(fraction, 0.0), 1.0) * self.STEPS))
+        if self._bar is not None and done > self._done:
+            self._bar.update(done - self._done)
+            self._done = done
+
+    def finish(self) -> None:
+        if self._bar is not None:
+            self._bar.__exit__(None, None, None)
+            self._bar = None
+
+
+@main.command()
+@click.argument("script", type=click.Path(path_type=Path))
+@click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
+              help="Results file (default: the script's name with .h5, here).")
+@click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
+              help="Override a parameter of the script; VALUE is a Python literal or a bare "
+                   "word (a string). Repeat for several.")
+@click.option("--quiet", "-q", is_flag=True,
+              help="No progress bar (there is none either when stderr is not a terminal).")
+@clean_errors
+def run(script, out, assignments, quiet, debug):
+    """Run the input script SCRIPT and write its results to an HDF5 file."""
+    from fem.script import load_script, parse_assignments, run_script
+
+    overrides = parse_assignments(assignments)
+    show = not quiet and sys.stderr.isatty()
+    result = run_script(load_script(script), out, overrides,
+                        progress=_ProgressBar() if show else None)
+    if result.status == "complete":
+        click.echo(f"{result.path}: complete, {result.rows} steps")
+        return
+    if debug and result.exception is not None:
+        traceback.print_exception(result.exception, file=sys.stderr)
+    click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; "
+               f"{result.rows} steps saved in {result.path}", err=True)
+    sys.exit(130 if result.status == "interrupted" else 1)
+
+
+def _open(path):
+    import fem.results
+
+    return fem.results.open(path)
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@clean_errors
+def info(file, debug):
+    """Summarize the results file FILE: status, run, steps, responses, recorders."""
+    with _open(file) as res:
+        click.echo(res.summary())
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True,
+              help='JSON: {name: {"value": v, "time": t, "units": u}}.')
+@clean_errors
+def peaks(file, as_json, debug):
+    """Peak (signed value of max |x|, and its time) of every named response in FILE."""
+    with _open(file) as res:
+        found = res.peaks()
+    if as_json:
+        click.echo(json.dumps({n: p.as_dict() for n, p in found.items()}, indent=2))
+        return
+    if not found:
+        click.echo("no named responses")
+    width = max((len(n) for n in found), default=0)
+    for name, p in found.items():
+        if p.value is None:
+            click.echo(f"{name:<{width}}  (no values)")
+        else:
+            click.echo(f"{name:<{width}}  {p.value:>14.6g} {p.units:<6} at time {p.time:g}")
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.argument("series", nargs=-1)
+@click.option("--hysteresis", "loops", nargs=2, multiple=True,
+              metavar="DEFORMATION FORCE", help="A loop of FORCE against DEFORMATION (series).")
+@click.option("--trajectory", "trajectories", nargs=2, multiple=True, metavar="X Y",
+              help="A plan trajectory: series Y against series X, equal scales.")
+@click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
+              help="Figure file, .png, .pdf or .svg (default: FILE with .png).")
+@click.option("--title", help="Figure title.")
+@clean_errors
+def plot(file, series, loops, trajectories, out, title, debug):
+    """Plot time histories of SERIES, hysteresis loops and plan trajectories from FILE
+    (with nothing asked: every named response), one panel each.
+
+    A SERIES is a named response (roof_drift) or RECORDER/QUANTITY/TAG[/COMPONENT]
+    (nodes/displacement/3/ux); `fem info FILE` lists them.
+    """
+    from fem import plotting
+
+    with _open(file) as res:
+        if not (series or loops or trajectories):
+            series = tuple(res.responses)
+        histories = [res.series(s) for s in series]
+        loop_data = [(res.series(x), res.series(y)) for x, y in loops]
+        orbit_data = [(res.series(x), res.series(y)) for x, y in trajectories]
+    fig = plotting.figure(histories, loop_data, orbit_data, title=title)
+    path = plotting.save(fig, out or Path(file).with_suffix(".png"))
+    click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--csv", "folder", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder to write the CSV files into (created if needed).")
+@clean_errors
+def export(file, folder, debug):
+    """Export FILE to CSV files: stages, steps, named responses, one per recorded quantity."""
+    from fem.results.export import export_csv
+
+    with _open(file) as res:
+        written = export_csv(res, folder)
+    click.echo(f"wrote {len(written)} CSV files to {folder}")

@@ -1,0 +1,210 @@
+"""Named derived responses, and the view of the committed state that recorders read.
+
+A named response is a scalar function of the committed state that a model declares::
+
+    model.response("roof_drift", lambda s: s.disp(3, "ux") - s.disp(1, "ux"), units="mm")
+    model.response("base_shear_ratio", lambda s: -s.reaction([1, 2], "ux").sum() / W)
+
+The function receives a `StateView` `s` of the domain after a committed step and returns a
+number. Results files store every named response at every committed step, at
+``/responses/<name>`` with its ``units`` (see docs/results.md). Responses are stored in the
+model's `ResponseSet` (``model.responses``); declaring one does not change the model.
+
+`StateView` gives nodal values by node tag and DOF name in model units: displacements, velocities,
+relative or absolute accelerations (relative + ground acceleration on the translations; see
+``Domain.ground_acceleration``), and support reactions (internal force minus applied load,
+static part, as ``Domain.reactions``); and element responses by element tag.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem.errors import FEMError, ModelError
+
+
+class ResponseError(FEMError):
+    """A named response could not be evaluated (its function raised or returned a non-number)."""
+
+
+def check_name(name, what: str) -> str:
+    """A name usable as one HDF5 path component: a non-empty string without '/'."""
+    if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
+        raise ModelError(f"{what} name must be a non-empty string without '/', got {name!r}")
+    return name
+
+
+@dataclass(frozen=True)
+class Response:
+    """A named scalar response: ``function(StateView) -> float`` in `units`."""
+
+    name: str
+    function: Callable
+    units: str = ""
+    description: str = ""
+
+    def evaluate(self, view: StateView) -> float:
+        try:
+            value = self.function(view)
+            return float(np.asarray(value, dtype=float).item())
+        except Exception as exc:
+            raise ResponseError(f"named response {self.name!r} at time {view.time:g}: "
+                                f"{type(exc).__name__}: {exc}") from exc
+
+
+class ResponseSet:
+    """The named responses of a model, in declaration order."""
+
+    def __init__(self):
+        self._items: dict[str, Response] = {}
+
+    def add(self, name: str, function: Callable, units: str = "",
+            description: str = "") -> Response:
+        check_name(name, "response")
+        if name in self._items:
+            raise ModelError(f"named response {name!r} already exists")
+        if not callable(function):
+            raise ModelError(f"named response {name!r}: function must be callable, got "
+                             f"{type(function).__name__}")
+        if not isinstance(units, str) or not isinstance(description, str):
+            raise ModelError(f"named response {name!r}: units and description must be strings")
+        self._items[name] = Response(name, function, units, description)
+        return self._items[name]
+
+    def __iter__(self) -> Iterator[Response]:
+        return iter(self._items.values())
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, name) -> bool:
+        return name in self._items
+
+    def __getitem__(self, name: str) -> Response:
+        return self._items[name]
+
+
+_element_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def element_locations(domain) -> dict[int, tuple[object, int]]:
+    """Element tag -> (its group, its row in the group), cached per domain."""
+    index = _element_index.get(domain)
+    if index is None:
+        index = {int(t): (g, i) for g in domain.groups for i, t in enumerate(g.tags)}
+        _element_index[domain] = index
+    return index
+
+
+class StateView:
+    """The committed state of `domain`, full nodal vectors computed once on first use.
+
+    Nodal accessors take one node tag (returning a float, or the node's ndf values without
+    `dof`) or a sequence of tags (returning an array). DOF names are the model's (``"ux"``...).
+    """
+
+    def __init__(self, domain):
+        self.domain = domain
+        self.time = float(domain.committed.time)
+        self.step_info = dict(getattr(domain, "step_info", None) or {})
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ full vectors (nall,)
+    def full(self, quantity: str) -> np.ndarray:
+        """Full nodal vector (n_nodes * ndf,) of ``displacement``, ``velocity``,
+        ``acceleration``, ``absolute_acceleration`` or ``reaction``."""
+        out = self._cache.get(quantity)
+        if out is None:
+            out = self._cache[quantity] = self._compute(quantity)
+        return out
+
+    def _compute(self, quantity: str) -> np.ndarray:
+        d, c = self.domain, self.domain.committed
+        if quantity in ("displacement", "velocity"):
+            up, vp = self._prescribed()
+            return d.full_vector(c.q if quantity == "displacement" else c.qd,
+                                 up if quantity == "displacement" else vp)
+        if quantity == "acceleration":
+            return d.full_vector(c.qdd)
+        if quantity == "absolute_acceleration":
+            ag = np.asarray(getattr(d, "ground_acceleration", np.zeros(d.ndm)), dtype=float)
+            out = self.full("acceleration").reshape(-1, d.ndf).copy()
+            out[:, : d.ndm] += ag[None, :]
+            return out.ravel()
+        if quantity == "reaction":
+            return d.reactions()
+        raise ModelError(f"unknown nodal quantity {quantity!r} (use {', '.join(NODAL)})")
+
+    def _prescribed(self):
+        if "_prescribed" not in self._cache:
+            self._cache["_prescribed"] = self.domain.prescribed_values(self.time)
+        return self._cache["_prescribed"]
+
+    # ------------------------------------------------------------------ nodal values
+    def node_rows(self, tags: Sequence[int]) -> np.ndarray:
+        index = self.domain.node_index
+        try:
+            return np.array([index[int(t)] for t in tags], dtype=np.int64)
+        except KeyError as exc:
+            raise ModelError(f"node {exc.args[0]} does not exist") from None
+
+    def dof_columns(self, dofs: Sequence[str]) -> np.ndarray:
+        model = self.domain.model
+        return np.array([model._dof_index(d, "nodal response") for d in dofs], dtype=np.int64)
+
+    def nodal(self, quantity: str, tags, dof: str | None = None):
+        """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""
+        values = self.full(quantity).reshape(-1, self.domain.ndf)
+        single = np.ndim(tags) == 0
+        rows = self.node_rows([tags] if single else tags)
+        out = values[rows] if dof is None else values[rows, self.dof_columns([dof])[0]]
+        if single:
+            return out[0].copy() if dof is None else float(out[0])
+        return out.copy()
+
+    def disp(self, tags, dof: str | None = None):
+        return self.nodal("displacement", tags, dof)
+
+    def vel(self, tags, dof: str | None = None):
+        return self.nodal("velocity", tags, dof)
+
+    def accel(self, tags, dof: str | None = None, absolute: bool = False):
+        return self.nodal("absolute_acceleration" if absolute else "acceleration", tags, dof)
+
+    def reaction(self, tags, dof: str | None = None):
+        return self.nodal("reaction", tags, dof)
+
+    # ------------------------------------------------------------------ element values
+    def group_response(self, group, name: str) -> np.ndarray:
+        """Response `name` of every element of `group`, shape (n, ncomp), cached."""
+        key = (id(group), name)
+        out = self._cache.get(key)
+        if out is None:
+            out = self._cache[key] = np.asarray(group.get_response(name))
+        return out
+
+    def element(self, tag: int, response: str, component: str | None = None):
+        """Response `response` of element `tag`: its component values, or one by name."""
+        try:
+            group, row = element_locations(self.domain)[int(tag)]
+        except KeyError:
+            raise ModelError(f"element {tag} does not exist") from None
+        components = group.response_components()
+        if response not in components:
+            raise ModelError(f"element {tag} ({group.type_name}) has no response {response!r} "
+                             f"(it reports {', '.join(components)})")
+        values = self.group_response(group, response)[row]
+        if component is None:
+            return values.copy()
+        names = components[response]
+        if component not in names:
+            raise ModelError(f"element {tag} response {response!r} has no component "
+                             f"{component!r} (components: {', '.join(names)})")
+        return float(values[names.index(component)])
+
+
+NODAL = ("displacement", "velocity", "acceleration", "absolute_acceleration", "reaction")

@@ -1,0 +1,451 @@
+"""Streaming an analysis into an HDF5 results file, as it runs (layout: docs/results.md).
+
+The file is written in HDF5's single-writer/multiple-reader (SWMR) mode. Every dataset is
+created before the first step (SWMR allows no new objects afterwards); rows are buffered in
+bounded numpy buffers and appended to resizable, chunked, compressed datasets; the file is
+flushed and fsync'ed every `flush_every` rows or `flush_seconds` seconds. So memory does not
+grow with the number of steps, another process can read the file while it is written, and after
+a crash (SIGKILL, power cut) the file opens (``h5py.File(path, "r", swmr=True)``) and holds every
+row up to the last flush.
+
+The live status is the scalar dataset ``/status`` (with ``/message``), updated in place; when
+the writer closes, it reopens the file outside SWMR mode and also writes them as the root
+attributes ``status`` and ``message`` (if another process holds the file open then, the
+datasets alone carry them, and a warning is logged).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import socket
+import time as _time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+import fem
+from fem.errors import AnalysisError, ModelError
+from fem.model import EqualDOF, RigidBeam
+from fem.recorders import Recorder
+from fem.responses import StateView
+
+log = logging.getLogger(__name__)
+
+FORMAT = "fem-results"
+FORMAT_VERSION = 1
+STATUSES = ("running", "complete", "failed", "interrupted")
+LIBVER = ("v110", "v110")  # SWMR needs at least the 1.10 format; readable by HDF5 >= 1.10
+STATUS_BYTES, MESSAGE_BYTES = 16, 4096
+STAGE_NAME_BYTES, SETTINGS_BYTES = 64, 16384
+BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
+MIN_CHUNK_ROWS = 32
+
+
+def to_json(value) -> str:
+    """JSON of `value`; numpy values as numbers or lists, anything else as its repr."""
+    def default(x):
+        if isinstance(x, np.generic):
+            return x.item()
+        if isinstance(x, np.ndarray):
+            return x.tolist()
+        if isinstance(x, (set, frozenset, tuple)):
+            return list(x)
+        return repr(x)
+    return json.dumps(value, default=default, allow_nan=True)
+
+
+# references and running state, not settings
+_SKIP = {"model", "domain", "recorders", "label", "iterations", "norms", "step", "substeps"}
+_PACKAGES = ("fem", "integrators", "elements", "materials", "models")
+
+
+def describe(obj, depth: int = 0):
+    """Settings of an analysis object as a JSON-able dict: its type, public scalar attributes
+    and, nested, those of the framework objects it holds (integrator, algorithm, test ...).
+    An object with a ``settings()`` method describes itself."""
+    if hasattr(obj, "settings") and callable(obj.settings):
+        return {"type": type(obj).__name__, **obj.settings()}
+    out = {"type": type(obj).__name__}
+    for key, value in vars(obj).items() if hasattr(obj, "__dict__") else ():
+        if key.startswith("_") or key in _SKIP:
+            continue
+        if value is None or isinstance(value, (bool, int, float, str)):
+            out[key] = value
+        elif isinstance(value, np.generic):
+            out[key] = value.item()
+        elif isinstance(value, np.ndarray):
+            out[key] = value.tolist() if value.size <= 64 else {
+                "shape": list(value.shape), "min": float(np.min(value)),
+                "max": float(np.max(value))}
+        elif isinstance(value, (list, tuple)) and len(value) <= 64 and all(
+                isinstance(v, (bool, int, float, str)) for v in value):
+            out[key] = list(value)
+        elif (depth < 3 and hasattr(value, "__dict__")
+              and type(value).__module__.split(".")[0] in _PACKAGES):
+            out[key] = describe(value, depth + 1)
+    return out
+
+
+def strings(items) -> np.ndarray:
+    """A sequence of str as an array h5py stores as UTF-8 strings."""
+    return np.array([str(x) for x in items], dtype=h5py.string_dtype())
+
+
+def _count(value) -> int:
+    """A per-step count from ``domain.step_info``; -1 when the driver does not report it."""
+    return -1 if value is None else int(value)
+
+
+def fixed_bytes(text: str, size: int) -> np.bytes_:
+    """`text` as UTF-8 of at most `size` bytes (cut at a character boundary)."""
+    data = text.encode("utf-8")[:size]
+    return np.bytes_(data.decode("utf-8", errors="ignore").encode("utf-8"))
+
+
+class _Table:
+    """Datasets that grow together by rows, filled through one bounded buffer.
+
+    `append` fills every buffer at the same row and then commits the row by one counter
+    increment, so an interruption midway leaves no partial row; `write_out` can be repeated
+    after an interruption with the same result. The buffer and a chunk hold the rows of one
+    flush (`rows_per_flush`, fewer if that would take more than `BUFFER_BYTES`), so chunks
+    are written whole, once: a compressed chunk rewritten with more rows moves to new file
+    space, the old space is not reused, and chunks spanning flushes would bloat the file.
+    """
+
+    def __init__(self, group, columns: dict, rows_per_flush: int):
+        self.datasets, self.buffers = {}, {}
+        row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
+                        for s, t, _ in columns.values())
+        capacity = int(np.clip(BUFFER_BYTES // max(row_bytes, 1), 1, rows_per_flush))
+        chunk_rows = max(capacity, MIN_CHUNK_ROWS)
+        for name, (shape, dtype, attrs) in columns.items():
+            dtype = np.dtype(dtype)
+            one = max(1, int(np.prod(shape))) * dtype.itemsize
+            chunk = int(min(chunk_rows, max(BUFFER_BYTES // one, 1)))
+            ds = group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
+                                      chunks=(chunk, *shape), dtype=dtype,
+                                      compression="gzip", compression_opts=4, shuffle=True)
+            for k, v in (attrs or {}).items():
+                ds.attrs[k] = v
+            self.datasets[name] = ds
+            self.buffers[name] = np.zeros((capacity, *shape), dtype)
+        self.capacity, self.n, self.written = capacity, 0, 0
+
+    @property
+    def rows(self) -> int:
+        return self.written + self.n
+
+    def append(self, values: dict) -> None:
+        for name, buf in self.buffers.items():
+            buf[self.n] = values[name]
+        self.n += 1
+        if self.n == self.capacity:
+            self.write_out()
+
+    def write_out(self) -> None:
+        if not self.n:
+            return
+        end = self.written + self.n
+        for name, ds in self.datasets.items():
+            ds.resize(end, axis=0)
+            ds[self.written:end] = self.buffers[name][: self.n]
+        self.written, self.n = end, 0
+
+
+class ResultsWriter:
+    """Write the steps of an analysis of `model` into the HDF5 file `path`.
+
+    Use it as a recorder (``record(domain)`` after every committed step): it stores the time
+    and step data, every named response of the model (``model.responses``) and the samples of
+    `recorders`. `units` (e.g. ``"kN, mm, s"``) and `attrs` (name -> str, number or JSON-able
+    value) become root attributes. As a context manager it closes with the status that the
+    way the block ends implies (complete; failed on an exception; interrupted on
+    KeyboardInterrupt). ``model=None`` writes a file without model, steps or recorders (for a
+    run that failed before its analysis started).
+    """
+
+    def __init__(self, path, model=None, recorders=(), *, units: str = "", attrs=None,
+                 flush_every: int = 100, flush_seconds: float = 5.0):
+        if int(flush_every) < 1 or not flush_seconds > 0:
+            raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
+                             f"{flush_every!r}, {flush_seconds!r}")
+        self.path = Path(path)
+        self.model = model
+        self.recorders = list(recorders)
+        self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
+        self.responses = list(model.responses) if model is not None else []
+        self._check(model)
+        self._t0 = _time.monotonic()
+        self._last_flush = self._t0
+        self._rows_at_flush = 0
+        self._stage = -1
+        self._last_domain = None
+        self.last_time = math.nan
+        self.status = "running"
+        self._open(units, attrs or {})
+
+    # ------------------------------------------------------------------ creation
+    def _check(self, model) -> None:
+        names = [r.name for r in self.recorders]
+        for r in self.recorders:
+            if not isinstance(r, Recorder):
+                raise ModelError(f"recorders must be fem.recorders objects, got {r!r}")
+            if names.count(r.name) > 1:
+                raise ModelError(f"two recorders are named {r.name!r}")
+        if model is None:
+            if self.recorders:
+                raise ModelError("recorders need a model")
+            return
+        domain = model.domain()
+        self._layouts = {r.name: r.layouts(domain) for r in self.recorders}
+        view = StateView(domain)
+        for response in self.responses:  # fails early, naming the response
+            response.evaluate(view)
+
+    def _open(self, units: str, attrs: dict) -> None:
+        try:
+            # no chunk cache: chunks are written whole, once; a cache (1 MB per dataset by
+            # default) would only keep copies of written rows, memory growing with the run
+            f = h5py.File(self.path, "w", libver=LIBVER, track_order=True, rdcc_nbytes=0)
+        except OSError as exc:
+            raise OSError(f"cannot create results file {self.path}: {exc}") from None
+        self._file = f
+        try:
+            self._create(f, units, attrs)
+        except BaseException:
+            f.close()
+            raise
+
+    def _create(self, f, units: str, attrs: dict) -> None:
+        root = {
+            "format": FORMAT, "format_version": FORMAT_VERSION, "fem_version": fem.__version__,
+            "hdf5_version": h5py.version.hdf5_version, "units": units,
+            "start_time": datetime.now(UTC).isoformat(timespec="seconds"),
+            "host": socket.gethostname(), "pid": os.getpid(), "status": "running",
+            "message": "",
+        }
+        for key, value in {**root, **attrs}.items():
+            f.attrs[key] = value if isinstance(value, (str, int, float, np.number)) \
+                else to_json(value)
+        f.create_dataset("status", data=fixed_bytes("running", STATUS_BYTES),
+                         dtype=f"S{STATUS_BYTES}")
+        f.create_dataset("message", data=fixed_bytes("", MESSAGE_BYTES),
+                         dtype=f"S{MESSAGE_BYTES}")
+        stages = f.create_group("stages")
+        self._stages = _Table(stages, {
+            "name": ((), f"S{STAGE_NAME_BYTES}", None),
+            "settings": ((), f"S{SETTINGS_BYTES}", None),
+            "first_row": ((), np.int64, None)}, 1)
+        columns = {
+            "time": ((), np.float64, None), "step": ((), np.int64, None),
+            "stage": ((), np.int32, None), "iterations": ((), np.int32, None),
+            "dt": ((), np.float64, None), "substeps": ((), np.int32, None),
+            "retries": ((), np.int32, None)}
+        self._main = _Table(f, columns, self.flush_every)
+        group = f.create_group("responses", track_order=True)
+        self._response_table = _Table(group, {
+            r.name: ((), np.float64, {"units": r.units, "description": r.description})
+            for r in self.responses}, self.flush_every)
+        self._tables = {}
+        recorders = f.create_group("recorders", track_order=True)
+        for rec in self.recorders:
+            g = recorders.create_group(rec.name, track_order=True)
+            g.attrs["kind"] = rec.kind
+            g.attrs["every"] = rec.every
+            if rec.kind == "element":
+                g.attrs["element_type"] = rec.bound_type
+            columns = {"time": ((), np.float64, None), "row": ((), np.int64, None)}
+            for q, lay in self._layouts[rec.name].items():
+                columns[q] = (lay.shape, lay.dtype, {
+                    "tags": lay.tags, "components": strings(lay.components)})
+            self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every))
+        if self.model is not None:
+            write_model(f.create_group("model"), self.model)
+        f.swmr_mode = True
+        self.flush()
+
+    # ------------------------------------------------------------------ writing
+    @property
+    def rows(self) -> int:
+        """Committed steps recorded so far."""
+        return self._main.rows
+
+    def begin_stage(self, name: str, settings: dict | None = None) -> None:
+        """Start a new analysis stage (``/stages``); recorders count steps from zero again."""
+        self._require_open()
+        self._stage += 1
+        text = to_json(settings or {})
+        if len(text.encode("utf-8")) > SETTINGS_BYTES:
+            log.warning("stage %r: settings longer than %d bytes are cut", name, SETTINGS_BYTES)
+        self._stages.append({"name": fixed_bytes(str(name), STAGE_NAME_BYTES),
+                             "settings": fixed_bytes(text, SETTINGS_BYTES),
+                             "first_row": self.rows})
+        self._stages.write_out()
+        for rec in self.recorders:
+            rec.restart()
+
+    def end_stage(self) -> None:
+        """Give every recorder that skipped the stage's last step (``every`` > 1) that step."""
+        self._require_open()
+        if self._last_domain is None or self.rows == 0:
+            return
+        view = StateView(self._last_domain)
+        for rec in self.recorders:
+            if rec.skipped_last:
+                self._tables[rec.name].append({"time": view.time, "row": self.rows - 1,
+                                               **rec.sample(view)})
+                rec.skipped_last = False
+
+    def record(self, domain) -> None:
+        """Append the committed state of `domain` (call after every committed step)."""
+        self._require_open()
+        if self._stage < 0:
+            self.begin_stage("analysis")
+        view = StateView(domain)
+        info = view.step_info
+        values = {r.name: r.evaluate(view) for r in self.responses}
+        samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
+        row = self.rows
+        dt, step = info.get("dt"), info.get("step")
+        self._response_table.append(values)
+        for name, sample in samples.items():
+            self._tables[name].append({"time": view.time, "row": row, **sample})
+        self._main.append({"time": view.time, "step": row + 1 if step is None else step,
+                           "stage": self._stage, "dt": math.nan if dt is None else dt,
+                           **{k: _count(info.get(k)) for k in ("iterations", "substeps",
+                                                                "retries")}})
+        self._last_domain, self.last_time = domain, view.time
+        now = _time.monotonic()
+        if (self.rows - self._rows_at_flush >= self.flush_every
+                or now - self._last_flush >= self.flush_seconds):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write out every buffered row and flush the file to disk."""
+        self._require_open()
+        for table in (self._response_table, *self._tables.values(), self._main):
+            table.write_out()
+        self._file.flush()
+        try:
+            os.fsync(self._file.id.get_vfd_handle())
+        except (OSError, ValueError, TypeError):  # a driver without a file descriptor
+            pass
+        self._rows_at_flush = self.rows
+        self._last_flush = _time.monotonic()
+
+    def _set_status(self, status: str, message: str) -> None:
+        self._file["status"][()] = fixed_bytes(status, STATUS_BYTES)
+        self._file["message"][()] = fixed_bytes(message, MESSAGE_BYTES)
+
+    def _require_open(self) -> None:
+        if self.status != "running":
+            raise ModelError(f"results file {self.path} is already closed ({self.status})")
+
+    # ------------------------------------------------------------------ closing
+    def close(self, status: str = "complete", message: str = "") -> None:
+        """Flush, set the final `status` (complete, failed, interrupted) and `message`."""
+        if self.status != "running":
+            return
+        if status not in STATUSES[1:]:
+            raise ValueError(f"final status must be one of {', '.join(STATUSES[1:])}, got "
+                             f"{status!r}")
+        try:
+            self.flush()
+            self._set_status(status, message)
+            self._file.flush()
+        finally:
+            self._file.close()
+            self.status = status
+        final = {"status": status, "message": message, "rows": self.rows,
+                 "end_time": datetime.now(UTC).isoformat(timespec="seconds"),
+                 "elapsed_seconds": round(_time.monotonic() - self._t0, 3)}
+        try:
+            with h5py.File(self.path, "r+", libver=LIBVER) as f:
+                for key, value in final.items():
+                    f.attrs[key] = value
+                if getattr(self.model, "excitations", None):  # may be declared after start
+                    f["model"].attrs["excitations"] = to_json(
+                        [describe(x) for x in self.model.excitations])
+        except OSError as exc:
+            log.warning("%s: could not write the final status attributes (%s); the /status "
+                        "dataset holds %r", self.path, exc, status)
+
+    def __enter__(self) -> ResultsWriter:
+        return self
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        if exc is None:
+            self.close("complete")
+        elif isinstance(exc, KeyboardInterrupt):
+            self.close("interrupted", str(exc) or "interrupted")
+        elif isinstance(exc, AnalysisError):
+            self.close("failed", str(exc))
+        else:
+            self.close("failed", f"{type(exc).__name__}: {exc}")
+        return False
+
+
+def _params_dataset(group, name: str, values: list) -> None:
+    try:
+        arr = np.array([np.nan if v is None else v for v in values], dtype=float)
+        group.create_dataset(name, data=arr)
+    except (TypeError, ValueError):  # objects, or shapes that do not stack
+        group.create_dataset(name, data=strings(to_json(v) for v in values))
+
+
+def write_model(g, model) -> None:
+    """The model (nodes, elements and their parameters, constraints, loads) into group `g`."""
+    g.attrs["ndm"], g.attrs["ndf"] = model.ndm, model.ndf
+    g.attrs["dof_names"] = strings(model.dof_names)
+    g.attrs["force_names"] = strings(model.force_names)
+    tags = np.array(list(model.nodes.keys()), dtype=np.int64)
+    pos = {int(t): i for i, t in enumerate(tags)}
+    nodes = g.create_group("nodes")
+    nodes["tags"] = tags
+    nodes["coords"] = np.array(list(model.nodes.values()), dtype=float).reshape(-1, model.ndm)
+    mass, fixed = np.zeros((len(tags), model.ndf)), np.zeros((len(tags), model.ndf), np.int8)
+    for t, vec in model.masses.items():
+        mass[pos[t]] = vec
+    for t, comps in model.fixities.items():
+        fixed[pos[t], sorted(comps)] = 1
+    nodes["mass"], nodes["fixed"] = mass, fixed
+    elements = g.create_group("elements", track_order=True)
+    by_type: dict[str, list] = {}
+    for tag, rec in model.elements.items():
+        by_type.setdefault(rec.type_name, []).append((tag, rec))
+    for type_name, items in by_type.items():
+        e = elements.create_group(type_name)
+        e["tags"] = np.array([t for t, _ in items], dtype=np.int64)
+        e["nodes"] = np.array([r.nodes for _, r in items], dtype=np.int64)
+        params = e.create_group("params", track_order=True)
+        for name in items[0][1].params:
+            _params_dataset(params, name, [r.params[name] for _, r in items])
+    cons = g.create_group("constraints")
+    equal = [k for k in model.constraints if isinstance(k, EqualDOF)]
+    rigid = [k for k in model.constraints if isinstance(k, RigidBeam)]
+    cons["equal_dof_nodes"] = np.array([(k.master, k.slave) for k in equal],
+                                       np.int64).reshape(-1, 2)
+    mask = np.zeros((len(equal), model.ndf), np.int8)
+    for i, k in enumerate(equal):
+        mask[i, list(k.dofs)] = 1
+    cons["equal_dof_dofs"] = mask
+    cons["rigid_beam_nodes"] = np.array([(k.master, k.slave) for k in rigid],
+                                        np.int64).reshape(-1, 2)
+    patterns = g.create_group("patterns", track_order=True)
+    for name, pattern in model.patterns.items():
+        p = patterns.create_group(str(name).replace("/", "_"))
+        p.attrs["name"] = str(name)
+        p.attrs["series"] = to_json(describe(pattern.series))
+        p["load_nodes"] = np.array(list(pattern.loads), dtype=np.int64)
+        p["loads"] = np.array(list(pattern.loads.values()), float).reshape(-1, model.ndf)
+        p["imposed_nodes"] = np.array([n for n, _ in pattern.imposed], dtype=np.int64)
+        p["imposed_dofs"] = strings(model.dof_names[c] for _, c in pattern.imposed)
+        p["imposed_values"] = np.array(list(pattern.imposed.values()), dtype=float)
+    if getattr(model, "excitations", None):
+        g.attrs["excitations"] = to_json([describe(x) for x in model.excitations])

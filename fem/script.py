@@ -1,0 +1,351 @@
+"""Input scripts and the run session behind ``fem run`` (contract: docs/scripts.md).
+
+An input script is a Python file that defines
+
+* ``PARAMETERS`` (optional): a dict of parameter names and their defaults (Python literals);
+  ``fem run --set name=value`` overrides them;
+* ``UNITS`` (optional): the model's units, e.g. ``"kN, mm, s"``;
+* ``run(session, **parameters)``: builds the model, declares its named responses, starts
+  recording with ``recorders = session.start(model, [NodeRecorder(...), ...])`` and runs its
+  analysis stages, each inside ``with session.stage(name, analysis) as progress:``, passing
+  ``recorders=recorders`` to the analysis and ``progress=progress`` to its ``analyze``.
+
+`run_script` runs one and writes everything into one results file (`fem.results`); it returns a
+`RunResult` whatever happened (complete, failed, interrupted), and raises `ScriptError` only when
+the script cannot be run at all (missing file, bad parameters). ``--set`` values are read with
+`ast.literal_eval` (a bare word such as ``velocity`` is taken as a string); nothing given on the
+command line is ever evaluated as code.
+
+SIGINT (Ctrl-C) and SIGTERM stop a run cleanly: the first one stops it after the step in progress
+(so that step is recorded), a second one at once; the file then says ``interrupted``.
+"""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+import importlib.machinery
+import importlib.util
+import inspect
+import itertools
+import logging
+import re
+import signal
+import sys
+import threading
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+from fem.errors import AnalysisError, FEMError, ModelError
+from fem.results.writer import ResultsWriter, describe, to_json
+
+log = logging.getLogger(__name__)
+
+_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.+\-/:]*\Z")
+_module_ids = itertools.count(1)
+
+
+class ScriptError(FEMError):
+    """An input script cannot be run: missing, broken, or given bad parameters."""
+
+
+# ---------------------------------------------------------------------- parameters
+def parse_value(text: str):
+    """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...), or a
+    bare word (letters, digits, ``_ . + - / :``, starting with a letter) taken as a string.
+    Never evaluated as code."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        if _BARE_WORD.match(text):
+            return text
+        raise ScriptError(f"value {text!r} is not a Python literal (numbers, 'quoted strings', "
+                          "True/False/None, lists, tuples, dicts) nor a bare word") from None
+
+
+def parse_assignments(items) -> dict:
+    """``["name=value", ...]`` -> {name: parsed value}; a later name wins."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier():
+            raise ScriptError(f"--set expects name=value with a parameter name, got {item!r}")
+        try:
+            out[name] = parse_value(value.strip())
+        except ScriptError as exc:
+            raise ScriptError(f"--set {name}: {exc}") from None
+    return out
+
+
+# ---------------------------------------------------------------------- loading
+@dataclass
+class Script:
+    """A loaded input script."""
+
+    path: Path
+    module: ModuleType
+    parameters: dict
+    units: str
+    title: str
+    source: str
+
+    def resolve(self, overrides: dict) -> dict:
+        """The defaults with `overrides` applied; an int given for a float default becomes a
+        float. Unknown names are an error that lists the valid ones."""
+        unknown = sorted(set(overrides) - set(self.parameters))
+        if unknown:
+            valid = ", ".join(self.parameters) or "none: this script has no parameters"
+            raise ScriptError(f"unknown parameter {unknown[0]!r} for script {self.path.name} "
+                              f"(valid: {valid})")
+        out = dict(self.parameters)
+        for name, value in overrides.items():
+            default = self.parameters[name]
+            if (isinstance(default, float) and isinstance(value, int)
+                    and not isinstance(value, bool)):
+                value = float(value)
+            out[name] = value
+        return out
+
+
+def _line_in(exc: BaseException, path: Path) -> str:
+    frames = [f for f in traceback.extract_tb(exc.__traceback__)
+              if Path(f.filename).resolve() == path.resolve()]
+    return f" ({path.name}, line {frames[-1].lineno})" if frames else ""
+
+
+def load_script(path) -> Script:
+    """Load (execute) the input script at `path` and check its contract."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScriptError(f"script {path}: no such file")
+    try:
+        source = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScriptError(f"script {path}: cannot read it ({exc})") from None
+    stem = re.sub(r"\W", "_", path.stem)
+    name = f"fem_script_{stem}_{next(_module_ids)}"
+    loader = importlib.machinery.SourceFileLoader(name, str(path))
+    spec = importlib.util.spec_from_loader(name, loader)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        with _script_dir_on_path(path):
+            loader.exec_module(module)
+    except SyntaxError as exc:
+        raise ScriptError(f"script {path}: syntax error at line {exc.lineno}: {exc.msg}") \
+            from None
+    except Exception as exc:
+        raise ScriptError(f"script {path}: {type(exc).__name__} while loading: {exc}"
+                          f"{_line_in(exc, path)}") from exc
+    parameters = getattr(module, "PARAMETERS", {})
+    if not isinstance(parameters, dict) or not all(
+            isinstance(k, str) and k.isidentifier() for k in parameters):
+        raise ScriptError(f"script {path}: PARAMETERS must be a dict of parameter names "
+                          "(identifiers) to default values")
+    units = getattr(module, "UNITS", "")
+    if not isinstance(units, str):
+        raise ScriptError(f"script {path}: UNITS must be a string such as 'kN, mm, s'")
+    run = getattr(module, "run", None)
+    if not callable(run):
+        raise ScriptError(f"script {path}: defines no run(session, **parameters) function")
+    try:
+        inspect.signature(run).bind(None, **parameters)
+    except TypeError as exc:
+        raise ScriptError(f"script {path}: run() must take the session and the parameters "
+                          f"{', '.join(parameters) or '(none)'} as keywords ({exc})") from None
+    title = (module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else ""
+    return Script(path, module, dict(parameters), units, title, source)
+
+
+@contextlib.contextmanager
+def _script_dir_on_path(path: Path):
+    """The script's folder first on sys.path while it runs, as ``python script.py`` does."""
+    folder = str(path.resolve().parent)
+    sys.path.insert(0, folder)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(ValueError):
+            sys.path.remove(folder)
+
+
+# ---------------------------------------------------------------------- signals
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by a signal (SIGINT or SIGTERM)."""
+
+
+class _Signals:
+    """Turn SIGINT and SIGTERM into `Interrupted`: the first one at the next safe point (the
+    session checks after every recorded step), a second one at once."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.pending, self.closing = enabled, None, False
+        self._old = {}
+
+    def __enter__(self):
+        if self.enabled:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+
+    def _handle(self, signum, frame):
+        if self.closing:
+            return
+        name = signal.Signals(signum).name
+        if self.pending is not None:
+            raise Interrupted(f"interrupted by {name} (second signal: stopped at once)")
+        self.pending = name
+
+    def check(self) -> None:
+        if self.pending is not None and not self.closing:
+            raise Interrupted(f"interrupted by {self.pending}")
+
+
+# ---------------------------------------------------------------------- the session
+class Session:
+    """What an input script's ``run`` receives: parameters, recording and analysis stages.
+
+    `progress`, if given, is an object with ``start(stage_name)``, ``update(fraction)`` and
+    ``finish()`` (the command line shows a progress bar with it).
+    """
+
+    def __init__(self, script: Script, params: dict, path: Path, progress=None,
+                 signals: _Signals | None = None):
+        self.script, self.params, self.path = script, params, Path(path)
+        self.units = script.units
+        self.writer: ResultsWriter | None = None
+        self.recorders: list = []
+        self._progress = progress
+        self._signals = signals or _Signals(False)
+        self._stage = None
+
+    def start(self, model, recorders=(), *, flush_every: int = 100,
+              flush_seconds: float = 5.0) -> list:
+        """Create the results file for `model` with `recorders` (`fem.recorders`) and the
+        model's named responses; returns the recorder list to give to every analysis.
+        Everything to be recorded must be declared here, before the first step."""
+        if self.writer is not None:
+            raise ModelError("session.start was called twice; a run writes one results file")
+        self.writer = ResultsWriter(self.path, model, recorders, units=self.units,
+                                    attrs=self._attrs(), flush_every=flush_every,
+                                    flush_seconds=flush_seconds)
+        self.recorders = [self]
+        return self.recorders
+
+    def _attrs(self) -> dict:
+        s = self.script
+        return {"script": str(s.path), "script_source": s.source, "title": s.title,
+                "parameters": to_json(self.params), "defaults": to_json(s.parameters)}
+
+    def record(self, domain) -> None:
+        """The recorder analyses call: write the committed step, then honour a pending stop."""
+        self.writer.record(domain)
+        self._signals.check()
+
+    @contextlib.contextmanager
+    def stage(self, name: str, analysis=None, **settings):
+        """An analysis stage named `name`; `analysis` (and `settings`) are described in the
+        file's ``/stages``. Yields the progress callback ``progress(fraction)``."""
+        if self.writer is None:
+            raise ModelError(f"stage {name!r}: call session.start(model, recorders) first")
+        self.writer.begin_stage(name, {**(describe(analysis) if analysis is not None
+                                          else {}), **settings})
+        self._stage, rows = name, self.writer.rows
+        if self._progress is not None:
+            self._progress.start(name)
+
+        def progress(fraction: float) -> None:
+            if self._progress is not None:
+                self._progress.update(fraction)
+            self._signals.check()
+
+        try:
+            yield progress
+            self.writer.end_stage()
+            if self.writer.rows == rows and analysis is not None:
+                log.warning("stage %r recorded no steps; give recorders=session.recorders "
+                            "to its analysis", name)
+        finally:
+            if self._progress is not None:
+                self._progress.finish()
+        self._signals.check()
+
+    def where(self) -> str:
+        """Where the run is: the last recorded time and stage."""
+        if self.writer is None or self.writer.rows == 0:
+            return "before the first step"
+        stage = f" in stage {self._stage!r}" if self._stage else ""
+        return f"at time {self.writer.last_time:g}{stage}, after {self.writer.rows} steps"
+
+    def finish(self, status: str, message: str) -> None:
+        """Close the results file with `status` (a file is written even if the script failed
+        before `start`)."""
+        if self.writer is None:
+            if status == "complete":
+                log.warning("script %s never called session.start: nothing was recorded",
+                            self.script.path.name)
+            self.writer = ResultsWriter(self.path, None, units=self.units, attrs=self._attrs())
+        self.writer.close(status, message)
+
+
+@dataclass
+class RunResult:
+    """How a run ended: results file, status, message, recorded steps, and the exception
+    (for a failed run)."""
+
+    path: Path
+    status: str
+    message: str
+    rows: int
+    exception: BaseException | None = None
+
+
+def run_script(script, out=None, params: dict | None = None, *, progress=None,
+               handle_signals: bool | None = None) -> RunResult:
+    """Run the input script `script` (a path or a `Script`) with parameter overrides `params`
+    (Python values), writing the results file `out` (default: the script's name with .h5, in
+    the current folder). `handle_signals` (default: in the main thread) installs the SIGINT /
+    SIGTERM handling of the module docstring for the duration of the run."""
+    s = script if isinstance(script, Script) else load_script(script)
+    values = s.resolve(params or {})
+    path = Path(out) if out is not None else Path.cwd() / f"{s.path.stem}.h5"
+    if not path.parent.is_dir():
+        raise ScriptError(f"results file {path}: folder {path.parent} does not exist")
+    if handle_signals is None:
+        handle_signals = threading.current_thread() is threading.main_thread()
+    with _Signals(handle_signals) as signals:
+        session = Session(s, values, path, progress, signals)
+        status, message, error = "complete", "", None
+        try:
+            with _script_dir_on_path(s.path):
+                s.module.run(session, **values)
+            signals.check()
+        except KeyboardInterrupt as exc:
+            signals.closing = True
+            status = "interrupted"
+            message = f"{str(exc) or 'interrupted (KeyboardInterrupt)'} {session.where()}"
+        except AnalysisError as exc:
+            signals.closing = True
+            status, message, error = "failed", str(exc), exc
+        except SystemExit as exc:  # sys.exit() in the script
+            signals.closing = True
+            if exc.code not in (None, 0):
+                status, error = "failed", exc
+                message = f"the script exited with sys.exit({exc.code!r}){_line_in(exc, s.path)}"
+        except Exception as exc:
+            signals.closing = True
+            status, error = "failed", exc
+            message = f"{type(exc).__name__}: {exc}{_line_in(exc, s.path)}"
+        signals.closing = True
+        try:
+            session.finish(status, message)
+        except OSError as exc:
+            raise ScriptError(str(exc)) from exc
+    return RunResult(path, status, message, session.writer.rows, error)

@@ -1,0 +1,92 @@
+"""Displacement-controlled cyclic test of the paper's triple FP bearing (Figure 5).
+
+Run it with ``fem run models/scripts/cyclic_test.py --set amplitude=75 --out f.h5`` (contract
+in docs/scripts.md). Units kN, mm, s; 3D, Z up. The bearing of spec section 4 is modelled by
+the Figure 4 assembly (`models.assembly.add_triple_fp`: three `fp_link` elements in series,
+gaps G2 and G3 on rigid beams along X). As in the paper's test: the bottom node is fixed, the
+top node carries W = 50 kN and, after that, a sinusoidal displacement along X of `amplitude`
+for `cycles` cycles of `period` s (its rotations and Y displacement held, as a test machine
+holds them). `friction`: "single" (mu1 = 0.02, mu2 = mu3 = 0.01, mu4 = 0.06) or "velocity"
+(the slow-fast values, spec eq. 12; the nodes between the links then get the backward-Euler
+velocity of the test). `plot`: a PNG/PDF path for the loop drawn over the closed-form loop of
+`models.oracle` (a Figure 5 look-alike).
+
+Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
+``bearing_force_ratio`` (horizontal force / W).
+"""
+
+from fem import Constant, Model, Sine
+from fem.recorders import ElementRecorder, NodeRecorder
+from fem.transient import TransientAnalysis, static_gravity
+from integrators.displacement_control import DisplacementControl
+from models.assembly import add_triple_fp
+from models.bearings import paper_bearing, series_parameters
+
+PARAMETERS = {
+    "amplitude": 140.0,  # mm
+    "cycles": 2,
+    "friction": "single",  # "single" or "velocity"
+    "bearing": "series",  # "series": the Figure 4 assembly
+    "period": 10.0,  # s, of one cycle
+    "steps_per_cycle": 400,
+    "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
+    "plot": None,  # path of a loop plot over the closed form (PNG or PDF), or None
+}
+UNITS = "kN, mm, s"
+BEARINGS = ("series",)
+HEIGHT = 125.0  # mm, bottom to top of the assembly (spec section 5 link heights)
+
+
+def build(amplitude, friction, bearing, period, hysteresis):
+    """The test model: bearing between node 1 (fixed) and node 2 (loaded, driven)."""
+    if bearing not in BEARINGS:
+        raise ValueError(f"parameter 'bearing' must be one of {', '.join(BEARINGS)}, got "
+                         f"{bearing!r}")
+    series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
+    model = Model(ndm=3)
+    bottom, top = model.node(1, 0.0, 0.0, 0.0), model.node(2, 0.0, 0.0, HEIGHT)
+    model.fix(bottom)
+    model.fix(top, "uy", "rx", "ry", "rz")
+    assembly = add_triple_fp(model, bottom, top, series, gaps=2, hysteresis=hysteresis)
+    model.pattern("weight", Constant()).load(top, fz=-series.W)
+    model.pattern("drive", Sine(period, amplitude=amplitude)).impose(top, ux=1.0)
+    model.response("bearing_displacement", lambda s: s.disp(top, "ux") - s.disp(bottom, "ux"),
+                   units="mm", description="top relative to bottom, along X")
+    model.response("bearing_force_ratio", lambda s: -s.reaction(bottom, "ux") / series.W,
+                   units="-", description="horizontal force / W")
+    return model, series, assembly
+
+
+def run(session, amplitude, cycles, friction, bearing, period, steps_per_cycle, hysteresis,
+        plot):
+    model, series, assembly = build(amplitude, friction, bearing, period, hysteresis)
+    loop = LoopRecorder(series.W)
+    recorders = session.start(model, [
+        NodeRecorder("top", ("displacement", "reaction"), nodes=[1, 2]),
+        ElementRecorder("fp_links", type_name="fp_link",
+                        responses=("basic_force", "basic_deformation", "Z")),
+        ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
+    ])
+    with session.stage("weight") as progress:
+        static_gravity(model, steps=1, patterns=["weight"], progress=progress)
+    velocity = "backward_euler" if friction == "velocity" else "none"
+    test = TransientAnalysis(model, DisplacementControl(velocity=velocity),
+                             recorders=[*recorders, loop])
+    dt = period / steps_per_cycle
+    with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
+        test.analyze(cycles * period, dt, progress=progress)
+    if plot:
+        from models.figures import plot_loop
+
+        plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm")
+
+
+class LoopRecorder:
+    """Keeps the loop in memory: bearing displacement (node 2 - node 1, X) and force / W."""
+
+    def __init__(self, weight):
+        self.weight, self.u, self.f = weight, [], []
+
+    def record(self, domain):
+        self.u.append(domain.node_values("disp", 2, "ux"))
+        self.f.append(-domain.node_values("reaction", 1, "fx") / self.weight)

@@ -1,0 +1,82 @@
+"""One triple FP bearing (the Figure 4 series assembly) under its quarter of the paper's building.
+
+Run it with ``fem run models/scripts/isolated_sdof.py [--set dt=0.001 ...]`` (contract in
+docs/scripts.md). Units kN, mm, s; 2D, Y up. The four-bearing shear building of Fenz &
+Constantinou (2008) moving along one principal axis is four copies of this model
+(`models.buildings.add_bearing_share`): a basemat node (16.67 kN) on the bearing of spec
+sections 4-6 (three `fp_link` elements in series with velocity-dependent friction and the
+paper's yield displacement uy = 0.01 mm, gaps G2 and G3 on rigid beams), and a roof node
+(33.33 kN) on a column giving the fixed-base period of 0.20 s.
+
+Stage "gravity": the 50 kN on the bearing, static. Stage "earthquake": El Centro 1940
+(`component`, PEER) x `scale` along X for `duration` s, HHT-alpha (`alpha`; -1/3 damps the
+spurious high-frequency motion of the nearly massless nodes between the links) with 0.25 %
+stiffness-proportional damping on the column only (docs/damping.md).
+"""
+
+from fem import Constant, Model
+from fem.damping import Rayleigh
+from fem.recorders import ElementRecorder, NodeRecorder
+from fem.transient import TransientAnalysis, static_gravity
+from integrators.hht import HHT
+from models.assembly import add_triple_fp
+from models.bearings import paper_bearing, series_parameters
+from models.buildings import G, add_bearing_share
+from models.ground_motions import el_centro
+
+PARAMETERS = {
+    "dt": 0.005,  # s, analysis step
+    "scale": 2.15,  # record scale factor (the paper's)
+    "duration": 40.0,  # s of the record
+    "component": "180",  # El Centro component, "180" or "270"
+    "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
+    "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
+    "alpha": -1.0 / 3.0,  # HHT alpha in [-1/3, 0]
+}
+UNITS = "kN, mm, s"
+
+
+def build(friction, hysteresis):
+    """The model, its gravity pattern, the assembly tags and the named responses."""
+    series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
+    model = Model(ndm=2)
+    share = add_bearing_share(model)
+    bearing = add_triple_fp(model, share.ground, share.basemat, series, gaps=2,
+                            hysteresis=hysteresis)
+    gravity = model.pattern("gravity", Constant())
+    gravity.load(share.basemat, fy=-series.W / 3).load(share.roof, fy=-2 * series.W / 3)
+
+    fp2 = bearing.link_ends((1,))
+    fp3 = bearing.link_ends((4,))
+    base, roof = share.basemat, share.roof
+    model.response("isolator_displacement_x", lambda s: s.disp(base, "ux"), units="mm",
+                   description="bearing displacement (basemat relative to the ground)")
+    model.response("isolator_force_ratio_x", lambda s: -s.reaction(share.ground, "ux") / series.W,
+                   units="-", description="bearing horizontal force / the weight it carries")
+    model.response("roof_acceleration_x", lambda s: s.accel(roof, "ux", absolute=True) / G,
+                   units="g", description="absolute roof acceleration")
+    model.response("drift_x", lambda s: s.disp(roof, "ux") - s.disp(base, "ux"), units="mm",
+                   description="superstructure drift (roof relative to basemat)")
+    model.response("fp2_displacement_x", lambda s: s.disp(fp2[1], "ux") - s.disp(fp2[0], "ux"),
+                   units="mm", description="relative displacement of FP element 2 (surface 1)")
+    model.response("fp3_displacement_x", lambda s: s.disp(fp3[1], "ux") - s.disp(fp3[0], "ux"),
+                   units="mm", description="relative displacement of FP element 3 (surface 4)")
+    return model, share, bearing
+
+
+def run(session, dt, scale, duration, component, friction, hysteresis, alpha):
+    model, share, bearing = build(friction, hysteresis)
+    recorders = session.start(model, [
+        NodeRecorder("nodes", ("displacement", "absolute_acceleration"),
+                     nodes=[share.basemat, share.roof]),
+        ElementRecorder("fp_links", type_name="fp_link",
+                        responses=("basic_force", "basic_deformation", "Z", "sliding")),
+        ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
+    ])
+    with session.stage("gravity") as progress:
+        static_gravity(model, steps=1, patterns=["gravity"], progress=progress)
+    model.uniform_excitation("x", el_centro(component).scaled(scale), g=G)
+    damping = Rayleigh.stiffness_proportional(0.0025, 0.20, groups=("elastic_beam_2d",))
+    analysis = TransientAnalysis(model, HHT(alpha), damping=damping, recorders=recorders)
+    with session.stage("earthquake", analysis, dt=dt, scale=scale, record=component) as progress:
+        analysis.analyze(duration, dt, progress=progress)

@@ -1,0 +1,37 @@
+"""Gravity, then 40 s of El Centro 180 x 2.15 on the Figure 4 assembly with velocity-dependent
+friction and uy = 0.01 mm (`models/scripts/isolated_sdof.py`): the run completes at every step
+size, its peak displacement has converged in dt, and it agrees with the paper's independent
+direct integration (Fenz & Constantinou 2008, spec section 7: 163.6 mm)."""
+
+from pathlib import Path
+
+import pytest
+
+import fem.results
+from fem.script import run_script
+
+SCRIPT = Path(__file__).parents[2] / "models" / "scripts" / "isolated_sdof.py"
+STEPS = (0.01, 0.005, 0.002, 0.001)
+
+
+@pytest.fixture(scope="module")
+def peaks(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sdof")
+    out = {}
+    for dt in STEPS:
+        result = run_script(SCRIPT, folder / f"dt{dt}.h5", {"dt": dt})
+        assert result.status == "complete", result.message
+        assert result.rows == round(40.0 / dt)
+        with fem.results.open(result.path) as res:
+            out[dt] = {name: p.value for name, p in res.peaks().items()}
+    return out
+
+
+@pytest.mark.parametrize("dt", STEPS)
+def test_completes_and_matches_the_direct_integration(peaks, dt):
+    assert abs(peaks[dt]["isolator_displacement_x"]) == pytest.approx(163.6, rel=0.03)
+
+
+def test_peak_displacement_converged_in_dt(peaks):
+    fine, finer = (abs(peaks[dt]["isolator_displacement_x"]) for dt in (0.002, 0.001))
+    assert abs(fine - finer) / finer < 0.01

@@ -1,0 +1,142 @@
+"""Recorders and named responses on their own (in memory), and their input checks."""
+
+import numpy as np
+import pytest
+
+from fem import Linear, Model, ModelError, StaticAnalysis
+from fem.domain import Domain
+from fem.recorders import ElementRecorder, NodeRecorder, element_recorders
+from fem.responses import ResponseError, StateView
+from fem.results import ResultsWriter
+from integrators.load_control import LoadControl
+
+L, E, I, A, P = 1500.0, 200.0, 2.0e7, 5.0e3, 8.0
+
+
+def frame_and_truss() -> Model:
+    """A cantilever (elements 1) with a truss brace (element 2) from node 3 to its tip."""
+    m = Model(ndm=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, L, 0.0)
+    m.node(3, 0.0, -L)
+    m.fix(1)
+    m.fix(3)
+    m.element("elastic_beam_2d", 1, (1, 2), E=E, A=A, Iz=I)
+    m.element("truss", 2, (3, 2), E=E, A=1000.0)
+    m.pattern("push", series=Linear()).load(2, fx=P)
+    return m
+
+
+def test_node_recorder_in_memory_against_a_closed_form():
+    """Cantilever tip load P x t: u_tip = P L^3 / (3 E I) t, every second step kept."""
+    m = Model(ndm=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, L, 0.0)
+    m.fix(1)
+    m.element("elastic_beam_2d", 1, (1, 2), E=E, A=A, Iz=I)
+    m.pattern("push", series=Linear()).load(2, fy=P)
+    rec = NodeRecorder("tip", ("displacement", "reaction"), nodes=2, dofs=("uy", "rz"),
+                       every=2)
+    StaticAnalysis(m, LoadControl(0.25), recorders=[rec]).analyze(4)
+    np.testing.assert_allclose(rec.time, [0.5, 1.0], atol=1e-12)
+    disp = rec.data["displacement"]
+    assert disp.shape == (2, 1, 2)
+    t = np.array(rec.time)
+    np.testing.assert_allclose(disp[:, 0, 0], P * L**3 / (3 * E * I) * t, rtol=1e-9)
+    np.testing.assert_allclose(disp[:, 0, 1], P * L**2 / (2 * E * I) * t, rtol=1e-9)
+    assert np.all(rec.data["reaction"] == 0.0)  # node 2 is not supported
+
+
+def test_absolute_acceleration_adds_the_ground_acceleration(monkeypatch):
+    m = frame_and_truss()
+    d = m.domain()
+    monkeypatch.setattr(Domain, "ground_acceleration",
+                        property(lambda self: np.array([2.0, -1.0])))
+    d.committed.qdd[:] = np.arange(1.0, d.nfree + 1)
+    s = StateView(d)
+    rel = s.accel(2)  # node 2 is free: ux, uy, rz
+    np.testing.assert_allclose(s.accel(2, absolute=True), rel + [2.0, -1.0, 0.0])
+    np.testing.assert_allclose(s.accel([1, 3], "ux", absolute=True), [2.0, 2.0])  # supports
+    np.testing.assert_array_equal(rel, s.full("acceleration")[3:6])  # node 2 = 2nd node
+    assert np.any(rel != 0.0)
+
+
+def test_state_view_accessors_and_errors():
+    m = frame_and_truss()
+    StaticAnalysis(m, LoadControl(0.5)).analyze(2)
+    s = StateView(m.domain())
+    assert s.time == pytest.approx(1.0)
+    # equilibrium, independent of the element formulation: reactions balance the load
+    assert s.reaction([1, 3], "ux").sum() == pytest.approx(-P, rel=1e-9)
+    # the truss (node 3 -> node 2, axis (1, 1)/sqrt 2) alone loads support 3: R_3 = -N axis
+    axis = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    n = s.element(2, "axial_force", "N")
+    assert n == pytest.approx(-(s.reaction(3)[:2] @ axis), rel=1e-12)
+    assert abs(n) > 1e-3 * P  # not trivially zero
+    assert s.element(2, "axial_force").shape == (1,)
+    with pytest.raises(ModelError, match="node 9 does not exist"):
+        s.disp(9)
+    with pytest.raises(ModelError, match="element 7 does not exist"):
+        s.element(7, "force")
+    with pytest.raises(ModelError, match=r"element 2 \(truss\) has no response 'moment'"):
+        s.element(2, "moment")
+    with pytest.raises(ModelError, match="has no component 'M'.*components: N"):
+        s.element(2, "axial_force", "M")
+
+
+@pytest.mark.parametrize("recorder, words", [
+    (lambda: NodeRecorder("n", "stress"), "unknown quantity 'stress'"),
+    (lambda: NodeRecorder("n", every=0), "every must be a positive integer"),
+    (lambda: NodeRecorder("a/b"), "recorder name must be a non-empty string without '/'"),
+])
+def test_recorder_arguments_are_checked(recorder, words):
+    with pytest.raises(ModelError, match=words):
+        recorder()
+
+
+@pytest.mark.parametrize("recorder, words", [
+    (NodeRecorder("n", dofs=["ux", "uz"]), "node recorder 'n': unknown DOF 'uz'"),
+    (ElementRecorder("e", elements=[1, 2]), "elements [1, 2] are of type(s) elastic_beam_2d, "
+                                            "truss; one recorder records one element type"),
+    (ElementRecorder("e"), "the model has element types elastic_beam_2d, truss; give type_name"),
+    (ElementRecorder("e", type_name="fp_link"), "no element of type 'fp_link'"),
+    (ElementRecorder("e", elements=[5]), "element 5 does not exist"),
+    (ElementRecorder("e", type_name="truss", responses="moment"),
+     "element type 'truss' has no response 'moment' (it reports axial_force, force)"),
+])
+def test_recorders_check_the_model(tmp_path, recorder, words):
+    with pytest.raises(ModelError) as err:
+        ResultsWriter(tmp_path / "x.h5", frame_and_truss(), [recorder])
+    assert words in str(err.value)
+
+
+def test_element_recorders_one_per_type():
+    m = frame_and_truss()
+    recs = element_recorders(m, every=2)
+    assert [(r.name, r.type_name, r.every) for r in recs] == [
+        ("elastic_beam_2d", "elastic_beam_2d", 2), ("truss", "truss", 2)]
+    StaticAnalysis(m, LoadControl(0.5), recorders=recs).analyze(2)
+    truss = recs[1].data
+    assert set(truss) == {"axial_force", "force"} and truss["axial_force"].shape == (1, 1, 1)
+    # second method: the truss's global end force along its axis is its axial force
+    f_j = truss["force"][0, 0, 2:]
+    axis = np.array([L, L]) / np.hypot(L, L)
+    assert f_j @ axis == pytest.approx(truss["axial_force"][0, 0, 0], rel=1e-12)
+
+
+def test_named_response_errors_name_the_response(tmp_path):
+    m = frame_and_truss()
+    m.response("ok", lambda s: s.disp(2, "ux"), units="mm")
+    with pytest.raises(ModelError, match="named response 'ok' already exists"):
+        m.response("ok", lambda s: 0.0)
+    with pytest.raises(ModelError, match="function must be callable"):
+        m.response("bad", 3.0)
+    m.response("vector", lambda s: s.disp(2))
+    with pytest.raises(ResponseError, match="named response 'vector' at time 0"):
+        ResultsWriter(tmp_path / "x.h5", m)
+    m2 = frame_and_truss()
+    m2.response("late", lambda s: 1.0 / (1.0 - s.time) if s.time < 0.5 else {}["missing"])
+    with ResultsWriter(tmp_path / "y.h5", m2) as w, pytest.raises(
+            ResponseError, match="named response 'late' at time 0.5: KeyError"):
+        StaticAnalysis(m2, LoadControl(0.25), recorders=[w]).analyze(4)
+    assert m.domain() is m.domain()  # declaring responses does not rebuild the domain

@@ -1,0 +1,55 @@
+"""Recording a transient analysis: absolute accelerations and the per-step diagnostics.
+
+An undamped SDOF (mass m on a spring k along X) under a ground acceleration a_g(t): at every
+converged step m (u'' + a_g) + k u = 0, so the absolute acceleration is exactly -k u / m, and
+that of the support is a_g itself.
+"""
+
+import numpy as np
+
+import fem.results
+from fem import Model, Sine
+from fem.recorders import NodeRecorder
+from fem.results import ResultsWriter
+from fem.transient import TransientAnalysis
+
+K, M, DT = 40.0, 0.1, 0.01  # kN/mm, kN s^2/mm, s
+
+
+def test_absolute_acceleration_of_a_linear_sdof(tmp_path):
+    m = Model(ndm=2, ndf=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, 1000.0, 0.0)
+    m.fix(1)
+    m.fix(2, "uy")
+    m.mass(2, M)
+    m.element("truss", 1, (1, 2), E=K, A=1000.0)  # E A / L = K
+    ground = Sine(period=0.3, amplitude=2000.0)  # mm/s^2
+    m.uniform_excitation("x", ground)
+    m.response("base_shear", lambda s: -s.reaction(1, "ux"), units="kN")
+    path = tmp_path / "sdof.h5"
+    rec = NodeRecorder("nodes", ("displacement", "acceleration", "absolute_acceleration"),
+                       dofs="ux")
+    with ResultsWriter(path, m, [rec], units="kN, mm, s") as w:
+        w.begin_stage("shake")
+        TransientAnalysis(m, recorders=[w]).analyze(1.0, DT)
+    with fem.results.open(path) as res:
+        t = res.time
+        np.testing.assert_allclose(t, np.arange(1, 101) * DT, rtol=1e-9)
+        u = res.node(2, "displacement", "ux").values
+        absolute = res.node(2, "absolute_acceleration", "ux").values
+        relative = res.node(2, "acceleration", "ux").values
+        scale = np.abs(absolute).max()
+        assert scale > 100.0  # the mass does move
+        np.testing.assert_allclose(absolute, -K * u / M, rtol=0, atol=1e-6 * scale)
+        np.testing.assert_allclose(relative, absolute - ground(t), rtol=0, atol=1e-6 * scale)
+        np.testing.assert_allclose(res.node(1, "absolute_acceleration", "ux").values,
+                                   ground(t), rtol=1e-12)
+        np.testing.assert_allclose(res.response("base_shear").values, K * u, rtol=1e-9,
+                                   atol=1e-9)
+        steps = res.steps()
+        np.testing.assert_allclose(steps["dt"], DT)
+        assert np.all(steps["iterations"] >= 1) and np.all(steps["substeps"] >= 1)
+        assert np.all(steps["retries"] >= 0)
+        (stage,) = res.stages
+        assert stage.name == "shake" and stage.rows == 100
