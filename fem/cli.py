@@ -50,17 +50,45 @@ def clean_errors(command):
 
 
 @main.command()
-def demo():
-    """The shear building of Fenz & Constantinou (2008): for now its fixed-base modal check."""
-    from models.buildings import add_superstructure
+@click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
+              default=Path("demo.h5"), show_default=True, help="Results file.")
+@click.option("--check", is_flag=True,
+              help="Exit with status 1 unless every peak is within its tolerance of the "
+                   "paper's direct integration (3 % displacement, 5 % acceleration and drift).")
+@click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
+              help="Override a parameter of models/scripts/isolated_sdof.py (e.g. dt=0.002).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+@clean_errors
+def demo(out, check, assignments, quiet, debug):
+    """The paper's isolated shear building under El Centro 180 x 2.15; peaks beside the paper's.
 
-    model = fem.Model(ndm=3)
-    add_superstructure(model, fixed_base=True)
-    result = fem.modal_analysis(model, n_modes=3)
-    click.echo("Fixed-base superstructure (spec section 7), first three modes:")
-    for i, (t, f) in enumerate(zip(result.periods, result.frequencies, strict=True), 1):
-        click.echo(f"  mode {i}: T = {t:.4f} s  f = {f:.3f} Hz")
-    click.echo("  paper: T = 0.200 s in both principal directions")
+    Runs models/scripts/isolated_sdof.py: for motion along one principal axis the symmetric
+    four-bearing building is exactly four copies of one bearing (the Figure 4 assembly) with its
+    quarter of the building on it.
+    """
+    from fem.script import parse_assignments, run_script
+    from models.paper import comparison
+
+    script = Path(__file__).resolve().parents[1] / "models" / "scripts" / "isolated_sdof.py"
+    show = not quiet and sys.stderr.isatty()
+    result = run_script(script, out, parse_assignments(assignments),
+                        progress=_ProgressBar() if show else None)
+    if result.status != "complete":
+        click.echo(f"error: run {result.status}: {' '.join(result.message.split())}", err=True)
+        sys.exit(1)
+    with _open(result.path) as res:
+        peaks = {name: p.value for name, p in res.peaks().items()}
+        params = res.parameters
+    lines, ok = comparison(peaks)
+    click.echo("Fenz & Constantinou (2008) shear building on triple FP bearings, El Centro "
+               f"{params.get('component', '180')} x {params.get('scale', 2.15):g} "
+               f"(dt = {params.get('dt'):g} s; results in {result.path})")
+    for line in lines:
+        click.echo(line)
+    if check and not ok:
+        click.echo("error: --check: a peak is outside its tolerance of the paper's direct "
+                   "integration", err=True)
+        sys.exit(1)
 
 
 class _ProgressBar:

@@ -227,9 +227,22 @@ def test_run_failures_print_one_line_and_keep_the_file(tmp_path):
                    "0 steps saved")
 
 
-def test_demo_still_runs():
-    result = fem_cli("demo")
-    assert result.exit_code == 0 and "mode 1: T = " in result.output
+def test_demo_prints_peaks_beside_the_paper_and_checks_them(tmp_path):
+    """The first 8 s of the record hold the peaks (t = 6.1 s): the check against the paper's
+    direct integration passes; at scale 1 it must fail."""
+    out = tmp_path / "demo.h5"
+    result = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0")
+    assert result.exit_code == 0, result.output + result.stderr
+    rows = {line.split("(")[0].strip(): line.split() for line in result.output.splitlines()
+            if line.startswith("peak")}
+    assert set(rows) == {"peak isolation-system displacement", "peak roof absolute acceleration",
+                         "peak superstructure drift"}
+    displacement = rows["peak isolation-system displacement"]
+    assert float(displacement[-4]) == pytest.approx(163.6, rel=0.03)
+    assert displacement[-3:-1] == ["160.5", "163.6"]
+    weak = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0", "--set",
+                   "scale=1.0")
+    assert weak.exit_code == 1 and "--check" in weak.stderr
 
 
 def test_progress_bar_shows_each_stage(monkeypatch):

@@ -35,3 +35,9 @@ def test_completes_and_matches_the_direct_integration(peaks, dt):
 def test_peak_displacement_converged_in_dt(peaks):
     fine, finer = (abs(peaks[dt]["isolator_displacement_x"]) for dt in (0.002, 0.001))
     assert abs(fine - finer) / finer < 0.01
+
+
+@pytest.mark.parametrize("name,direct", [("roof_acceleration_x", -0.644), ("drift_x", 6.40)])
+def test_acceleration_and_drift_match_the_direct_integration(peaks, name, direct):
+    """The paper reports SAP2000 and its direct integration within 5 % of each other."""
+    assert peaks[0.001][name] == pytest.approx(direct, rel=0.05)
