@@ -60,12 +60,17 @@ class CircularGap(TwoNodeLink):
         nhat = delta / safe[:, None]
         self.radial = np.where(self.closed, k * (size - gap), 0.0)
         self.qb = self.radial[:, None] * nhat
+        self.energy = 0.5 * self.radial**2 / k
         nn = nhat[:, :, None] * nhat[:, None, :]
         hoop = np.where(size > 0, 1.0 - gap / safe, 1.0)  # gap == 0 at delta == 0: k I
         eye = np.eye(m)
         kb = k[:, None, None] * (hoop[:, None, None] * (eye - nn) + nn)
         kb[size == 0] = k[size == 0, None, None] * eye
         self.kb = np.where(self.closed[:, None, None], kb, 0.0)
+
+    def elastic_energy(self) -> np.ndarray:
+        """Energy stored in the closed gaps (n,), for the energy balance."""
+        return self.energy
 
     def initial_basic_stiffness(self):
         m = self.dofs_per_node

@@ -244,7 +244,7 @@ class FPLink(TwoNodeLink):
         # the speed depends on u through the friction direction: d(qy)/du = N dmu v^T d(nf)/du
         dqy_du = (N * dmu)[:, None] * np.einsum("ni,nij->nj", vs, dnf)
         df_du += df_dqy[:, :, None] * dqy_du[:, None, :]
-        self.z, self.sliding, self.N = z, sliding & (N > 0), N
+        self.z, self.sliding, self.N, self.f = z, sliding & (N > 0), N, f
 
         qb = np.zeros((n, self.nb))
         qb[:, 0] = -N
@@ -274,6 +274,24 @@ class FPLink(TwoNodeLink):
         k[:, self.shear, self.shear] = self.p["k_eff"][:, None]
         k[:, self.rot, self.rot] = self.p["k_rot"][:, None]
         return k
+
+    def elastic_energy(self) -> np.ndarray:
+        """Recoverable energy (n,) of the trial state, for the energy balance: pendulum
+        (N/2R) |u|^2, vertical and rotational springs, and the elastic part of the friction
+        (plastic model |f|^2 / 2 k_elastic; Bouc-Wen mu N uy |Z|^2 / 2, its hysteretic spring)."""
+        p, ub = self.p, self.ub
+        us = ub[:, self.shear]
+        energy = (0.5 * self.N / p["R"] * np.sum(us**2, axis=1)
+                  + 0.5 * p["kv"] * np.maximum(-ub[:, 0], 0.0) ** 2
+                  + 0.5 * p["k_rot"] * np.sum(ub[:, self.rot] ** 2, axis=1))
+        f2 = np.sum(self.f**2, axis=1)
+        if len(self.bw):
+            qy = np.linalg.norm(self.f[self.bw], axis=1) / np.maximum(
+                np.linalg.norm(self.z[self.bw], axis=1), 1e-300)
+            energy[self.bw] += 0.5 * qy * p["uy"][self.bw] * np.sum(self.z[self.bw] ** 2, 1)
+        if len(self.pl):
+            energy[self.pl] += 0.5 * f2[self.pl] / self.plastic.k
+        return energy
 
     def commit_state(self):
         self.bouc_wen.commit_state()

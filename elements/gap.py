@@ -53,7 +53,12 @@ class Gap(TwoNodeLink):
         self.closed = penetration >= 0.0
         k = np.where(self.closed, self.p["k"], 0.0)
         self.qb = (self.sign * k * penetration)[:, None]
+        self.energy = 0.5 * k * np.maximum(penetration, 0.0) ** 2
         self.kb = k[:, None, None]
+
+    def elastic_energy(self) -> np.ndarray:
+        """Energy stored in the closed gaps (n,), for the energy balance."""
+        return self.energy
 
     def initial_basic_stiffness(self):
         return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None]

@@ -18,7 +18,7 @@ class Integrator:
     def new_step(self, dt: float) -> None:
         raise NotImplementedError
 
-    def form_tangent(self):
+    def form_tangent(self, kind: str = "tangent"):
         raise NotImplementedError
 
     def form_unbalance(self) -> np.ndarray:
@@ -37,8 +37,9 @@ class Integrator:
 class StaticIntegrator(Integrator):
     """Static equilibrium at a pseudo-time: K_T dq = F_ext(t) - F_int(q)."""
 
-    def form_tangent(self):
-        return self.domain.matrix(self.domain.stiffness_data("tangent"))
+    def form_tangent(self, kind: str = "tangent"):
+        """The stiffness of the trial state; `kind` "initial" for initial-tangent Newton."""
+        return self.domain.matrix(self.domain.stiffness_data(kind))
 
     def form_unbalance(self) -> np.ndarray:
         d = self.domain

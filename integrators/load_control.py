@@ -23,6 +23,3 @@ class LoadControl(StaticIntegrator):
         c = d.committed
         d.set_trial(c.q, time=c.time + (self.increment if dt is None else dt))
 
-    def form_tangent(self, kind: str = "tangent"):
-        """The stiffness of the trial state; `kind` "initial" for initial-tangent Newton."""
-        return self.domain.matrix(self.domain.stiffness_data(kind))

@@ -454,3 +454,25 @@ def test_initial_stiffness_and_lumped_mass(build):
     assert np.allclose(np.diag(m), [2.5e-7] * 3 + [0.0] * 3 + [2.5e-7] * 3 + [0.0] * 3)
     assert np.count_nonzero(m) == 6
     assert build("fp_link", vertical(3), FP2, 3).mass() is None
+
+
+def test_elastic_energy_is_the_work_of_a_sticking_link(build):
+    """Plastic model below yield: everything is recoverable, so the stored energy equals the
+    work done on the link along the path (axial compression first, then shear and rotation)."""
+    params = dict(FP2, hysteresis="plastic", k_elastic=100.0)
+    group = build("fp_link", vertical(3), params, 3)
+    path = np.zeros((401, 12))
+    s = np.linspace(0.0, 1.0, 201)
+    path[:201, 8] = -W / KV * s  # compress to N = W
+    path[200:, 8] = -W / KV
+    path[200:, 6] = 0.004 * s  # shear below the yield displacement mu N / k_elastic = 0.01
+    path[200:, 11] = 1e-4 * s  # twist
+    work = 0.0
+    f_prev = np.zeros(12)
+    for k in range(1, len(path)):
+        group.update(path[k][None], np.zeros((1, 12)))
+        f = group.resisting_force()[0]
+        work += 0.5 * (f + f_prev) @ (path[k] - path[k - 1])
+        f_prev = f
+    assert group.get_response("sliding")[0, 0] == 0.0
+    assert group.elastic_energy()[0] == pytest.approx(work, rel=1e-4)

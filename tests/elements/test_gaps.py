@@ -164,3 +164,28 @@ def test_circular_gap_holds_a_loaded_node_in_a_model():
     for a, angle in enumerate(angles):
         u = m.node_disp(10 * a + 2)[:2]
         assert np.allclose(u, radius * np.array([np.cos(angle), np.sin(angle)]), rtol=1e-9)
+
+
+@pytest.mark.parametrize("name,params", [("gap", dict(gap=0.5, k=250.0)),
+                                         ("circular_gap", dict(gap=0.5, k=250.0))])
+def test_stored_energy_is_the_work_done_on_the_gap(name, params):
+    """Close the gap along an arbitrary path: the stored energy is the work done on it."""
+    from fem import registry
+
+    cls = registry.get(name)
+    full = cls.check_params(params, 3, 6)
+    group = cls([1], [full], 3, 6)
+    group.set_domain(np.array([[[0.0, 0.0, 0.0], [150.0, 0.0, 0.0]]]))
+    m = group.nedof
+    s = np.linspace(0.0, 1.0, 2001)
+    path = np.zeros((len(s), m))
+    path[:, m // 2] = -1.2 * s  # node j moves towards node i (closes the axial gap) ...
+    path[:, m // 2 + 1] = 0.9 * np.sin(2 * s)  # ... and sideways (closes the circular one)
+    work, f_prev = 0.0, np.zeros(m)
+    for k in range(1, len(s)):
+        group.update(path[k][None], np.zeros((1, m)))
+        f = group.resisting_force()[0]
+        work += 0.5 * (f + f_prev) @ (path[k] - path[k - 1])
+        f_prev = f
+    assert group.get_response("closed")[0, 0] == 1.0
+    assert group.elastic_energy()[0] == pytest.approx(work, rel=1e-5)
