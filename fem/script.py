@@ -43,7 +43,7 @@ from fem.results.writer import ResultsWriter, describe, to_json
 
 log = logging.getLogger(__name__)
 
-_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.+\-/:]*\Z")
+_BARE_WORD = re.compile(r"[A-Za-z_./~][A-Za-z0-9_.+\-/:~]*\Z")  # words and file paths
 _module_ids = itertools.count(1)
 
 
@@ -54,7 +54,8 @@ class ScriptError(FEMError):
 # ---------------------------------------------------------------------- parameters
 def parse_value(text: str):
     """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...), or a
-    bare word (letters, digits, ``_ . + - / :``, starting with a letter) taken as a string.
+    bare word (letters, digits, ``_ . + - / : ~``, starting with a letter, ``_``, ``.``, ``/``
+    or ``~``, so that file paths work) taken as a string.
     Never evaluated as code."""
     try:
         return ast.literal_eval(text)

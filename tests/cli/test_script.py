@@ -21,6 +21,7 @@ SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
     ("None", None), ("[1, 2.5]", [1, 2.5]), ("(1, 'a')", (1, "a")), ("{'a': 1}", {"a": 1}),
     ("velocity", "velocity"), ("circle", "circle"), ("data/el_centro.at2", "data/el_centro.at2"),
     ("x-y", "x-y"), ("'__import__(\"os\")'", '__import__("os")'),
+    ("/tmp/loop.png", "/tmp/loop.png"), ("./out/a.pdf", "./out/a.pdf"), ("~/a.png", "~/a.png"),
 ])
 def test_set_values_are_literals_or_bare_words(text, value):
     assert parse_value(text) == value
