@@ -7,7 +7,7 @@ In 2D, y is x rotated +90 degrees about global Z.
 ``rotation(...)`` returns lambda with rows = local unit vectors in global components, shape
 ``(n, ndm, ndm)``, so that ``u_local = lambda @ u_global``. `node_rotation` expands it to the
 DOFs of one node (translations, then rotations when the node has them); `to_local` and
-`to_global` apply it to stacked element vectors and matrices.
+`matrix_to_global` apply it to stacked element vectors and matrices.
 """
 
 from __future__ import annotations
@@ -71,12 +71,6 @@ def to_local(t_node: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Element vectors ``(n, nnode*nc)`` from global to local axes."""
     n, nc, _ = t_node.shape
     return np.einsum("nij,nkj->nki", t_node, u.reshape(n, -1, nc)).reshape(n, -1)
-
-
-def to_global(t_node: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Element vectors ``(n, nnode*nc)`` from local to global axes (transpose of `to_local`)."""
-    n, nc, _ = t_node.shape
-    return np.einsum("nji,nkj->nki", t_node, f.reshape(n, -1, nc)).reshape(n, -1)
 
 
 def matrix_to_global(t_node: np.ndarray, k: np.ndarray) -> np.ndarray:

@@ -115,6 +115,3 @@ def bandwidth_order(nfree: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarra
     graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(nfree, nfree))
     return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=np.int64)
 
-
-def bandwidth(rows: np.ndarray, cols: np.ndarray) -> int:
-    return int(np.max(np.abs(rows - cols))) if len(rows) else 0
