@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fem import Constant, Linear, Model, Path, Sine
+from fem import Constant, Linear, Path, Sine
 from fem.algorithms import Newton
 from fem.convergence import NormUnbalance
 from fem.errors import AnalysisError, ConvergenceError, SingularMatrixError
@@ -13,16 +13,12 @@ from fem.linsolve import LinearSolver
 from fem.loads import TimeSeries
 from fem.transient import TransientAnalysis
 from integrators.load_control import LoadControl
+from tests.sdof import line_model
 
 
 def block(**spring):
     """A sliding block under one cycle of ground acceleration, then at rest."""
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
-    m.mass(2, 1.0)
+    m = line_model(1.0)
     m.element("test_friction_spring", 1, (1, 2), **({"k": 1.0e4, "fy": 1.0} | spring))
     m.uniform_excitation("x", Sine(1.0, amplitude=3.0, t_end=1.0))
     return m
@@ -95,11 +91,7 @@ def test_fallback_order_initial_tangent_rescues_a_misleading_tangent():
 
 
 def atan_model():
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
+    m = line_model(None)
     m.element("test_atan_spring", 1, (1, 2), f0=1.0, u0=1.0)
     # load up to 1.4 in small steps (t < 1), then unload to 0 in one step
     m.pattern("p", series=Path([0.0, 1.0, 1.1], [0.0, 1.4, 0.0], hold=True)).load(2, fx=1.0)
@@ -167,12 +159,7 @@ def test_keyboard_interrupt_leaves_the_last_committed_step():
 
 
 def test_analysis_arguments_are_checked():
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
-    m.mass(2, 1.0)
+    m = line_model(1.0)
     m.element("truss", 1, (1, 2), E=1.0, A=1.0)
     m.pattern("p", series=Constant()).load(2, fx=1.0)
     a = TransientAnalysis(m)

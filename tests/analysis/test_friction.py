@@ -11,18 +11,14 @@ from fem.damping import Rayleigh
 from fem.transient import TransientAnalysis
 from integrators.displacement_control import DisplacementControl
 from integrators.hht import HHT
+from tests.sdof import line_model
 
 MASS, FY, ACC, W = 1.0, 1.0, 2.0, 2 * math.pi  # friction = 1/2 of the peak ground force
 
 
 def block(k=1.0e8, **spring):
     """A mass on a friction interface with the ground (node 1), sliding along X."""
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
-    m.mass(2, MASS)
+    m = line_model(MASS)
     m.element("test_friction_spring", 1, (1, 2), k=k, fy=FY, **spring)
     return m
 

@@ -12,6 +12,7 @@ from fem.groundmotion import G_M
 from fem.transient import TransientAnalysis, gravity_then_dynamic, static_gravity
 from integrators.displacement_control import DisplacementControl
 from models.ground_motions import el_centro
+from tests.sdof import line_model
 
 L, E, A, I, MASS, P = 3.0, 2.0e8, 0.01, 2.0e-5, 5.0, 400.0
 
@@ -85,12 +86,7 @@ def test_static_gravity_checks_pattern_names():
 
 def parallel_springs():
     """k1 (truss) and k2 (test spring, elastic: huge fy) in parallel; mass on node 2."""
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
-    m.mass(2, 1.0)
+    m = line_model(1.0)
     m.element("truss", 1, (1, 2), E=30.0, A=1.0)
     m.element("test_friction_spring", 2, (1, 2), k=70.0, fy=1e9)
     m.pattern("step", series=Constant()).load(2, fx=1.0)
@@ -121,12 +117,7 @@ def test_committed_stiffness_damping_follows_the_tangent():
     tangent (zero while it slides) it dissipates far less than with the initial stiffness."""
     work = {}
     for stiffness in ("initial", "committed"):
-        m = Model(ndm=2, ndf=2)
-        m.node(1, 0.0, 0.0)
-        m.node(2, 1.0, 0.0)
-        m.fix(1)
-        m.fix(2, "uy")
-        m.mass(2, 1.0)
+        m = line_model(1.0)
         m.element("test_friction_spring", 1, (1, 2), k=400.0, fy=1.0)
         m.uniform_excitation("x", Sine(1.0, amplitude=4.0))
         damping = Rayleigh(beta_k=0.002, groups="test_friction_spring", stiffness=stiffness)

@@ -5,13 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from fem import Constant, Model, Sine
+from fem import Constant, Sine
 from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.linsolve import LinearSolver
 from fem.transient import TransientAnalysis
 from integrators.hht import HHT
 from integrators.newmark import Newmark
+from tests.sdof import line_model
 
 K, M = 40.0, 0.1  # omega = 20 rad/s
 OMEGA = math.sqrt(K / M)
@@ -20,11 +21,7 @@ T = 2 * math.pi / OMEGA
 
 def sdof(load_series=None, p0=1.0):
     """Mass M on a truss of stiffness K along X (node 2), optional load p0 x series."""
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
+    m = line_model(None)
     m.element("truss", 1, (1, 2), E=K, A=1.0)
     m.mass(2, M)
     if load_series is not None:

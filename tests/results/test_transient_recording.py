@@ -8,21 +8,17 @@ that of the support is a_g itself.
 import numpy as np
 
 import fem.results
-from fem import Model, Sine
+from fem import Sine
 from fem.recorders import NodeRecorder
 from fem.results import ResultsWriter
 from fem.transient import TransientAnalysis
+from tests.sdof import line_model
 
 K, M, DT = 40.0, 0.1, 0.01  # kN/mm, kN s^2/mm, s
 
 
 def test_absolute_acceleration_of_a_linear_sdof(tmp_path):
-    m = Model(ndm=2, ndf=2)
-    m.node(1, 0.0, 0.0)
-    m.node(2, 1000.0, 0.0)
-    m.fix(1)
-    m.fix(2, "uy")
-    m.mass(2, M)
+    m = line_model(M, length=1000.0)
     m.element("truss", 1, (1, 2), E=K, A=1000.0)  # E A / L = K
     ground = Sine(period=0.3, amplitude=2000.0)  # mm/s^2
     m.uniform_excitation("x", ground)
