@@ -43,7 +43,6 @@ LIBVER = ("v110", "v110")  # SWMR needs at least the 1.10 format; readable by HD
 STATUS_BYTES, MESSAGE_BYTES = 16, 4096
 STAGE_NAME_BYTES, SETTINGS_BYTES = 64, 16384
 BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
-MIN_CHUNK_ROWS = 32
 
 
 def to_json(value) -> str:
@@ -115,7 +114,8 @@ class _Table:
     after an interruption with the same result. The buffer and a chunk hold the rows of one
     flush (`rows_per_flush`, fewer if that would take more than `BUFFER_BYTES`), so chunks
     are written whole, once: a compressed chunk rewritten with more rows moves to new file
-    space, the old space is not reused, and chunks spanning flushes would bloat the file.
+    space, the old space is not reused, and chunks spanning flushes would bloat the file. (A
+    flush triggered by time rather than by rows still writes a partial chunk.)
     """
 
     def __init__(self, group, columns: dict, rows_per_flush: int):
@@ -123,11 +123,10 @@ class _Table:
         row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
                         for s, t, _ in columns.values())
         capacity = int(np.clip(BUFFER_BYTES // max(row_bytes, 1), 1, rows_per_flush))
-        chunk_rows = max(capacity, MIN_CHUNK_ROWS)
         for name, (shape, dtype, attrs) in columns.items():
             dtype = np.dtype(dtype)
             one = max(1, int(np.prod(shape))) * dtype.itemsize
-            chunk = int(min(chunk_rows, max(BUFFER_BYTES // one, 1)))
+            chunk = int(min(capacity, max(BUFFER_BYTES // one, 1)))
             ds = group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
                                       chunks=(chunk, *shape), dtype=dtype,
                                       compression="gzip", compression_opts=4, shuffle=True)
@@ -185,7 +184,7 @@ class ResultsWriter:
         self._last_flush = self._t0
         self._rows_at_flush = 0
         self._stage = -1
-        self._last_domain = None
+        self._last_view = None
         self.last_time = math.nan
         self.status = "running"
         self._open(units, attrs or {})
@@ -202,8 +201,9 @@ class ResultsWriter:
             if self.recorders:
                 raise ModelError("recorders need a model")
             return
-        domain = model.domain()
-        self._layouts = {r.name: r.layouts(domain) for r in self.recorders}
+        domain = self._domain = model.domain()
+        for r in self.recorders:  # check nodes, elements and components before any file exists
+            r.layouts(domain)
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
             response.evaluate(view)
@@ -233,10 +233,9 @@ class ResultsWriter:
         for key, value in {**root, **attrs}.items():
             f.attrs[key] = value if isinstance(value, (str, int, float, np.number)) \
                 else to_json(value)
-        f.create_dataset("status", data=fixed_bytes("running", STATUS_BYTES),
-                         dtype=f"S{STATUS_BYTES}")
-        f.create_dataset("message", data=fixed_bytes("", MESSAGE_BYTES),
-                         dtype=f"S{MESSAGE_BYTES}")
+        f.create_dataset("status", shape=(), dtype=f"S{STATUS_BYTES}")
+        f.create_dataset("message", shape=(), dtype=f"S{MESSAGE_BYTES}")
+        self._set_status("running", "")
         stages = f.create_group("stages")
         self._stages = _Table(stages, {
             "name": ((), f"S{STAGE_NAME_BYTES}", None),
@@ -255,13 +254,14 @@ class ResultsWriter:
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
+            layouts = rec.layouts(self._domain)
             g = recorders.create_group(rec.name, track_order=True)
             g.attrs["kind"] = rec.kind
             g.attrs["every"] = rec.every
             if rec.kind == "element":
                 g.attrs["element_type"] = rec.bound_type
             columns = {"time": ((), np.float64, None), "row": ((), np.int64, None)}
-            for q, lay in self._layouts[rec.name].items():
+            for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
             self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every))
@@ -285,17 +285,16 @@ class ResultsWriter:
             log.warning("stage %r: settings longer than %d bytes are cut", name, SETTINGS_BYTES)
         self._stages.append({"name": fixed_bytes(str(name), STAGE_NAME_BYTES),
                              "settings": fixed_bytes(text, SETTINGS_BYTES),
-                             "first_row": self.rows})
-        self._stages.write_out()
+                             "first_row": self.rows})  # capacity 1: written at once
         for rec in self.recorders:
             rec.restart()
 
     def end_stage(self) -> None:
         """Give every recorder that skipped the stage's last step (``every`` > 1) that step."""
         self._require_open()
-        if self._last_domain is None or self.rows == 0:
+        view = self._last_view  # the state and time of the last recorded step
+        if view is None or self.rows == 0:
             return
-        view = StateView(self._last_domain)
         for rec in self.recorders:
             if rec.skipped_last:
                 self._tables[rec.name].append({"time": view.time, "row": self.rows - 1,
@@ -320,7 +319,7 @@ class ResultsWriter:
                            "stage": self._stage, "dt": math.nan if dt is None else dt,
                            **{k: _count(info.get(k)) for k in ("iterations", "substeps",
                                                                 "retries")}})
-        self._last_domain, self.last_time = domain, view.time
+        self._last_view, self.last_time = view, view.time
         now = _time.monotonic()
         if (self.rows - self._rows_at_flush >= self.flush_every
                 or now - self._last_flush >= self.flush_seconds):
@@ -369,9 +368,8 @@ class ResultsWriter:
             with h5py.File(self.path, "r+", libver=LIBVER) as f:
                 for key, value in final.items():
                     f.attrs[key] = value
-                if getattr(self.model, "excitations", None):  # may be declared after start
-                    f["model"].attrs["excitations"] = to_json(
-                        [describe(x) for x in self.model.excitations])
+                if self.model is not None:  # excitations may be declared after the start
+                    _write_excitations(f["model"], self.model)
         except OSError as exc:
             log.warning("%s: could not write the final status attributes (%s); the /status "
                         "dataset holds %r", self.path, exc, status)
@@ -397,6 +395,11 @@ def _params_dataset(group, name: str, values: list) -> None:
         group.create_dataset(name, data=arr)
     except (TypeError, ValueError):  # objects, or shapes that do not stack
         group.create_dataset(name, data=strings(to_json(v) for v in values))
+
+
+def _write_excitations(g, model) -> None:
+    if getattr(model, "excitations", None):
+        g.attrs["excitations"] = to_json([describe(x) for x in model.excitations])
 
 
 def write_model(g, model) -> None:
@@ -447,5 +450,4 @@ def write_model(g, model) -> None:
         p["imposed_nodes"] = np.array([n for n, _ in pattern.imposed], dtype=np.int64)
         p["imposed_dofs"] = strings(model.dof_names[c] for _, c in pattern.imposed)
         p["imposed_values"] = np.array(list(pattern.imposed.values()), dtype=float)
-    if getattr(model, "excitations", None):
-        g.attrs["excitations"] = to_json([describe(x) for x in model.excitations])
+    _write_excitations(g, model)

@@ -292,3 +292,22 @@ def test_model_group_holds_constraints_masses_and_imposed_displacements(tmp_path
         np.testing.assert_array_equal(beams["Av"][:], [np.nan, 3e3])
         assert g["elements/truss/nodes"][:].tolist() == [[1, 3]]
         assert list(g["elements"]) == ["elastic_beam_2d", "truss"]
+
+
+def test_stage_end_sample_keeps_the_time_of_its_step(tmp_path):
+    """A stage whose driver resets the clock when it ends (static gravity does): the extra
+    last sample of an every-k recorder carries the time of the step it samples."""
+    from fem.transient import static_gravity
+
+    path = tmp_path / "g.h5"
+    m = cantilever()
+    rec = ElementRecorder("beam", type_name="elastic_beam_2d", responses="force", every=3)
+    with ResultsWriter(path, m, [rec], units="kN, mm, s") as w:
+        w.begin_stage("gravity")
+        static_gravity(m, steps=10, recorders=[w])
+        w.end_stage()
+    with fem.results.open(path) as r:
+        rows = r._read("recorders/beam/row")
+        assert rows.tolist() == [2, 5, 8, 9]
+        assert r.recorder_time("beam") == pytest.approx(r.time[rows])
+        assert r.recorder_time("beam")[-1] == pytest.approx(1.0)
