@@ -66,16 +66,10 @@ def demo(out, check, assignments, quiet, debug):
     four-bearing building is exactly four copies of one bearing (the Figure 4 assembly) with its
     quarter of the building on it.
     """
-    from fem.script import parse_assignments, run_script
     from models.paper import comparison
 
     script = Path(__file__).resolve().parents[1] / "models" / "scripts" / "isolated_sdof.py"
-    show = not quiet and sys.stderr.isatty()
-    result = run_script(script, out, parse_assignments(assignments),
-                        progress=_ProgressBar() if show else None)
-    if result.status != "complete":
-        click.echo(f"error: run {result.status}: {' '.join(result.message.split())}", err=True)
-        sys.exit(1)
+    result = _run_script(script, out, assignments, quiet, debug)
     with _open(result.path) as res:
         peaks = {name: p.value for name, p in res.peaks().items()}
         params = res.parameters
@@ -129,15 +123,20 @@ class _ProgressBar:
 @clean_errors
 def run(script, out, assignments, quiet, debug):
     """Run the input script SCRIPT and write its results to an HDF5 file."""
-    from fem.script import load_script, parse_assignments, run_script
+    result = _run_script(script, out, assignments, quiet, debug)
+    click.echo(f"{result.path}: complete, {result.rows} steps")
 
-    overrides = parse_assignments(assignments)
+
+def _run_script(script, out, assignments, quiet: bool, debug: bool):
+    """Run `script` with a progress bar; return its `RunResult` when it completed, else print
+    one error line (the traceback with `debug`) and exit (130 if interrupted, else 1)."""
+    from fem.script import parse_assignments, run_script
+
     show = not quiet and sys.stderr.isatty()
-    result = run_script(load_script(script), out, overrides,
+    result = run_script(script, out, parse_assignments(assignments),
                         progress=_ProgressBar() if show else None)
     if result.status == "complete":
-        click.echo(f"{result.path}: complete, {result.rows} steps")
-        return
+        return result
     if debug and result.exception is not None:
         traceback.print_exception(result.exception, file=sys.stderr)
     click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; "
