@@ -296,18 +296,10 @@ class Domain:
         return out
 
     def node_values(self, what: str, tag: int, dof: str | None = None):
-        """Committed ``"disp"``, ``"vel"``, ``"accel"`` or ``"reaction"`` of node `tag`."""
-        if tag not in self.node_index:
-            raise ModelError(f"node {tag} does not exist")
-        c = self.committed
-        up, vp = self.prescribed_values(c.time)
-        full = {
-            "disp": lambda: self.full_vector(c.q, up),
-            "vel": lambda: self.full_vector(c.qd, vp),
-            "accel": lambda: self.full_vector(c.qdd),
-            "reaction": self.reactions,
-        }[what]()
-        values = full.reshape(-1, self.ndf)[self.node_index[tag]]
-        if dof is None:
-            return values.copy()
-        return float(values[self.model._dof_index(dof, f"node {tag}", force=True)])
+        """Committed ``"disp"``, ``"vel"``, ``"accel"`` or ``"reaction"`` of node `tag` (all
+        DOFs, or one by DOF or force name)."""
+        from fem.responses import StateView
+
+        quantity = {"disp": "displacement", "vel": "velocity", "accel": "acceleration",
+                    "reaction": "reaction"}[what]
+        return StateView(self).nodal(quantity, tag, dof)

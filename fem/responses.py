@@ -154,7 +154,8 @@ class StateView:
 
     def dof_columns(self, dofs: Sequence[str]) -> np.ndarray:
         model = self.domain.model
-        return np.array([model._dof_index(d, "nodal response") for d in dofs], dtype=np.int64)
+        return np.array([model._dof_index(d, "nodal response", force=True) for d in dofs],
+                        dtype=np.int64)
 
     def nodal(self, quantity: str, tags, dof: str | None = None):
         """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""

@@ -47,17 +47,13 @@ def plot_loop(u, f, series, path, title: str = "") -> None:
 
 def cyclic_loop(amplitude: float, friction: str = "single", steps_per_cycle: int = 400):
     """Run the cyclic test (two cycles, no results file); returns (u, F/W, series)."""
-    from fem.transient import TransientAnalysis, static_gravity
-    from integrators.displacement_control import DisplacementControl
-    from models.scripts.cyclic_test import LoopRecorder, build
+    from models.scripts.cyclic_test import LoopRecorder, apply_weight, build, cycle_analysis
 
     period = 10.0
     model, series, _ = build(amplitude, friction, "series", period, "bouc_wen")
-    loop = LoopRecorder(series.W)
-    static_gravity(model, steps=1, patterns=["weight"])
-    velocity = "backward_euler" if friction == "velocity" else "none"
-    TransientAnalysis(model, DisplacementControl(velocity=velocity), recorders=[loop]).analyze(
-        2 * period, period / steps_per_cycle)
+    loop = LoopRecorder(model)
+    apply_weight(model)
+    cycle_analysis(model, friction, [loop]).analyze(2 * period, period / steps_per_cycle)
     return np.array(loop.u), np.array(loop.f), series
 
 

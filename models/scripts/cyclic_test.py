@@ -17,6 +17,7 @@ Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 
 from fem import Constant, Model, Sine
 from fem.recorders import ElementRecorder, NodeRecorder
+from fem.responses import StateView
 from fem.transient import TransientAnalysis, static_gravity
 from integrators.displacement_control import DisplacementControl
 from models.assembly import add_triple_fp
@@ -60,33 +61,47 @@ def build(amplitude, friction, bearing, period, hysteresis):
 def run(session, amplitude, cycles, friction, bearing, period, steps_per_cycle, hysteresis,
         plot):
     model, series, assembly = build(amplitude, friction, bearing, period, hysteresis)
-    loop = LoopRecorder(series.W)
+    loop = LoopRecorder(model)
     recorders = session.start(model, [
         NodeRecorder("top", ("displacement", "reaction"), nodes=[1, 2]),
         ElementRecorder("fp_links", type_name="fp_link",
                         responses=("basic_force", "basic_deformation", "Z")),
         ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
     ])
-    with session.stage("weight") as progress:
-        static_gravity(model, steps=1, patterns=["weight"], progress=progress)
-    velocity = "backward_euler" if friction == "velocity" else "none"
-    test = TransientAnalysis(model, DisplacementControl(velocity=velocity),
-                             recorders=[*recorders, loop])
-    dt = period / steps_per_cycle
+    with session.stage("weight") as progress:  # not recorded: the test starts after it
+        apply_weight(model, progress)
+    test = cycle_analysis(model, friction, [*recorders, loop])
     with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
-        test.analyze(cycles * period, dt, progress=progress)
+        test.analyze(cycles * period, period / steps_per_cycle, progress=progress)
     if plot:
         from models.figures import plot_loop
 
         plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm")
 
 
-class LoopRecorder:
-    """Keeps the loop in memory: bearing displacement (node 2 - node 1, X) and force / W."""
+def apply_weight(model, progress=None) -> None:
+    """The vertical load W, static, before the cycles (time reset to zero after it)."""
+    static_gravity(model, steps=1, patterns=["weight"], progress=progress)
 
-    def __init__(self, weight):
-        self.weight, self.u, self.f = weight, [], []
+
+def cycle_analysis(model, friction, recorders) -> TransientAnalysis:
+    """The displacement-controlled cycles; with velocity-dependent friction the nodes between
+    the links get the backward-Euler velocity of the test."""
+    velocity = "backward_euler" if friction == "velocity" else "none"
+    return TransientAnalysis(model, DisplacementControl(velocity=velocity), recorders=recorders)
+
+
+class LoopRecorder:
+    """Keeps the loop in memory: the named responses bearing_displacement and
+    bearing_force_ratio of every step."""
+
+    def __init__(self, model):
+        self.responses = [model.responses[name]
+                          for name in ("bearing_displacement", "bearing_force_ratio")]
+        self.u, self.f = [], []
 
     def record(self, domain):
-        self.u.append(domain.node_values("disp", 2, "ux"))
-        self.f.append(-domain.node_values("reaction", 1, "fx") / self.weight)
+        view = StateView(domain)
+        u, f = (r.evaluate(view) for r in self.responses)
+        self.u.append(u)
+        self.f.append(f)

@@ -77,7 +77,7 @@ def run(session, dt, scale, duration, component, friction, hysteresis, alpha):
                         responses=("basic_force", "basic_deformation", "Z", "sliding")),
         ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
     ])
-    with session.stage("gravity") as progress:
+    with session.stage("gravity") as progress:  # not recorded: t = 0 is the earthquake's
         static_gravity(model, steps=1, patterns=["gravity"], progress=progress)
     model.uniform_excitation("x", el_centro(component).scaled(scale), g=G)
     damping = Rayleigh.stiffness_proportional(0.0025, 0.20, groups=("elastic_beam_2d",))
