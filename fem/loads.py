@@ -12,8 +12,6 @@ import math
 
 import numpy as np
 
-from fem.errors import ModelError
-
 
 class TimeSeries:
     """A scalar function of time, vectorized: ``series(t)`` for a float or an array."""
@@ -141,10 +139,8 @@ class LoadPattern:
                                                components, force=False)
         self._model._require_node(node, f"imposed displacement in pattern {self.name!r}")
         for comp in values:
-            self._model._require_unconstrained(node, comp, "an imposed displacement")
-            if comp in self._model.fixities.get(node, ()):
-                raise ModelError(f"imposed displacement in pattern {self.name!r}: node {node} "
-                                 f"DOF {self._model.dof_names[comp]} is fixed")
+            self._model._require_free_dof(node, comp, f"imposed displacement in pattern "
+                                          f"{self.name!r}", may_be=("imposed",))
         for comp, value in values.items():
             self.imposed[(node, comp)] = self.imposed.get((node, comp), 0.0) + value
         self._model._changed()

@@ -130,11 +130,20 @@ class Model:
             raise ModelError(f"{what}: no components given (use {', '.join(names)})")
         return out
 
-    def _require_unconstrained(self, node: int, comp: int, what: str) -> None:
-        name = self.dof_names[comp]
+    def _require_free_dof(self, node: int, comp: int, what: str, *, may_be=()) -> None:
+        """Refuse to give a DOF a second role (`what`): constrained as a slave, fixed, or
+        imposed by a pattern - the roles in `may_be` (``"fixed"``, ``"imposed"``) excepted."""
+        where = f"{what}: node {node} DOF {self.dof_names[comp]}"
         if (node, comp) in self._slave_dofs:
-            raise ModelError(f"node {node} DOF {name} is already constrained by "
-                             f"{self._slave_dofs[(node, comp)]}; it cannot take {what}")
+            raise ModelError(f"{where} is already constrained by "
+                             f"{self._slave_dofs[(node, comp)]}")
+        if "fixed" not in may_be and comp in self.fixities.get(node, ()):
+            raise ModelError(f"{where} is fixed")
+        if "imposed" not in may_be:
+            for pattern in self.patterns.values():
+                if (node, comp) in pattern.imposed:
+                    raise ModelError(f"{where} has an imposed displacement in pattern "
+                                     f"{pattern.name!r}")
 
     # ------------------------------------------------------------------ nodes
     def node(self, tag: int, *coords: float, mass: float | None = None) -> int:
@@ -164,7 +173,7 @@ class Model:
         comps = (range(self.ndf) if not dofs
                  else [self._dof_index(d, f"fix node {tag}") for d in dofs])
         for c in comps:
-            self._require_unconstrained(tag, c, "a fixity")
+            self._require_free_dof(tag, c, f"fix node {tag}", may_be=("fixed",))
         self.fixities.setdefault(tag, set()).update(comps)
         self._changed()
 
@@ -218,14 +227,7 @@ class Model:
     # ------------------------------------------------------------------ constraints
     def _add_slave_dofs(self, slave: int, comps, what: str) -> None:
         for c in comps:
-            if c in self.fixities.get(slave, ()):
-                raise ModelError(f"{what}: node {slave} DOF {self.dof_names[c]} is fixed; a "
-                                 "fixed DOF cannot be a constrained (slave) DOF")
-            for pattern in self.patterns.values():
-                if (slave, c) in pattern.imposed:
-                    raise ModelError(f"{what}: node {slave} DOF {self.dof_names[c]} has an "
-                                     f"imposed displacement in pattern {pattern.name!r}")
-            self._require_unconstrained(slave, c, what)
+            self._require_free_dof(slave, c, what)
 
     def equal_dof(self, master: int, slave: int, *dofs: str) -> None:
         """Make DOFs `dofs` (names; none = all) of `slave` equal to those of `master`."""

@@ -185,6 +185,8 @@ class Results:
         responses = f["responses"] if "responses" in f else {}
         row_sets += [responses[n] for n in responses]
         self.rows = min(len(d) for d in row_sets)
+        self._time = self._read("time", slice(0, self.rows)) if "time" in f else np.zeros(0)
+        self._time.flags.writeable = False  # shared by every History of this file
         self.responses = {n: _text(responses[n].attrs.get("units", "")) for n in responses}
         self.recorders = {}
         for name, g in (f["recorders"].items() if "recorders" in f else ()):
@@ -260,7 +262,7 @@ class Results:
     @property
     def time(self) -> np.ndarray:
         """Time of every recorded step (pseudo-time, i.e. the load factor, in static stages)."""
-        return self._read("time", slice(0, self.rows))
+        return self._time
 
     def steps(self) -> dict[str, np.ndarray]:
         """Per recorded step: time, step (within its stage), stage (index), dt, iterations,
@@ -303,8 +305,13 @@ class Results:
         comps = slice(None) if components is None else self._index(
             [components] if isinstance(components, str) else list(components), list(all_comps),
             f"recorder {recorder!r} quantity {quantity!r} has no component")
-        data = self._read(f"recorders/{recorder}/{quantity}", slice(0, info.rows))
-        return data[:, items][:, :, comps]
+        name = f"recorders/{recorder}/{quantity}"
+        if isinstance(items, slice):
+            data = self._read(name, slice(0, info.rows))
+        else:  # read only the items asked for (HDF5 wants them increasing and unique)
+            unique, inverse = np.unique(items, return_inverse=True)
+            data = self._read(name, (slice(0, info.rows), unique.tolist()))[:, inverse]
+        return data[:, :, comps]
 
     def _index(self, wanted: list, available: list, what: str) -> list[int]:
         missing = [w for w in wanted if w not in available]

@@ -168,3 +168,22 @@ def test_unconnected_dofs_are_dropped():
     assert m.domain().nfree == 1
     assert m.node_disp(2, "ux") == pytest.approx(4.0 * 1000 / (200 * 10), rel=1e-12)
     assert np.all(m.node_disp(2)[3:] == 0)
+
+
+def test_a_dof_takes_one_role_whatever_the_order():
+    """Fixed, imposed and constrained exclude each other, declared in either order."""
+    m = Model(ndm=3)
+    for t in (1, 2, 3):
+        m.node(t, 0, 0, 1000.0 * t)
+    p = m.pattern("p", Linear())
+    p.impose(2, ux=1.0)
+    with raises("fix node 2: node 2 DOF ux has an imposed displacement in pattern 'p'"):
+        m.fix(2)
+    m.fix(2, "uy")
+    m.fix(2, "uy")  # fixing twice is harmless
+    p.impose(2, ux=1.0)  # imposing twice adds up
+    with raises("node 2 DOF uy is fixed"):
+        m.pattern("q", Linear()).impose(2, uy=1.0)
+    with raises("equal_dof 1 -> 2: node 2 DOF ux has an imposed displacement in pattern 'p'"):
+        m.equal_dof(1, 2, "ux")
+    assert 2 not in [c.slave for c in m.constraints] and m.fixities[2] == {1}
