@@ -88,13 +88,25 @@ def non_negative(x) -> str | None:
     return None if np.all(np.asarray(x) >= 0) else "must be non-negative"
 
 
+def lumped_mass(mass: np.ndarray, ndm: int, dofs_per_node: int) -> np.ndarray | None:
+    """Mass matrices (n, 2 dofs_per_node, ...) of two-node elements: half of each element's
+    `mass` on every translation of each node (the first `ndm` components), or None if all
+    are zero."""
+    mass = np.asarray(mass, float)
+    if not np.any(mass):
+        return None
+    diag = np.zeros((len(mass), 2, dofs_per_node))
+    diag[:, :, : min(ndm, dofs_per_node)] = 0.5 * mass[:, None, None]
+    return diag.reshape(len(mass), -1)[:, :, None] * np.eye(2 * dofs_per_node)
+
+
 class ElementGroup:
     """Base class of every element type (see the module docstring for the interface)."""
 
     type_name: str = "?"
     nodes_per_element: int = 2
     requires_length: bool = False
-    linear: bool = False
+    linear: bool = False  # True: the tangent is constant (assembled once) and F = K u
     params: dict[str, Param] = {}
 
     # ----------------------------------------------------------------- class-level description

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from elements import transforms
-from elements.base import ElementGroup, Param, non_negative, positive
+from elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
 
 
 def _bending_block(ei: np.ndarray, length: np.ndarray, phi: np.ndarray, sign: float) -> np.ndarray:
@@ -71,16 +71,8 @@ class _ElasticBeam(ElementGroup):
         return self.k_global
 
     def mass(self):
-        m = np.asarray(self.p["mass_per_length"]) * self.length
-        if not np.any(m):
-            return None
-        out = np.zeros((self.n, self.nedof, self.nedof))
-        trans = [c for c in range(self.dofs_per_node) if c < self.ndm]
-        for node in range(2):
-            for c in trans:
-                k = node * self.dofs_per_node + c
-                out[:, k, k] = 0.5 * m
-        return out
+        return lumped_mass(self.p["mass_per_length"] * self.length, self.ndm,
+                           self.dofs_per_node)
 
     def response_components(self):
         names = ("N", "Vy", "Vz", "T", "My", "Mz") if self.ndm == 3 else ("N", "V", "M")

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from elements import transforms
-from elements.base import ElementGroup
+from elements.base import ElementGroup, lumped_mass
 
 
 def link_axes(coords: np.ndarray, vecxz=None) -> tuple[np.ndarray, np.ndarray]:
@@ -83,16 +83,6 @@ def _local_to_global(b_local: np.ndarray, t_node: np.ndarray) -> np.ndarray:
     nc = t_node.shape[1]
     b4 = b_local.reshape(n, nb, nedof // nc, nc)
     return np.einsum("nbki,nij->nbkj", b4, t_node).reshape(n, nb, nedof)
-
-
-def lumped_mass(mass: np.ndarray, ndm: int, dofs_per_node: int) -> np.ndarray | None:
-    """Half of each element's `mass` on every translation of each node, or None if all zero."""
-    mass = np.asarray(mass, float)
-    if not np.any(mass):
-        return None
-    diag = np.zeros((len(mass), 2, dofs_per_node))
-    diag[:, :, : min(ndm, dofs_per_node)] = 0.5 * mass[:, None, None]
-    return diag.reshape(len(mass), -1)[:, :, None] * np.eye(2 * dofs_per_node)
 
 
 class TwoNodeLink(ElementGroup):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from elements import transforms
-from elements.base import ElementGroup, Param, non_negative, positive
+from elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
 
 
 class Truss(ElementGroup):
@@ -52,10 +52,8 @@ class Truss(ElementGroup):
         return self.k_global
 
     def mass(self):
-        m = self.p["mass_per_length"] * self.length
-        if not np.any(m):
-            return None
-        return 0.5 * m[:, None, None] * np.eye(self.nedof)
+        return lumped_mass(self.p["mass_per_length"] * self.length, self.ndm,
+                           self.dofs_per_node)
 
     def response_components(self):
         return {"axial_force": ("N",), "force": tuple(f"f{i}" for i in range(self.nedof))}

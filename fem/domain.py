@@ -119,6 +119,7 @@ class Domain:
         dm.set_free(active, bandwidth_order(dm.nfree, provisional.rows, provisional.indices))
         self.assembler = Assembler(dm.T_f, blocks)
         self.label = DofLabel(self)
+        self._linear_data: dict[int, np.ndarray] = {}  # block -> constant stiffness data
         self.mass_block = len(self.groups)
         self.nodal_mass_data = self.assembler.matrix_data(self.mass_block,
                                                           mass[massive][:, None, None])
@@ -217,9 +218,15 @@ class Domain:
         return out
 
     def stiffness_data(self, kind: str = "tangent", groups=None) -> np.ndarray:
-        """CSR data of the reduced stiffness: ``kind`` "tangent" or "initial"."""
+        """CSR data of the reduced stiffness: ``kind`` "tangent" or "initial". The constant
+        stiffness of linear element types is assembled once."""
         out = np.zeros(self.assembler.nnz)
         for b, g in self._blocks(groups):
+            if g.linear:
+                if b not in self._linear_data:
+                    self._linear_data[b] = self.assembler.matrix_data(b, g.tangent_stiffness())
+                out += self._linear_data[b]
+                continue
             k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
             out += self.assembler.matrix_data(b, k)
         return out
@@ -283,12 +290,17 @@ class Domain:
             out += self.dofmap.T_p @ prescribed
         return out
 
+    def full_resisting_force(self) -> np.ndarray:
+        """Element forces of the trial state summed at every DOF (full vector, nall)."""
+        f = np.zeros(self.nall)
+        for idx, g in zip(self.group_dofs, self.groups, strict=True):
+            f += np.bincount(idx.ravel(), g.resisting_force().ravel(), minlength=self.nall)
+        return f
+
     def reactions(self) -> np.ndarray:
         """Full vector of support reactions (static: internal force minus applied load) at the
         prescribed DOFs, zero elsewhere. Forces on slaves of a fixed master are moved to it."""
-        f = np.zeros(self.nall)
-        for idx, g in zip(self.group_dofs, self.groups, strict=True):
-            np.add.at(f, idx.ravel(), g.resisting_force().ravel())
+        f = self.full_resisting_force()
         for pattern, _, full in self.load_vectors:
             f -= float(pattern.series(self.trial.time)) * full
         out = np.zeros(self.nall)

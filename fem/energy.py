@@ -41,10 +41,7 @@ def stored_energy(domain) -> float:
 
 def _support_forces(domain) -> np.ndarray:
     """Element forces at the prescribed DOFs (reduced to them through T_p)."""
-    full = np.zeros(domain.nall)
-    for group, idx in zip(domain.groups, domain.group_dofs, strict=True):
-        np.add.at(full, idx.ravel(), group.resisting_force().ravel())
-    return domain.dofmap.T_p.T @ full
+    return domain.dofmap.T_p.T @ domain.full_resisting_force()
 
 
 class EnergyBalance:

@@ -69,10 +69,6 @@ class Newmark(Integrator):
         self.damping = damping
         self.mass = domain.mass_matrix()
         self.mass_data = domain.mass_data()
-        self._linear = [g for g in domain.groups if getattr(g, "linear", False)]
-        self._nonlinear = [g for g in domain.groups if not getattr(g, "linear", False)]
-        self._k_linear = {kind: domain.stiffness_data(kind, groups=self._linear)
-                          for kind in ("tangent", "initial")} if self._linear else None
         if damping is not None:
             damping.attach(domain)
         self.started = False
@@ -153,10 +149,7 @@ class Newmark(Integrator):
         """K_eff = c_m M + (1 + alpha)(K + c_c (C + C_T)); `kind` "initial" takes the elements'
         initial stiffness (and no C_T), for initial-tangent Newton."""
         d = self.domain
-        if self._k_linear is not None:
-            k = self._k_linear[kind] + d.stiffness_data(kind, groups=self._nonlinear)
-        else:
-            k = d.stiffness_data(kind)
+        k = d.stiffness_data(kind)
         c = self.damping.data if self.damping is not None else None
         if kind == "tangent":
             c_t = d.element_damping_data()
