@@ -179,6 +179,14 @@ class ElementGroup:
             else:
                 self.p[name] = np.array(values, dtype=spec.kind).reshape(self.n, *spec.shape)
 
+    def _filled(self, name: str, fill) -> np.ndarray:
+        """Optional parameter `name` as a float array (n,), None values replaced by `fill`."""
+        values = self.p[name]
+        if isinstance(values, np.ndarray):
+            return values.astype(float)
+        fill = np.broadcast_to(np.asarray(fill, float), (self.n,))
+        return np.array([fill[i] if v is None else v for i, v in enumerate(values)], float)
+
     def set_domain(self, coords: np.ndarray) -> None:
         """Receive node coordinates, shape ``(n, nodes_per_element, ndm)``."""
         self.coords = np.asarray(coords, dtype=float)

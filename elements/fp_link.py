@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from elements import transforms
 from elements.base import Param, non_negative, positive
 from elements.link import TwoNodeLink, frame_basic_matrix, link_axes
 from fem.errors import ElementError
@@ -144,9 +145,7 @@ class FPLink(TwoNodeLink):
                              f"{length:g}")
         if params["vecxz"] is not None:
             x = coords[1] - coords[0] if length > 0 else np.array([0.0, 0.0, 1.0])
-            v = np.asarray(params["vecxz"], float)
-            if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
-                raise ValueError(f"vecxz {tuple(v.tolist())} is parallel to the element axis")
+            transforms.check_vecxz(params["vecxz"], x)
 
     @classmethod
     def example(cls, ndm):
@@ -177,14 +176,6 @@ class FPLink(TwoNodeLink):
         self.z = np.zeros((self.n, self.m))
         self.sliding = np.zeros(self.n, bool)
         self.N = np.zeros(self.n)
-
-    def _filled(self, name, fill) -> np.ndarray:
-        """Parameter `name` as a float array, None values replaced by `fill`."""
-        values = self.p[name]
-        if isinstance(values, np.ndarray):
-            return values.astype(float)
-        fill = np.broadcast_to(np.asarray(fill, float), (self.n,))
-        return np.array([fill[i] if v is None else v for i, v in enumerate(values)], float)
 
     def basic_matrix(self):
         vecxz = self.p["vecxz"]

@@ -30,18 +30,8 @@ def _bending_block(ei: np.ndarray, length: np.ndarray, phi: np.ndarray, sign: fl
 
 
 def _phi(e, i, g, av, length) -> np.ndarray:
-    if av is None:
-        return np.zeros_like(length)
-    return 12.0 * e * i / (g * np.asarray(av, float) * length**2)
-
-
-def _shear_area(values: list | np.ndarray) -> np.ndarray | None:
-    """Stack optional shear areas; None for elements without shear deformation -> infinite."""
-    if isinstance(values, np.ndarray):
-        return values
-    if all(v is None for v in values):
-        return None
-    return np.array([np.inf if v is None else v for v in values], dtype=float)
+    """12 E I / (G Av L^2); an infinite Av (no shear deformation) gives 0."""
+    return 12.0 * e * i / (g * av * length**2)
 
 
 class _ElasticBeam(ElementGroup):
@@ -111,10 +101,7 @@ class ElasticBeam3D(_ElasticBeam):
     @classmethod
     def check_geometry(cls, coords, params):
         if params["vecxz"] is not None:
-            x = coords[1] - coords[0]
-            v = np.asarray(params["vecxz"], float)
-            if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
-                raise ValueError(f"vecxz {tuple(v.tolist())} is parallel to the element axis")
+            transforms.check_vecxz(params["vecxz"], coords[1] - coords[0])
 
     @classmethod
     def example(cls, ndm):
@@ -136,7 +123,7 @@ class ElasticBeam3D(_ElasticBeam):
         ea, gj = E * p["A"] / L, G * p["J"] / L
         k[:, 0, 0], k[:, 6, 6], k[:, 0, 6], k[:, 6, 0] = ea, ea, -ea, -ea
         k[:, 3, 3], k[:, 9, 9], k[:, 3, 9], k[:, 9, 3] = gj, gj, -gj, -gj
-        avy, avz = _shear_area(p["Avy"]), _shear_area(p["Avz"])
+        avy, avz = self._filled("Avy", np.inf), self._filled("Avz", np.inf)
         kz = _bending_block(E * p["Iz"], L, _phi(E, p["Iz"], G, avy, L), +1.0)  # v, rz
         ky = _bending_block(E * p["Iy"], L, _phi(E, p["Iy"], G, avz, L), -1.0)  # w, ry
         iz, iy = np.array([1, 5, 7, 11]), np.array([2, 4, 8, 10])
@@ -178,10 +165,7 @@ class ElasticBeam2D(_ElasticBeam):
         k = np.zeros((self.n, 6, 6))
         ea = p["E"] * p["A"] / L
         k[:, 0, 0], k[:, 3, 3], k[:, 0, 3], k[:, 3, 0] = ea, ea, -ea, -ea
-        av = _shear_area(p["Av"])
-        g = np.array([1.0 if x is None else x for x in p["G"]]) if isinstance(p["G"], list) \
-            else p["G"]
-        phi = _phi(p["E"], p["Iz"], g, av, L)
+        phi = _phi(p["E"], p["Iz"], self._filled("G", 1.0), self._filled("Av", np.inf), L)
         ib = np.array([1, 2, 4, 5])
         k[:, ib[:, None], ib[None, :]] = _bending_block(p["E"] * p["Iz"], L, phi, +1.0)
         return k

@@ -31,6 +31,13 @@ def default_vecxz(x_axis: np.ndarray) -> np.ndarray:
     return v
 
 
+def check_vecxz(vecxz, x) -> None:
+    """Raise ValueError when the orientation vector `vecxz` is parallel to the axis `x`."""
+    v = np.asarray(vecxz, float)
+    if np.linalg.norm(np.cross(v, x)) <= 1e-9 * np.linalg.norm(v) * np.linalg.norm(x):
+        raise ValueError(f"vecxz {tuple(v.tolist())} is parallel to the element axis")
+
+
 def rotation(x_axis: np.ndarray, vecxz: np.ndarray | None = None) -> np.ndarray:
     """Rows = local unit vectors; ``x_axis`` ``(n, ndm)`` unit vectors, ``vecxz`` ``(n, 3)``."""
     n, ndm = x_axis.shape
