@@ -164,6 +164,7 @@ class FPLink(TwoNodeLink):
         self.rot = np.arange(1 + self.m, 6 if ndm == 3 else 3)
         mu_fast = self._filled("mu_fast", p["mu_slow"])
         self.friction = VelocityDependent(p["mu_slow"], mu_fast, p["rate"])
+        self.rate_dependent = not self.friction.constant
         kind = np.array(p["hysteresis"])
         self.bw = np.flatnonzero(kind == "bouc_wen")
         self.pl = np.flatnonzero(kind == "plastic")
@@ -253,7 +254,7 @@ class FPLink(TwoNodeLink):
         self.qb, self.kb = qb, kb
 
         self.cb = None
-        if not self.friction.constant:  # dF/dv = df/dqy (N dmu nf)^T
+        if self.rate_dependent:  # dF/dv = df/dqy (N dmu nf)^T
             cb = np.zeros((n, self.nb, self.nb))
             cb[:, s[:, None], s[None, :]] = ((N * dmu)[:, None, None] * df_dqy[:, :, None]
                                              * nf[:, None, :])

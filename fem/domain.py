@@ -174,14 +174,15 @@ class Domain:
         if time is not None:
             tr.time = float(time)
             self.up, self.vp = self.prescribed_values(tr.time)
+            self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
         if q is not tr.q:
             tr.q[:] = q
         if qd is not None and qd is not tr.qd:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
-        self.U = self._t_f @ tr.q + self._t_p @ self.up
-        self.V = self._t_f @ tr.qd + self._t_p @ self.vp
+        self.U = self._t_f @ tr.q + self._up_full
+        self.V = self._t_f @ tr.qd + self._vp_full
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
             group.update(self.U[idx], self.V[idx])
 

@@ -41,9 +41,16 @@ def backward_euler_step(z_c, du, uy, A, gamma, beta, eta, max_iter: int = 50,
     ``(z, dz_ddu, converged)`` with shapes ``(n, ndim)``, ``(n, ndim, ndim)`` and ``(n,)``.
     """
     z_c, du = np.asarray(z_c, float), np.asarray(du, float)
-    n, m = du.shape
+    n = du.shape[0]
     uy, A, gamma, beta, eta = (np.broadcast_to(np.asarray(x, float), (n,))
                                for x in (uy, A, gamma, beta, eta))
+    return _step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol)
+
+
+def _step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol):
+    """`backward_euler_step` for float arrays of the right shapes (no conversions: this is
+    called in every Newton iteration)."""
+    n, m = du.shape
     b = uy[:, None] * z_c + A[:, None] * du
     bn = np.linalg.norm(b, axis=1)
     w = gamma[:, None] * np.sign(b * du) + beta[:, None]  # gamma sign(b_j du_j) + beta
@@ -121,8 +128,8 @@ class BoucWen:
         # a diverging global iteration can send du to ~1e200: report it as a failed step of
         # these points (an ElementError the driver handles), not as floating-point warnings
         with np.errstate(over="ignore", invalid="ignore"):
-            z, dz, ok = backward_euler_step(self.z_c, du, self.uy, self.A, self.gamma,
-                                            self.beta, self.eta, self.max_iter, self.tol)
+            z, dz, ok = _step(self.z_c, du, self.uy, self.A, self.gamma, self.beta,
+                              self.eta, self.max_iter, self.tol)
         ok &= np.isfinite(z).all(axis=1) & np.isfinite(dz).all(axis=(1, 2))
         if not ok.all():
             bad = np.flatnonzero(~ok)[:5]
