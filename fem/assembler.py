@@ -49,6 +49,19 @@ def block_triplets(t: sp.csr_matrix, dof_idx: np.ndarray):
     return col[x], col[y], coef[x] * coef[y], entry, (owner, col, coef)
 
 
+def _pattern_keys(nf: int, trip) -> np.ndarray:
+    """Sorted unique row * nf + col of every block entry and of the diagonal."""
+    diag = np.arange(nf, dtype=np.int64)
+    return np.unique(np.concatenate([r * nf + c for r, c, *_ in trip] + [diag * nf + diag]))
+
+
+def sparsity_pattern(t_f: sp.csr_matrix, blocks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of the reduced pattern, without the maps (e.g. to choose a DOF order)."""
+    nf = t_f.shape[1]
+    keys = _pattern_keys(nf, [block_triplets(t_f, idx) for idx in blocks])
+    return np.divmod(keys, nf) if nf else (keys, keys)
+
+
 class Assembler:
     """Reduced CSR pattern and the maps from element blocks into it.
 
@@ -61,8 +74,8 @@ class Assembler:
         self.nfree = t_f.shape[1]
         nf = self.nfree
         trip = [block_triplets(t_f, idx) for idx in blocks]
+        keys = _pattern_keys(nf, trip)
         diag = np.arange(nf, dtype=np.int64)
-        keys = np.unique(np.concatenate([r * nf + c for r, c, *_ in trip] + [diag * nf + diag]))
         self.rows, self.indices = np.divmod(keys, nf) if nf else (keys, keys)
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=nf))])
         self.nnz = len(keys)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem import registry
-from fem.assembler import Assembler, operator
+from fem.assembler import Assembler, operator, sparsity_pattern
 from fem.dofs import DofMap, bandwidth_order, constraint_rows
 from fem.errors import ModelError
 
@@ -115,8 +115,7 @@ class Domain:
 
         dm.set_free(active)  # provisional numbering, for the bandwidth-reducing order
         blocks = self.group_dofs + [massive[:, None]]
-        provisional = Assembler(dm.T_f, blocks)
-        dm.set_free(active, bandwidth_order(dm.nfree, provisional.rows, provisional.indices))
+        dm.set_free(active, bandwidth_order(dm.nfree, *sparsity_pattern(dm.T_f, blocks)))
         self.assembler = Assembler(dm.T_f, blocks)
         self.label = DofLabel(self)
         self._linear_data: dict[int, np.ndarray] = {}  # block -> constant stiffness data
@@ -125,7 +124,14 @@ class Domain:
                                                           mass[massive][:, None, None])
         self._t_f, self._t_p = operator(dm.T_f), operator(dm.T_p)  # for set_trial
         self.prescribed = dm.prescribed
-        self.presc_pos = {int(a): i for i, a in enumerate(self.prescribed)}
+        presc_pos = {int(a): i for i, a in enumerate(self.prescribed)}
+        by_pattern: dict = {}  # pattern name -> (pattern, reference values at prescribed DOFs)
+        for a, terms in self.imposed.items():
+            for pattern, value in terms:
+                entry = by_pattern.setdefault(pattern.name,
+                                              (pattern, np.zeros(len(self.prescribed))))
+                entry[1][presc_pos[a]] += value
+        self.imposed_vectors = list(by_pattern.values())
         self.active = active
 
     def _build_loads(self) -> None:
@@ -160,11 +166,9 @@ class Domain:
     def prescribed_values(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Values and rates of the prescribed DOFs at `time` (zero where fixed)."""
         up, vp = np.zeros(len(self.prescribed)), np.zeros(len(self.prescribed))
-        for a, terms in self.imposed.items():
-            i = self.presc_pos[a]
-            for pattern, value in terms:
-                up[i] += value * float(pattern.series(time))
-                vp[i] += value * float(pattern.series.derivative(time))
+        for pattern, values in self.imposed_vectors:
+            up += float(pattern.series(time)) * values
+            vp += float(pattern.series.derivative(time)) * values
         return up, vp
 
     # ------------------------------------------------------------------ state

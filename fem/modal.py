@@ -41,7 +41,7 @@ class ModalResult:
 def modal_analysis(model, n_modes: int = 3) -> ModalResult:
     d = model.domain()
     k = d.matrix(d.stiffness_data("tangent")).tocsr()
-    m = d.matrix(d.mass_data()).tocsr()
+    m = d.mass_matrix()
     mdiag = m.diagonal()
     massive = np.flatnonzero(mdiag > 0)
     if len(massive) == 0:
@@ -54,9 +54,9 @@ def modal_analysis(model, n_modes: int = 3) -> ModalResult:
     massless = np.setdiff1d(np.arange(d.nfree), massive)
     if len(massless):
         solver = LinearSolver(d.label.subset(massless))
-        k00 = k[massless][:, massless].tocsr()
-        k0m = k[massless][:, massive].toarray()
-        x = np.column_stack([solver.solve(k00, k0m[:, j]) for j in range(len(massive))])
+        k_0 = k[massless]
+        k0m = k_0[:, massive].toarray()
+        x = solver.solve(k_0[:, massless].tocsr(), k0m)  # all columns with one factorization
         kc = k[massive][:, massive].toarray() - k0m.T @ x
     else:
         kc, x = k.toarray(), None

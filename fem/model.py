@@ -313,6 +313,10 @@ class Model:
             self._domain_version = self._version
         return self._domain
 
+    def domain_is_current(self, domain) -> bool:
+        """Whether `domain` is this model's domain and the model has not changed since."""
+        return domain is self._domain and self._domain_version == self._version
+
     def node_disp(self, tag: int, dof: str | None = None):
         """Committed displacement of node `tag` (all DOFs, or one by name)."""
         return self.domain().node_values("disp", tag, dof)

@@ -130,8 +130,7 @@ class TransientAnalysis:
         n = int(steps) if steps is not None else int(math.ceil(float(duration) / dt - 1e-9))
         if n < 0:
             raise ModelError(f"TransientAnalysis.analyze: negative number of steps {n}")
-        if self.model._domain is not self.domain or \
-                self.model._domain_version != self.model._version:
+        if not self.model.domain_is_current(self.domain):
             raise ModelError("the model changed after this analysis was set up (its domain is "
                              "rebuilt); create a new TransientAnalysis")
         if not self._started:

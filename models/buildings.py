@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-G = 9806.65  # mm/s^2
+from fem.groundmotion import G_MM as G  # mm/s^2
 
 BAY = 11000.0
 STORY_HEIGHT = 3660.0
