@@ -108,7 +108,6 @@ class Domain:
         mass = np.zeros(self.nall)
         for tag, vec in model.masses.items():
             mass[self.node_index[tag] * ndf: self.node_index[tag] * ndf + ndf] += vec
-        self.nodal_mass = mass
         massive = np.flatnonzero(mass > 0)
         used = np.concatenate([idx.ravel() for idx in self.group_dofs] + [massive])
         active = dm.referenced(used)

@@ -62,11 +62,6 @@ class GroundMotion(TimeSeries):
         self.name, self.header, self.source = name, tuple(header), source
         self._times = np.arange(len(values)) * dt
 
-    @classmethod
-    def from_at2(cls, path) -> GroundMotion:
-        """Read a PEER AT2 file (see `read_at2`)."""
-        return read_at2(path)
-
     # ------------------------------------------------------------------ properties
     @property
     def npts(self) -> int:
