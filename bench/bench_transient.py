@@ -16,12 +16,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from fem.models.ground_motions import el_centro
 
 from fem import Model
 from fem.damping import Rayleigh
 from fem.groundmotion import G_MM
 from fem.transient import TransientAnalysis
-from models.ground_motions import el_centro
 
 ROOT = Path(__file__).resolve().parent.parent
 

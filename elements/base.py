@@ -25,7 +25,7 @@ element's keywords against it when the element is added, and the group receives 
 Minimal worked example - a linear spring between two nodes along global X::
 
     import numpy as np
-    from elements.base import ElementGroup, Param, positive
+    from fem.elements.base import ElementGroup, Param, positive
     from fem import registry
 
     class XSpring(ElementGroup):

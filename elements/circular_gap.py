@@ -21,9 +21,8 @@ must carry (as with any zero-length element). Parameters: `gap` (radius, length 
 from __future__ import annotations
 
 import numpy as np
-
-from elements.base import Param, non_negative, positive
-from elements.link import TwoNodeLink
+from fem.elements.base import Param, non_negative, positive
+from fem.elements.link import TwoNodeLink
 
 
 class CircularGap(TwoNodeLink):

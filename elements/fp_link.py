@@ -1,6 +1,6 @@
 """Friction pendulum link: one series element of the triple FP model (spec sections 3 and 5).
 
-A two-node link (3D: 6 DOFs per node; 2D: 3) written in the basic system of `elements.link`
+A two-node link (3D: 6 DOFs per node; 2D: 3) written in the basic system of `fem.elements.link`
 (local x from node i to node j: the bearing's vertical axis; compression = shortening).
 
 Vertical (axial) behaviour, compression only::
@@ -17,10 +17,10 @@ it), with u, v the shear deformation and its rate (2-vectors in 3D: friction act
                          f = return mapping, strength mu(|v|) N, elastic stiffness k_elastic
                                                                 (hysteresis="plastic")
 
-with mu of spec eq. 12 (`materials.friction.VelocityDependent`) evaluated at the sliding
+with mu of spec eq. 12 (`fem.materials.friction.VelocityDependent`) evaluated at the sliding
 speed s = max(0, v . n), the component of the trial velocity the integrator gives to `update`
 along the current friction direction n = Z/|Z| (plastic model: the trial force direction), and
-Z the Bouc-Wen variable (`materials.bouc_wen`, spec eq. 17; the coupled Park-Wen form in 3D),
+Z the Bouc-Wen variable (`fem.materials.bouc_wen`, spec eq. 17; the coupled Park-Wen form in 3D),
 integrated implicitly over each step. While the link slides Z is aligned with v and s = |v|,
 as in the spec. During the short elastic transition after a reversal (|Z| < 1, v against Z)
 s = 0: with s = |v| there the friction would grow with speed while it still points the old
@@ -73,14 +73,14 @@ compression, positive).
 from __future__ import annotations
 
 import numpy as np
+from fem.elements import transforms
+from fem.elements.base import Param, non_negative, positive
+from fem.elements.link import TwoNodeLink, frame_basic_matrix, link_axes
+from fem.materials.bouc_wen import BoucWen
+from fem.materials.friction import VelocityDependent
+from fem.materials.plastic_friction import PlasticFriction
 
-from elements import transforms
-from elements.base import Param, non_negative, positive
-from elements.link import TwoNodeLink, frame_basic_matrix, link_axes
 from fem.errors import ElementError
-from materials.bouc_wen import BoucWen
-from materials.friction import VelocityDependent
-from materials.plastic_friction import PlasticFriction
 
 HYSTERESIS = ("bouc_wen", "plastic")
 

@@ -1,7 +1,7 @@
 """Linear elastic beam-columns (3D, 12 DOF; 2D, 6 DOF), optionally with shear deformation.
 
 Local DOFs per node: 3D (ux, uy, uz, rx, ry, rz), 2D (ux, uy, rz), in the local axes of
-`elements.transforms`. Bending in the local x-y plane uses Iz (and shear area Avy), in the x-z
+`fem.elements.transforms`. Bending in the local x-y plane uses Iz (and shear area Avy), in the x-z
 plane Iy (Avz). A shear area of ``None`` means no shear deformation (Euler-Bernoulli); with one,
 the Timoshenko stiffness with phi = 12 E I / (G Av L^2) is used (Przemieniecki 1968, ch. 4).
 Mass: ``mass_per_length`` lumped half at each end on the translations. Units: any consistent set.
@@ -10,9 +10,8 @@ Mass: ``mass_per_length`` lumped half at each end on the translations. Units: an
 from __future__ import annotations
 
 import numpy as np
-
-from elements import transforms
-from elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
+from fem.elements import transforms
+from fem.elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
 
 
 def _bending_block(ei: np.ndarray, length: np.ndarray, phi: np.ndarray, sign: float) -> np.ndarray:

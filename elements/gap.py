@@ -15,10 +15,9 @@ default 0). Responses: ``axial_force`` (q), ``deformation`` (e), ``closed`` (0/1
 from __future__ import annotations
 
 import numpy as np
-
-from elements import transforms
-from elements.base import Param, non_negative, positive
-from elements.link import TwoNodeLink, axial_basic_matrix
+from fem.elements import transforms
+from fem.elements.base import Param, non_negative, positive
+from fem.elements.link import TwoNodeLink, axial_basic_matrix
 
 
 class Gap(TwoNodeLink):

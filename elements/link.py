@@ -8,7 +8,7 @@ P-Delta moments).
 
 Local axes: x from node i to node j. For a zero-length link (coincident nodes) x is the global
 vertical (Z in 3D, Y in 2D). In 3D the local x-z plane contains the orientation vector `vecxz`
-(as for frames, `elements.transforms`); its default here is global Y for a link along Z, so that
+(as for frames, `fem.elements.transforms`); its default here is global Y for a link along Z, so that
 a vertical link has local y = global X and local z = global Y, and global Z otherwise. In 2D,
 local y is x turned +90 degrees (for a vertical link, local y = -global X).
 
@@ -25,9 +25,8 @@ Rigid-body motions give zero basic deformation, so F = B^T q_b is in equilibrium
 from __future__ import annotations
 
 import numpy as np
-
-from elements import transforms
-from elements.base import ElementGroup, lumped_mass
+from fem.elements import transforms
+from fem.elements.base import ElementGroup, lumped_mass
 
 
 def link_axes(coords: np.ndarray, vecxz=None) -> tuple[np.ndarray, np.ndarray]:

@@ -7,9 +7,8 @@ positive in tension. ``mass_per_length`` is lumped half at each node.
 from __future__ import annotations
 
 import numpy as np
-
-from elements import transforms
-from elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
+from fem.elements import transforms
+from fem.elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
 
 
 class Truss(ElementGroup):

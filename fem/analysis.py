@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from fem.algorithms import Newton
 from fem.errors import AnalysisError, ConvergenceError, ElementError, SingularMatrixError
+from fem.integrators.load_control import LoadControl
 from fem.linsolve import LinearSolver
-from integrators.load_control import LoadControl
 
 
 class StaticAnalysis:

@@ -66,9 +66,10 @@ def demo(out, check, assignments, quiet, debug):
     four-bearing building is exactly four copies of one bearing (the Figure 4 assembly) with its
     quarter of the building on it.
     """
-    from models.paper import comparison
+    from fem.models import scripts
+    from fem.models.paper import comparison
 
-    script = Path(__file__).resolve().parents[1] / "models" / "scripts" / "isolated_sdof.py"
+    script = Path(scripts.__file__).parent / "isolated_sdof.py"
     result = _run_script(script, out, assignments, quiet, debug)
     with _open(result.path) as res:
         peaks = {name: p.value for name, p in res.peaks().items()}

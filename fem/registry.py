@@ -43,7 +43,7 @@ def _load_entry_points() -> None:
 
 
 def _check_class(name: str, cls) -> None:
-    from elements.base import ElementGroup
+    from fem.elements.base import ElementGroup
 
     if not (isinstance(cls, type) and issubclass(cls, ElementGroup)):
         raise ModelError(f"element type {name!r}: {cls!r} is not an ElementGroup subclass")

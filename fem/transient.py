@@ -15,8 +15,8 @@ sub-step sizes and the last norms; the domain stays at the last converged (sub-)
 step recorded before is kept. Ctrl-C (KeyboardInterrupt) also leaves the domain at its last
 committed state.
 
-The same driver accepts the static integrators (`integrators.load_control.LoadControl`,
-`integrators.displacement_control.DisplacementControl`), whose pseudo-time then advances by dt,
+The same driver accepts the static integrators (`fem.integrators.load_control.LoadControl`,
+`fem.integrators.displacement_control.DisplacementControl`), whose pseudo-time then advances by dt,
 so a slow cyclic test gets sub-stepping too; damping and energy apply to dynamic integrators.
 """
 
@@ -37,10 +37,10 @@ from fem.errors import (
     ModelError,
     SingularMatrixError,
 )
+from fem.integrators.load_control import LoadControl
+from fem.integrators.newmark import Newmark
 from fem.linsolve import LinearSolver
 from fem.loads import Constant
-from integrators.load_control import LoadControl
-from integrators.newmark import Newmark
 
 log = logging.getLogger(__name__)
 

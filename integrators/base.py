@@ -3,7 +3,7 @@
 An integrator owns how the trial state of a step is predicted and corrected and what the
 effective tangent and unbalance are. Algorithms call only `form_tangent`, `form_unbalance` and
 `update`; drivers call `attach`, `new_step`, `commit` and `revert`. Integrators work on the
-`fem.domain.Domain` interface and never import elements.
+`fem.domain.Domain` interface and never import `fem.elements`.
 """
 
 from __future__ import annotations

@@ -20,9 +20,9 @@ beside soft sliding ones, Newton then takes ~2x the iterations).
 from __future__ import annotations
 
 import numpy as np
+from fem.integrators.load_control import LoadControl
 
 from fem.errors import ModelError
-from integrators.load_control import LoadControl
 
 VELOCITIES = ("none", "backward_euler")
 

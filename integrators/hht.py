@@ -4,15 +4,16 @@ alpha in [-1/3, 0] (Hughes's sign convention; OpenSees's ``HHT`` takes 1 + alpha
 beta = (1 - alpha)^2 / 4 and gamma = 1/2 - alpha: second-order accurate, unconditionally stable
 for linear systems, with numerical dissipation growing with frequency; spectral radius at
 infinite frequency rho_inf = (1 + alpha) / (1 - alpha) (alpha = 0: average acceleration). The
-equations, tangent and predictor are those of `integrators.newmark.Newmark`.
+equations, tangent and predictor are those of `fem.integrators.newmark.Newmark`.
 """
 
 from __future__ import annotations
 
 import math
 
+from fem.integrators.newmark import Newmark
+
 from fem.errors import ModelError
-from integrators.newmark import Newmark
 
 
 class HHT(Newmark):

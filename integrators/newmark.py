@@ -17,7 +17,7 @@ c_m = 1/(beta dt^2)), so the consistent effective tangent is
 
     K_eff = c_m M + (1 + alpha) (K_T + c_c (C + C_T))
 
-with C_T = dF/dv the elements' `damping()`. alpha = 0 here; `integrators.hht.HHT` uses the
+with C_T = dF/dv the elements' `damping()`. alpha = 0 here; `fem.integrators.hht.HHT` uses the
 same class with alpha < 0, where the force terms are averaged (Hilber, Hughes & Taylor 1977):
 ``M a_{n+1} + (1 + alpha) G_{n+1} - alpha G_n = (1 + alpha) P_{n+1} - alpha P_n`` with
 G = f_d + F. Elements receive the Newmark trial velocity v_{n+1} with q_{n+1}.
@@ -32,11 +32,11 @@ import logging
 import math
 
 import numpy as np
+from fem.integrators.base import Integrator
 
 from fem.damping import LowRankTangent
 from fem.errors import ModelError
 from fem.groundmotion import effective_force
-from integrators.base import Integrator
 
 log = logging.getLogger(__name__)
 

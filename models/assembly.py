@@ -26,9 +26,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from fem.models.bearings import SeriesElement, SeriesModel
 
 from fem.errors import ModelError
-from models.bearings import SeriesElement, SeriesModel
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,7 @@ def add_bearing_share(model, *, bearing_height: float = 125.0, period: float = 0
     same as one bearing carrying 1/`bearings` of it: a basemat node (1/3 of the share's weight)
     on the bearing, a roof node (2/3) on one column of stiffness (2 pi / T)^2 m_roof, both kept
     from rotating as the rigid basemat and roof keep them. The caller connects the bearing
-    between `ground` and `basemat` (e.g. `models.assembly.add_triple_fp`) and loads gravity.
+    between `ground` and `basemat` (e.g. `fem.models.assembly.add_triple_fp`) and loads gravity.
     """
     if model.ndm != 2 or model.ndf != 3:
         raise ValueError("add_bearing_share needs a 2D model with 3 DOFs per node")

@@ -1,11 +1,11 @@
 """Figures of the paper's validations, drawn over the closed-form oracle (matplotlib, Agg).
 
 `plot_loop` draws one force-displacement loop over the exact loop of the rate-independent
-series model (`models.oracle.series_response`) for the same displacement history; `figure5`
+series model (`fem.models.oracle.series_response`) for the same displacement history; `figure5`
 runs the displacement-controlled test at the paper's five amplitudes and draws them all (the
 README's Figure 5 look-alike)::
 
-    python -m models.figures docs/figure5.png
+    python -m fem.models.figures docs/figure5.png
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-
-from models.oracle import series_response
+from fem.models.oracle import series_response
 
 AMPLITUDES = (1.2, 25.0, 75.0, 115.0, 140.0)  # mm, the paper's Figure 5
 
@@ -47,7 +46,7 @@ def plot_loop(u, f, series, path, title: str = "") -> None:
 
 def cyclic_loop(amplitude: float, friction: str = "single", steps_per_cycle: int = 400):
     """Run the cyclic test (two cycles, no results file); returns (u, F/W, series)."""
-    from models.scripts.cyclic_test import LoopRecorder, apply_weight, build, cycle_analysis
+    from fem.models.scripts.cyclic_test import LoopRecorder, apply_weight, build, cycle_analysis
 
     period = 10.0
     model, series, _ = build(amplitude, friction, "series", period, "bouc_wen")

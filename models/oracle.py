@@ -14,8 +14,7 @@ plate), F the horizontal force that produces it, both positive in the same direc
 from dataclasses import dataclass
 
 import numpy as np
-
-from models.bearings import FrictionLevel, SeriesModel, TripleFPBearing
+from fem.models.bearings import FrictionLevel, SeriesModel, TripleFPBearing
 
 
 class OracleError(ValueError):

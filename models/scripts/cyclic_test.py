@@ -2,26 +2,27 @@
 
 Run it with ``fem run models/scripts/cyclic_test.py --set amplitude=75 --out f.h5`` (contract
 in docs/scripts.md). Units kN, mm, s; 3D, Z up. The bearing of spec section 4 is modelled by
-the Figure 4 assembly (`models.assembly.add_triple_fp`: three `fp_link` elements in series,
+the Figure 4 assembly (`fem.models.assembly.add_triple_fp`: three `fp_link` elements in series,
 gaps G2 and G3 on rigid beams along X). As in the paper's test: the bottom node is fixed, the
 top node carries W = 50 kN and, after that, a sinusoidal displacement along X of `amplitude`
 for `cycles` cycles of `period` s (its rotations and Y displacement held, as a test machine
 holds them). `friction`: "single" (mu1 = 0.02, mu2 = mu3 = 0.01, mu4 = 0.06) or "velocity"
 (the slow-fast values, spec eq. 12; the nodes between the links then get the backward-Euler
 velocity of the test). `plot`: a PNG/PDF path for the loop drawn over the closed-form loop of
-`models.oracle` (a Figure 5 look-alike).
+`fem.models.oracle` (a Figure 5 look-alike).
 
 Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 ``bearing_force_ratio`` (horizontal force / W).
 """
 
+from fem.integrators.displacement_control import DisplacementControl
+from fem.models.assembly import add_triple_fp
+from fem.models.bearings import paper_bearing, series_parameters
+
 from fem import Constant, Model, Sine
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.responses import StateView
 from fem.transient import TransientAnalysis, static_gravity
-from integrators.displacement_control import DisplacementControl
-from models.assembly import add_triple_fp
-from models.bearings import paper_bearing, series_parameters
 
 PARAMETERS = {
     "amplitude": 140.0,  # mm
@@ -74,7 +75,7 @@ def run(session, amplitude, cycles, friction, bearing, period, steps_per_cycle, 
     with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
         test.analyze(cycles * period, period / steps_per_cycle, progress=progress)
     if plot:
-        from models.figures import plot_loop
+        from fem.models.figures import plot_loop
 
         plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm")
 

@@ -3,7 +3,7 @@
 Run it with ``fem run models/scripts/isolated_sdof.py [--set dt=0.001 ...]`` (contract in
 docs/scripts.md). Units kN, mm, s; 2D, Y up. The four-bearing shear building of Fenz &
 Constantinou (2008) moving along one principal axis is four copies of this model
-(`models.buildings.add_bearing_share`): a basemat node (16.67 kN) on the bearing of spec
+(`fem.models.buildings.add_bearing_share`): a basemat node (16.67 kN) on the bearing of spec
 sections 4-6 (three `fp_link` elements in series with velocity-dependent friction and the
 paper's yield displacement uy = 0.01 mm, gaps G2 and G3 on rigid beams), and a roof node
 (33.33 kN) on a column giving the fixed-base period of 0.20 s.
@@ -18,15 +18,16 @@ at dt = 0.005 s its damping of the 0.2 s superstructure mode is still small (pea
 stiffness-proportional on the column only (docs/damping.md).
 """
 
+from fem.integrators.hht import HHT
+from fem.models.assembly import add_triple_fp
+from fem.models.bearings import paper_bearing, series_parameters
+from fem.models.buildings import G, add_bearing_share
+from fem.models.ground_motions import el_centro
+
 from fem import Constant, Model
 from fem.damping import Rayleigh
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, static_gravity
-from integrators.hht import HHT
-from models.assembly import add_triple_fp
-from models.bearings import paper_bearing, series_parameters
-from models.buildings import G, add_bearing_share
-from models.ground_motions import el_centro
 
 PARAMETERS = {
     "dt": 0.005,  # s, analysis step

@@ -12,9 +12,10 @@ Delta = P h^2 (4 kc + 6 kb) / (4 kc (6 kc + 36 kb)), kc = E Ic / h, kb = E Ib / 
 P h^3 / (24 E Ic) for a rigid beam (the test of this script checks the recorded drift against it).
 """
 
+from fem.integrators.load_control import LoadControl
+
 from fem import Model, Path, Ramp, StaticAnalysis
 from fem.recorders import ElementRecorder, NodeRecorder
-from integrators.load_control import LoadControl
 
 PARAMETERS = {
     "steps": 2000,  # load steps of the pushover stage

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fem.elements.base import ElementGroup, Param, non_negative, positive
 
-from elements.base import ElementGroup, Param, non_negative, positive
 from fem import registry
 from fem.errors import ElementError
 

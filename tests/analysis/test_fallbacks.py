@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from fem.integrators.load_control import LoadControl
 
 from fem import Constant, Linear, Path, Sine
 from fem.algorithms import Newton
@@ -12,7 +13,6 @@ from fem.errors import AnalysisError, ConvergenceError, SingularMatrixError
 from fem.linsolve import LinearSolver
 from fem.loads import TimeSeries
 from fem.transient import TransientAnalysis
-from integrators.load_control import LoadControl
 from tests.sdof import line_model
 
 

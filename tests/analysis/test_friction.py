@@ -4,13 +4,13 @@ import math
 
 import numpy as np
 import pytest
+from fem.integrators.displacement_control import DisplacementControl
+from fem.integrators.hht import HHT
 from scipy.optimize import brentq
 
 from fem import Model, Sine
 from fem.damping import Rayleigh
 from fem.transient import TransientAnalysis
-from integrators.displacement_control import DisplacementControl
-from integrators.hht import HHT
 from tests.sdof import line_model
 
 MASS, FY, ACC, W = 1.0, 1.0, 2.0, 2 * math.pi  # friction = 1/2 of the peak ground force

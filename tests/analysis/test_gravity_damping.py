@@ -4,14 +4,14 @@ import math
 
 import numpy as np
 import pytest
+from fem.integrators.displacement_control import DisplacementControl
+from fem.models.ground_motions import el_centro
 
 from fem import Constant, Linear, Model, Sine, StaticAnalysis
 from fem.damping import Rayleigh
 from fem.errors import ModelError
 from fem.groundmotion import G_M
 from fem.transient import TransientAnalysis, gravity_then_dynamic, static_gravity
-from integrators.displacement_control import DisplacementControl
-from models.ground_motions import el_centro
 from tests.sdof import line_model
 
 L, E, A, I, MASS, P = 3.0, 2.0e8, 0.01, 2.0e-5, 5.0, 400.0

@@ -4,11 +4,11 @@ import hashlib
 
 import numpy as np
 import pytest
+from fem.models.ground_motions import DATA, el_centro
 
 from fem import Model, Sine
 from fem.errors import ModelError
 from fem.groundmotion import G_MM, GroundMotion, read_at2
-from models.ground_motions import DATA, el_centro
 
 SHA256 = {
     "I-ELC180.AT2": "edcd5353db8a9305227293142a3b8b8a7622b273f886c5e739dea451f0111063",

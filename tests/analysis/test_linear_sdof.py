@@ -4,14 +4,14 @@ import math
 
 import numpy as np
 import pytest
+from fem.integrators.hht import HHT
+from fem.integrators.newmark import Newmark
 
 from fem import Constant, Sine
 from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.linsolve import LinearSolver
 from fem.transient import TransientAnalysis
-from integrators.hht import HHT
-from integrators.newmark import Newmark
 from tests.sdof import line_model
 
 K, M = 40.0, 0.1  # omega = 20 rad/s

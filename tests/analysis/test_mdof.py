@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from fem.models.buildings import add_superstructure
+from fem.models.ground_motions import el_centro
 
 from fem import Model, Sine
 from fem.damping import ModalDamping, Rayleigh
 from fem.groundmotion import G_M
 from fem.loads import TimeSeries
 from fem.transient import TransientAnalysis
-from models.buildings import add_superstructure
-from models.ground_motions import el_centro
 
 H, E, I = 3.0, 2.0e8, 1.0e-4  # m, kN/m^2, m^4
 MASSES = np.array([20.0, 15.0, 10.0])  # t (kN s^2/m)

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from fem.elements.base import ElementGroup, Param, positive
+from fem.integrators.load_control import LoadControl
+from fem.models.buildings import add_superstructure
 
-from elements.base import ElementGroup, Param, positive
 from fem import Linear, Model, StaticAnalysis, registry
 from fem.linsolve import LinearSolver
-from integrators.load_control import LoadControl
-from models.buildings import add_superstructure
 
 SECTION = dict(E=200.0, G=80.0, A=1e4, Iy=1e8, Iz=2e8, J=2e8)
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from fem.integrators.load_control import LoadControl
 
 from fem import Linear, Model, StaticAnalysis, modal_analysis
-from integrators.load_control import LoadControl
 
 E, G, A, I, J = 200.0, 80.0, 1.0e4, 1.0e8, 2.0e8
 SECTION_3D = dict(E=E, G=G, A=A, Iy=I, Iz=I, J=J)

@@ -10,7 +10,7 @@ from fem import Linear, Model, StaticAnalysis, registry
 
 PLUGIN = '''
 import numpy as np
-from elements.base import ElementGroup, Param, positive
+from fem.elements.base import ElementGroup, Param, positive
 
 
 class XSpring(ElementGroup):

@@ -9,15 +9,15 @@ import math
 
 import numpy as np
 import pytest
+from fem.elements.fp_link import FPLink
+from fem.integrators.load_control import LoadControl
+from fem.materials.bouc_wen import BoucWen
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from elements.fp_link import FPLink
 from fem import Constant, Model, Sine, StaticAnalysis, registry
 from fem.errors import AnalysisError, ElementError, ModelError
-from integrators.load_control import LoadControl
-from materials.bouc_wen import BoucWen
 
 W, R, KV = 50.0, 382.0, 8000.0
 FP2 = dict(R=R, mu_slow=0.02, mu_fast=0.04, rate=0.112, kv=KV, uy=0.01, k_rot=3e6,

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from fem.integrators.load_control import LoadControl
 
 from fem import Model, StaticAnalysis
 from fem.loads import Linear, Path
-from integrators.load_control import LoadControl
 
 
 # ------------------------------------------------------------------ gap along its own axis

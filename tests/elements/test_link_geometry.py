@@ -2,8 +2,7 @@
 
 import numpy as np
 import pytest
-
-from elements.link import frame_basic_matrix, link_axes
+from fem.elements.link import frame_basic_matrix, link_axes
 
 
 def rigid_motion(coords, ndm, rng):

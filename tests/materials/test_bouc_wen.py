@@ -8,12 +8,12 @@ import re
 
 import numpy as np
 import pytest
+from fem.materials.bouc_wen import BoucWen, backward_euler_step
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fem.errors import ElementError
-from materials.bouc_wen import BoucWen, backward_euler_step
 
 UY, A, GAMMA, BETA = 0.01, 1.0, 0.9, 0.1
 

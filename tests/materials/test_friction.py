@@ -3,8 +3,7 @@
 import math
 
 import numpy as np
-
-from materials.friction import Coulomb, VelocityDependent
+from fem.materials.friction import Coulomb, VelocityDependent
 
 
 def test_velocity_dependent_matches_eq12_at_given_speeds():

@@ -1,10 +1,9 @@
 """Return-mapping friction: a play operator in 1D, radial return on a circle in 2D."""
 
 import numpy as np
+from fem.materials.plastic_friction import PlasticFriction
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from materials.plastic_friction import PlasticFriction
 
 K, QY = 100.0, 1.0
 

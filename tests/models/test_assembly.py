@@ -11,10 +11,10 @@ import math
 
 import numpy as np
 import pytest
+from fem.models.assembly import add_triple_fp
+from fem.models.bearings import paper_bearing, series_parameters
 
 from fem import Model, ModelError
-from models.assembly import add_triple_fp
-from models.bearings import paper_bearing, series_parameters
 
 SERIES = series_parameters(paper_bearing("single"), inner_capacity="unlimited")
 DBAR = SERIES.elements[1].d  # element 2 (surface 1): 56.2 mm

@@ -5,8 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
-
-from models.bearings import (
+from fem.models.bearings import (
     BearingError,
     NotAdaptiveWarning,
     SurfaceFriction,

@@ -1,5 +1,5 @@
 """The Figure 4 assembly in the paper's displacement-controlled test (Figure 5), against the
-closed-form oracle (`models.oracle`, no finite elements) and the spec's numbers.
+closed-form oracle (`fem.models.oracle`, no finite elements) and the spec's numbers.
 
 Each amplitude runs once through the command line (`fem run ... --set amplitude=A`, then
 `fem peaks --json`, the issue's "done when"), and the recorded loop is compared with the exact
@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from fem.models.bearings import paper_bearing, series_parameters
+from fem.models.oracle import LoadingCurve, loop_energy, series_response
 
 import fem.results
 from fem.cli import main
-from models.bearings import paper_bearing, series_parameters
-from models.oracle import LoadingCurve, loop_energy, series_response
 
 SCRIPT = str(Path(__file__).parents[2] / "models" / "scripts" / "cyclic_test.py")
 PEAKS = {1.2: 0.02029, 25.0: 0.06508, 75.0: 0.12255, 115.0: 0.16963, 140.0: 0.27033}

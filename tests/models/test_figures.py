@@ -1,10 +1,9 @@
 """The Figure 5 look-alike: the loops are drawn (and the data behind them agree)."""
 
 import numpy as np
+from fem.models.figures import cyclic_loop, figure5
+from fem.models.oracle import series_response
 from matplotlib.image import imread
-
-from models.figures import cyclic_loop, figure5
-from models.oracle import series_response
 
 
 def test_figure5_draws_each_amplitude(tmp_path):

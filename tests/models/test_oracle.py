@@ -2,23 +2,22 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from models.bearings import (
+from fem.models.bearings import (
     NotAdaptiveWarning,
     SurfaceFriction,
     TripleFPBearing,
     paper_bearing,
     series_parameters,
 )
-from models.oracle import (
+from fem.models.oracle import (
     LoadingCurve,
     OracleError,
     loop_energy,
     series_response,
     steady_cycle,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 W = 50.0
 CURVE = LoadingCurve.from_bearing(paper_bearing(W=W))

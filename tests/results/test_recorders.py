@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
+from fem.integrators.load_control import LoadControl
 
 from fem import Linear, Model, ModelError, StaticAnalysis
 from fem.domain import Domain
 from fem.recorders import ElementRecorder, NodeRecorder, element_recorders
 from fem.responses import ResponseError, StateView
 from fem.results import ResultsWriter
-from integrators.load_control import LoadControl
 
 L, E, I, A, P = 1500.0, 200.0, 2.0e7, 5.0e3, 8.0
 

@@ -12,6 +12,7 @@ from datetime import datetime
 import h5py
 import numpy as np
 import pytest
+from fem.integrators.load_control import LoadControl
 
 import fem
 import fem.results
@@ -20,7 +21,6 @@ from fem.errors import AnalysisError
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.responses import NODAL
 from fem.results import ResultsFileError, ResultsWriter, peak
-from integrators.load_control import LoadControl
 
 L, E, I, A, P = 2000.0, 200.0, 1.0e7, 1.0e4, 10.0
 TIP = P * L**3 / (3 * E * I)

@@ -9,11 +9,11 @@ load above Fy makes the analysis fail to converge at the first step with load x 
 import time
 
 import numpy as np
+from fem.elements.base import ElementGroup, Param, positive
+from fem.integrators.load_control import LoadControl
 
-from elements.base import ElementGroup, Param, positive
 from fem import Linear, Model, StaticAnalysis, registry
 from fem.recorders import ElementRecorder, NodeRecorder
-from integrators.load_control import LoadControl
 
 PARAMETERS = {"steps": 100, "load": 0.5, "k": 2.0, "Fy": 1.0, "pause": 0.0,
               "flush_every": 100, "label": "plain"}
