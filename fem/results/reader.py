@@ -101,17 +101,24 @@ def _texts(values) -> tuple[str, ...]:
     return tuple(_text(v) for v in np.atleast_1d(values))
 
 
-def open(path) -> Results:  # shadows the builtin on purpose: fem.results.open, like h5py.File
-    """Open the results file `path` for reading."""
-    return Results(path)
+def open(path):  # shadows the builtin on purpose: fem.results.open, like h5py.File
+    """Open the results file `path` for reading: a `Results`, or a `StudyResults` for the file
+    of a study (`fem study`), which holds one run per variant."""
+    from fem.results.study import StudyResults, is_study_file
+
+    return StudyResults(path) if is_study_file(path) else Results(path)
 
 
 class Results:
-    """A fem results file, read-only. Use as a context manager or call `close`."""
+    """A fem results file, read-only. Use as a context manager or call `close`.
 
-    def __init__(self, path):
+    `group` names the HDF5 group that holds the run when it is not the file's root (a variant
+    of a study file, `/variants/<name>`)."""
+
+    def __init__(self, path, group: str | None = None):
         self.path = Path(path)
-        self._file = None
+        self.group = group
+        self._h5 = self._file = None  # the open h5py.File; the run's root group in it
         self._open()
 
     # ------------------------------------------------------------------ opening
@@ -123,9 +130,11 @@ class Results:
             raise ResultsFileError(f"{p}: is a directory, not a results file")
         if not h5py.is_hdf5(p):
             raise ResultsFileError(f"{p}: not an HDF5 file")
-        f = self._open_hdf5(p)
-        self._file = f
+        self._h5 = self._open_hdf5(p)
         try:
+            if self.group is not None and not isinstance(self._h5.get(self.group), h5py.Group):
+                raise ResultsFileError(f"{p}: no group {self.group}")
+            self._file = f = self._h5[self.group] if self.group is not None else self._h5
             if _text(f.attrs.get("format", "")) != FORMAT:
                 raise ResultsFileError(f"{p}: an HDF5 file but not a fem results file (no "
                                        f"format={FORMAT!r} attribute)")
@@ -135,8 +144,8 @@ class Results:
                                        f"this fem reads ({FORMAT_VERSION}); update fem")
             self._scan()
         except BaseException:
-            f.close()
-            self._file = None
+            self._h5.close()
+            self._h5 = self._file = None
             raise
 
     @staticmethod
@@ -206,9 +215,9 @@ class Results:
         self._open()
 
     def close(self) -> None:
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        if self._h5 is not None:
+            self._h5.close()
+            self._h5 = self._file = None
 
     def __enter__(self) -> Results:
         return self

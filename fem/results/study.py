@@ -1,0 +1,312 @@
+"""Study files (`fem study`): one HDF5 file per study, every variant's run in its own group.
+
+Layout (the contract is docs/results.md, "Study files"): root attributes ``format =
+"fem-study"``, ``format_version``, the script and the study's settings; ``/variants/<name>``
+holds the complete layout of a ``fem run`` results file (its root attributes on the group);
+``/summary`` is a table with one row per variant (parameters, status, chosen peaks, run time).
+Only the study's client process writes the file, opening it for each finished variant and
+closing it again, so the file is consistent whenever the client is stopped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import signal
+import threading
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+import fem
+from fem.results.reader import Peak, Results, ResultsFileError, _text
+from fem.results.writer import LIBVER
+
+STUDY_FORMAT = "fem-study"
+STUDY_FORMAT_VERSION = 1
+STUDY_STATUSES = ("running", "complete", "failed", "interrupted")
+ROW_STATUSES = ("pending", "complete", "failed", "interrupted")
+
+
+def is_study_file(path) -> bool:
+    """Whether `path` is a study file (False for anything else, including unreadable files)."""
+    try:
+        if not h5py.is_hdf5(path):
+            return False
+        with h5py.File(path, "r") as f:
+            return _text(f.attrs.get("format", "")) == STUDY_FORMAT
+    except (OSError, ValueError):
+        return False
+
+
+@dataclass
+class Row:
+    """One variant in the summary: its overrides, status, chosen values (None: no value), run
+    time (s; NaN until it ran) and message (the error of a failed variant)."""
+
+    variant: str
+    parameters: dict
+    status: str = "pending"
+    values: dict = field(default_factory=dict)
+    runtime_s: float = math.nan
+    message: str = ""
+
+    def as_dict(self) -> dict:
+        return {"variant": self.variant, "parameters": self.parameters, "status": self.status,
+                **self.values, "runtime_s": self.runtime_s, "message": self.message}
+
+
+# ---------------------------------------------------------------------- writing
+class StudyWriter:
+    """Creates (or, to resume, reopens) a study file and stores each finished variant."""
+
+    def __init__(self, path, attrs: dict, resume: bool = False):
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise ResultsFileError(f"study file {self.path}: folder {self.path.parent} does "
+                                   "not exist")
+        if resume and self.path.exists():
+            if not is_study_file(self.path):
+                raise ResultsFileError(f"{self.path}: --resume needs a study file, and this is "
+                                       "not one")
+            with h5py.File(self.path, "r") as f:
+                old = _text(f.attrs.get("script_source", ""))
+            if old != attrs.get("script_source", ""):
+                raise ResultsFileError(f"{self.path}: the script changed since this study was "
+                                       "run; run it without --resume (or use another --out)")
+            mode = "a"
+        else:
+            mode = "w"
+        with self._file(mode) as f:
+            if mode == "w":
+                f.attrs.update({"format": STUDY_FORMAT, "format_version": STUDY_FORMAT_VERSION,
+                                "start_time": _now()})
+                f.create_group("variants", track_order=True)
+            f.attrs.update({**attrs, "fem_version": fem.__version__, "status": "running",
+                            "message": ""})
+
+    @contextlib.contextmanager
+    def _file(self, mode="a"):
+        """The file open in `mode`; Ctrl-C and SIGTERM wait until it is closed again."""
+        held = {signal.SIGINT, signal.SIGTERM}
+        main = threading.current_thread() is threading.main_thread()
+        if main:
+            signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            try:
+                f = h5py.File(self.path, mode, libver=LIBVER, track_order=True)
+            except OSError as exc:
+                raise OSError(f"cannot {'read' if mode == 'r' else 'write'} study file "
+                              f"{self.path}: {exc}") from None
+            with f:
+                yield f
+        finally:
+            if main:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+    def stored(self, name: str) -> tuple[str, str] | None:
+        """(status, parameters JSON) of the run stored for variant `name`, or None."""
+        with self._file("r") as f:
+            g = f.get(f"variants/{name}")
+            if g is None or "status" not in g:
+                return None
+            return _text(g["status"][()]), _text(g.attrs.get("parameters", ""))
+
+    def store(self, name: str, data: bytes | None, attrs: dict, rows: list[Row]) -> None:
+        """Store variant `name` (the bytes of its results file, None if it has none) with
+        `attrs` set on its group, and rewrite the summary `rows`."""
+        with self._file() as f:
+            variants = f["variants"]
+            if name in variants:
+                del variants[name]
+            if data is not None:
+                g = variants.create_group(name, track_order=True)
+                with h5py.File(io.BytesIO(data), "r") as src:
+                    for key, value in src.attrs.items():
+                        g.attrs[key] = value
+                    for key in src:
+                        src.copy(src[key], g, name=key)
+                g.attrs.update(attrs)
+            _write_summary(f, rows)
+
+    def store_summary(self, rows: list[Row]) -> None:
+        with self._file() as f:
+            _write_summary(f, rows)
+
+    def close(self, status: str, message: str, rows: list[Row]) -> None:
+        with self._file() as f:
+            _write_summary(f, rows)
+            f.attrs.update({"status": status, "message": message, "end_time": _now()})
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _write_summary(f, rows: list[Row]) -> None:
+    """The ``/summary`` table: variant, status, parameters (JSON), one column per parameter
+    (float64 when every value is a number, else text), runtime_s, one float64 column per
+    chosen value (NaN: none), message."""
+    params = list(dict.fromkeys(k for r in rows for k in r.parameters))
+    values = list(dict.fromkeys(k for r in rows for k in r.values))
+    fixed = {"variant", "status", "parameters", "runtime_s", "message", *values}
+    text = h5py.string_dtype()
+    numeric = {p: all(_is_number(r.parameters.get(p, math.nan)) for r in rows) for p in params}
+    columns = [("variant", text), ("status", text), ("parameters", text)]
+    columns += [(p if p not in fixed else f"parameter_{p}", np.float64 if numeric[p] else text)
+                for p in params]
+    columns += [("runtime_s", np.float64)] + [(v, np.float64) for v in values]
+    columns += [("message", text)]
+    table = np.zeros(len(rows), dtype=columns)
+    for i, r in enumerate(rows):
+        table[i]["variant"], table[i]["status"] = r.variant, r.status
+        table[i]["parameters"] = json.dumps(r.parameters)
+        for p, (col, _) in zip(params, columns[3:3 + len(params)], strict=True):
+            v = r.parameters.get(p)
+            table[i][col] = (float(v) if v is not None else math.nan) if numeric[p] else (
+                v if isinstance(v, str) else json.dumps(v))
+        table[i]["runtime_s"] = r.runtime_s
+        for v in values:
+            x = r.values.get(v)
+            table[i][v] = math.nan if x is None else x
+        table[i]["message"] = r.message
+    if "summary" in f:
+        del f["summary"]
+    d = f.create_dataset("summary", data=table)
+    d.attrs["parameter_columns"] = json.dumps([c for c, _ in columns[3:3 + len(params)]])
+    d.attrs["value_columns"] = json.dumps(values)
+
+
+# ---------------------------------------------------------------------- reading
+def read_rows(f) -> list[Row]:
+    """The summary rows of the open study file `f` (h5py)."""
+    if "summary" not in f:
+        return []
+    d = f["summary"]
+    values = json.loads(_text(d.attrs.get("value_columns", "[]")))
+    table = d[()]
+
+    def number(x):
+        return None if math.isnan(x) else float(x)
+
+    return [Row(_text(r["variant"]), json.loads(_text(r["parameters"])), _text(r["status"]),
+                {v: number(r[v]) for v in values}, float(r["runtime_s"]), _text(r["message"]))
+            for r in table]
+
+
+class StudyResults:
+    """A study file, read-only: `rows` (the summary), `variant(name)` (a `Results` of one
+    variant's run); `summary`, `peaks`, `responses` and `series` so that ``fem info``,
+    ``fem peaks`` and ``fem plot`` work on it, naming a variant's response
+    ``<variant>/<name>``."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        try:
+            with h5py.File(self.path, "r") as f:
+                self.attrs = {k: (_text(v) if isinstance(v, (bytes, str)) else v)
+                              for k, v in f.attrs.items()}
+                self.rows = read_rows(f)
+                self.names = list(f["variants"]) if "variants" in f else []
+        except OSError as exc:
+            raise ResultsFileError(f"{self.path}: cannot read the study file ({exc})") from None
+        if int(self.attrs.get("format_version", -1)) > STUDY_FORMAT_VERSION:
+            raise ResultsFileError(f"{self.path}: study format version "
+                                   f"{self.attrs['format_version']} is newer than this fem "
+                                   f"reads ({STUDY_FORMAT_VERSION}); update fem")
+
+    def __enter__(self) -> StudyResults:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:  # every read opens and closes the file itself
+        pass
+
+    @property
+    def status(self) -> str:
+        return self.attrs.get("status", "")
+
+    @property
+    def message(self) -> str:
+        return self.attrs.get("message", "")
+
+    @property
+    def parameters(self) -> dict:
+        """The parameters every variant shares (the ones not varied)."""
+        return json.loads(self.attrs.get("fixed", "{}"))
+
+    def variant(self, name: str) -> Results:
+        """The run of variant `name` (close it after use)."""
+        if name not in self.names:
+            raise ResultsFileError(f"{self.path}: no stored variant {name!r} (it has "
+                                   f"{', '.join(self.names) or 'none'})")
+        return Results(self.path, f"variants/{name}")
+
+    @property
+    def responses(self) -> dict[str, str]:
+        out = {}
+        for name in self.names:
+            with self.variant(name) as res:
+                out.update({f"{name}/{n}": u for n, u in res.responses.items()})
+        return out
+
+    def peaks(self) -> dict[str, Peak]:
+        """Peak of every named response of every stored variant, as ``<variant>/<name>``."""
+        out = {}
+        for name in self.names:
+            with self.variant(name) as res:
+                out.update({f"{name}/{n}": p for n, p in res.peaks().items()})
+        return out
+
+    def series(self, spec: str):
+        """``<variant>/<series>``: a series of one variant's run (see `Results.series`)."""
+        name, sep, rest = spec.partition("/")
+        if not sep:
+            raise ResultsFileError(f"series {spec!r}: in a study file name it "
+                                   "<variant>/<response> (variants: "
+                                   f"{', '.join(self.names) or 'none'})")
+        with self.variant(name) as res:
+            return res.series(rest)
+
+    def _not_a_run(self, *args, **kwargs):
+        raise ResultsFileError(f"{self.path}: a study file holds one run per variant; read one "
+                               "with fem.results.open(path).variant(name)")
+
+    steps = stages = _not_a_run
+
+    def summary(self) -> str:
+        """What the file holds, as `fem info` prints it: the study, then one line per
+        variant."""
+        a = self.attrs
+        done = sum(r.status == "complete" for r in self.rows)
+        failed = sum(r.status == "failed" for r in self.rows)
+        lines = [f"{self.path}: fem study (format {a.get('format_version')}), written by fem "
+                 f"{a.get('fem_version', '?')}",
+                 f"  status:     {self.status}"]
+        if self.message:
+            lines.append(f"  message:    {self.message}")
+        lines += [f"  script:     {a.get('script', '')}" + (f" (preset {a['preset']})"
+                                                           if a.get("preset") else ""),
+                  f"  fixed:      {a.get('fixed', '{}')}",
+                  f"  run:        {a.get('start_time', '?')} to {a.get('end_time', '?')}",
+                  f"  variants:   {len(self.rows)} ({done} complete, {failed} failed); "
+                  "each in /variants/<name>, `fem info` of one: fem.results.open(path)"
+                  ".variant(name).summary()"]
+        width = max((len(r.variant) for r in self.rows), default=0)
+        for r in self.rows:
+            params = ", ".join(f"{k}={v!r}" for k, v in r.parameters.items())
+            time = "" if math.isnan(r.runtime_s) else f" in {r.runtime_s:.1f} s"
+            lines.append(f"    {r.variant:<{width}}  {r.status}{time}: {params}"
+                         + (f"; {r.message}" if r.message else ""))
+        return "\n".join(lines)
