@@ -225,3 +225,8 @@ def export(file, folder, debug):
     with _open(file) as res:
         written = export_csv(res, folder)
     click.echo(f"wrote {len(written)} CSV files to {folder}")
+
+
+from fem.study.cli import study  # noqa: E402  (the `fem study` group, defined in its own module)
+
+main.add_command(study)
