@@ -56,11 +56,18 @@ class _Bar:
             self._bar.__exit__(None, None, None)
 
 
-def _report(row) -> None:
-    if row.status != "complete":
+def _reporter(bar: _Bar):
+    """Print a line on stderr for a variant that did not complete, and, when there is no
+    progress bar, for every finished variant."""
+    def report(row) -> None:
+        if row.status == "complete" and bar.show:
+            return
         params = ", ".join(f"{k}={v!r}" for k, v in row.parameters.items())
-        click.echo(f"\nvariant {row.variant} ({params}): {row.status}: {row.message}",
+        what = f"{row.status} in {row.runtime_s:.1f} s" + (f": {row.message}" if row.message
+                                                            else "")
+        click.echo(f"{chr(10) if bar.show else ''}variant {row.variant} ({params}): {what}",
                    err=True)
+    return report
 
 
 def _run(study_, out, workers, scheduler, resume, quiet):
@@ -69,7 +76,7 @@ def _run(study_, out, workers, scheduler, resume, quiet):
     bar = _Bar(not quiet and sys.stderr.isatty())
     try:
         return run_study(study_, out, workers=workers, scheduler=scheduler, resume=resume,
-                         progress=bar, report=_report)
+                         progress=bar, report=_reporter(bar))
     finally:
         bar.close()
 
