@@ -239,7 +239,7 @@ def _run_dask(tasks: list[dict], address: str, on_result) -> bool:
         raise StudyError("--scheduler needs Dask distributed: pip install 'fem[cluster]' "
                          "(dask[distributed])") from None
     try:
-        client = Client(address, timeout=30, set_as_default=False)
+        client = Client(address, timeout=30)
     except (OSError, TimeoutError, ValueError) as exc:
         raise StudyError(f"--scheduler {address}: cannot connect ({exc})") from None
     study = uuid.uuid4().hex[:8]
