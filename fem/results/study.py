@@ -216,7 +216,8 @@ class StudyResults:
                 self.attrs = {k: (_text(v) if isinstance(v, (bytes, str)) else v)
                               for k, v in f.attrs.items()}
                 self.rows = read_rows(f)
-                self.names = list(f["variants"]) if "variants" in f else []
+                stored = set(f["variants"]) if "variants" in f else set()
+                self.names = [r.variant for r in self.rows if r.variant in stored]
         except OSError as exc:
             raise ResultsFileError(f"{self.path}: cannot read the study file ({exc})") from None
         if int(self.attrs.get("format_version", -1)) > STUDY_FORMAT_VERSION:

@@ -9,6 +9,7 @@ spec section 6) and 1 for the circle.
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import h5py
@@ -133,3 +134,21 @@ def test_a_worker_without_the_script_file_runs_its_source(tmp_path):
     assert result["peaks"]["fp2_displacement"] == pytest.approx(restrainer_gaps()[0],
                                                                 rel=1e-12)
     assert result["data"][:8] == b"\x89HDF\r\n\x1a\n"
+
+
+def test_the_study_file_is_the_documented_layout(study_file):
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "results.md").read_text()
+    section = doc.split("## Study files\n", 1)[1]
+    with h5py.File(study_file[0], "r") as f:
+        top = sorted(f)
+        documented_attrs = set(re.findall(r"`([a-z_]+)`", "\n".join(
+            line.split("|")[1] for line in section.splitlines() if line.startswith("| root"))))
+        assert set(f.attrs) == documented_attrs
+        names = f["summary"].dtype.names
+        variant_attrs = set(f["variants/8"].attrs)
+    assert top == ["summary", "variants"]
+    assert "| `/variants/<name>` |" in section and "| `/summary` |" in section
+    for column in names:
+        if column != "gaps":  # a varied parameter, by its name
+            assert f"`{column}`" in section, column
+    assert {"variant", "runtime_s", "script", "parameters", "status"} <= variant_attrs
