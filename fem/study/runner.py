@@ -80,6 +80,18 @@ def run_study(study: Study, out, *, workers: int | None = None, scheduler: str |
     attrs = {"script": str(script.path.resolve()), "script_source": script.source,
              "title": script.title, "preset": study.preset, "fixed": to_json(study.fixed),
              "defaults": to_json(script.parameters)}
+    client = _connect(scheduler) if scheduler else None
+    try:
+        return _run(study, out, attrs, resolved, client, workers, resume, progress, report)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run(study, out, attrs, resolved, client, workers, resume, progress,
+         report) -> StudyOutcome:
+    """`run_study` once the script is loaded (`attrs`) and its variants resolved (their
+    parameters' JSON by name)."""
     writer = StudyWriter(out, attrs, resume=resume)
     rows = {v.name: Row(v.name, dict(v.parameters)) for v in study.variants}
     peaks: dict[str, dict] = {}
@@ -92,9 +104,9 @@ def run_study(study: Study, out, *, workers: int | None = None, scheduler: str |
             rows[v.name] = Row(v.name, dict(v.parameters), "complete",
                                study.summarize(peaks[v.name]), runtime)
         else:
-            todo.append({"name": v.name, "script": str(script.path.resolve()),
-                         "source": script.source, "parameters": {**study.fixed,
-                                                                  **v.parameters}})
+            todo.append({"name": v.name, "script": attrs["script"],
+                         "source": attrs["script_source"],
+                         "parameters": {**study.fixed, **v.parameters}})
     total = len(rows)
 
     def tally():
@@ -122,8 +134,8 @@ def run_study(study: Study, out, *, workers: int | None = None, scheduler: str |
     interrupted = False
     if todo:
         with _sigterm_as_interrupt():
-            if scheduler:
-                interrupted = _run_dask(todo, scheduler, on_result)
+            if client is not None:
+                interrupted = _run_dask(todo, client, on_result)
             else:
                 interrupted = _run_local(todo, workers or os.cpu_count() or 1, on_result)
     done = [r for r in rows.values() if r.status == "complete"]
@@ -230,30 +242,35 @@ def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
     return interrupted
 
 
-def _run_dask(tasks: list[dict], address: str, on_result) -> bool:
-    """Run `tasks` on the Dask distributed scheduler at `address`; the results come back to
-    this process (the workers need no shared file system). Returns whether interrupted."""
+def _connect(address: str):
+    """A Dask distributed client of the scheduler at `address`."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise StudyError("--scheduler needs Dask distributed: pip install 'fem[cluster]' "
                          "(dask[distributed])") from None
     try:
-        client = Client(address, timeout=30)
+        return Client(address, timeout=30)
     except (OSError, TimeoutError, ValueError) as exc:
         raise StudyError(f"--scheduler {address}: cannot connect ({exc})") from None
+
+
+def _run_dask(tasks: list[dict], client, on_result) -> bool:
+    """Run `tasks` on the Dask cluster of `client`; the results come back to this process (the
+    workers need no shared file system). Returns whether interrupted."""
+    from distributed import as_completed
+
     study = uuid.uuid4().hex[:8]
-    with client:
-        futures = {client.submit(run_variant, t, key=f"fem-study-{study}-{t['name']}",
-                                 pure=False): t for t in tasks}
-        try:
-            for fut in as_completed(list(futures)):
-                try:
-                    result = fut.result()
-                except Exception as exc:
-                    result = _failed(futures[fut], exc)
-                on_result(result)
-        except KeyboardInterrupt:
-            client.cancel(list(futures))
-            return True
+    futures = {client.submit(run_variant, t, key=f"fem-study-{study}-{t['name']}",
+                             pure=False): t for t in tasks}
+    try:
+        for fut in as_completed(list(futures)):
+            try:
+                result = fut.result()
+            except Exception as exc:
+                result = _failed(futures[fut], exc)
+            on_result(result)
+    except KeyboardInterrupt:
+        client.cancel(list(futures))
+        return True
     return False

@@ -20,7 +20,7 @@ SPEC = {4: (0.414, 5e-4), 16: (0.020, 5e-4), 32: (0.0048, 5e-5), 64: (0.0012, 5e
 def test_largest_excess_of_the_polygon_is_sec_pi_over_n(n):
     model, assembly = build(n)
     worst = closing_travel(model, assembly, math.pi / n)  # halfway between two gap normals
-    assert worst / DBAR - 1 == pytest.approx(1 / math.cos(math.pi / n) - 1, rel=1e-7)
+    assert worst / DBAR - 1 == pytest.approx(1 / math.cos(math.pi / n) - 1, rel=1e-9)
     assert worst / DBAR - 1 == pytest.approx(SPEC[n][0], abs=SPEC[n][1])
     # and in any direction, the polygon: dbar / cos(angle from the nearest normal)
     for theta in np.random.default_rng(n).uniform(0.0, 2.0 * math.pi, 3):
