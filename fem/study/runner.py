@@ -206,13 +206,13 @@ def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
                 on_result(_failed(task, exc))
 
     def collect(futures):
-        for fut in futures:
-            task = running.pop(fut)
+        for fut in futures:  # stored before it leaves `running`, whatever interrupts
             try:
                 result = fut.result()
             except Exception as exc:
-                result = _failed(task, exc)
+                result = _failed(running[fut], exc)
             on_result(result)
+            del running[fut]
 
     try:
         submit()
