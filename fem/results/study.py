@@ -29,8 +29,6 @@ from fem.results.writer import LIBVER
 
 STUDY_FORMAT = "fem-study"
 STUDY_FORMAT_VERSION = 1
-STUDY_STATUSES = ("running", "complete", "failed", "interrupted")
-ROW_STATUSES = ("pending", "complete", "failed", "interrupted")
 
 
 def is_study_file(path) -> bool:
@@ -55,10 +53,6 @@ class Row:
     values: dict = field(default_factory=dict)
     runtime_s: float = math.nan
     message: str = ""
-
-    def as_dict(self) -> dict:
-        return {"variant": self.variant, "parameters": self.parameters, "status": self.status,
-                **self.values, "runtime_s": self.runtime_s, "message": self.message}
 
 
 # ---------------------------------------------------------------------- writing
