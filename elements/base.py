@@ -4,6 +4,9 @@ An element type is an `ElementGroup` subclass. The domain makes one group per ty
 element of that type, and calls it with stacked arrays, element axis first:
 
 * ``set_domain(coords)`` once, ``coords`` of shape ``(n, nodes_per_element, ndm)``;
+* ``begin_step(ctx)`` whenever the trial time is set, with the immutable
+  `fem.context.StepContext` (``time``, ``dt``, ``c_v``) of the step the next updates belong
+  to; the default stores it as ``self.context``;
 * ``update(u, v)`` in every iteration with the total trial displacements and velocities of the
   element DOFs, shape ``(n, nedof)``, ordered node by node and, within a node, as the components
   returned by `node_dofs`. Trial state is computed from the committed state and these, never
@@ -14,7 +17,8 @@ element of that type, and calls it with stacked arrays, element axis first:
   dF/du and ``damping()`` = dF/dv (``None`` when F does not depend on v), both
   ``(n, nedof, nedof)`` in global axes, for the last ``update``; the integrator combines them
   with its own coefficients (for Newmark, K_T + gamma/(beta dt) C_T) into a consistent
-  effective tangent. ``initial_stiffness()``; ``mass()`` (constant, or ``None``);
+  effective tangent. ``initial_stiffness()`` (required when ``linear = False``: the registry
+  refuses a nonlinear type without it); ``mass()`` (constant, or ``None``);
 * ``commit_state()``, ``revert_to_last_commit()``, ``revert_to_start()``;
 * ``response_components()`` and ``get_response(name) -> (n, ncomp)`` for recorders.
 
@@ -49,7 +53,8 @@ Minimal worked example - a linear spring between two nodes along global X::
 
     registry.register("x_spring", XSpring)   # or an entry point in group "fem.elements"
 
-A packaged plug-in declares the entry point instead of calling `register`.
+A packaged plug-in declares the entry point instead of calling `register`. The failure
+protocol and the contract checker `fem.testing.check_element_type` are in docs/plugins.md.
 """
 
 from __future__ import annotations
@@ -59,6 +64,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from fem.context import StepContext
 
 REQUIRED = object()
 
@@ -103,7 +110,8 @@ def lumped_mass(mass: np.ndarray, ndm: int, dofs_per_node: int) -> np.ndarray | 
 class ElementGroup:
     """Base class of every element type (see the module docstring for the interface)."""
 
-    type_name: str = "?"
+    type_name: str = "?"  # set on each group by `fem.registry.create`, not on the class
+    context: StepContext = StepContext()  # the step of the trial state (see `begin_step`)
     nodes_per_element: int = 2
     requires_length: bool = False
     linear: bool = False  # True: the tangent is constant (assembled once) and F = K u
@@ -162,7 +170,7 @@ class ElementGroup:
     def example(cls, ndm: int) -> tuple[np.ndarray, dict, float]:
         """A typical element for generic tests: node coordinates ``(nodes_per_element, ndm)``,
         parameters, and a displacement scale at which its response is interesting."""
-        raise NotImplementedError(f"element type {cls.type_name!r} provides no example")
+        raise NotImplementedError(f"element type {cls.__name__} provides no example")
 
     # ----------------------------------------------------------------------- construction
     def __init__(self, tags, params: list[dict], ndm: int, ndf: int):
@@ -192,6 +200,13 @@ class ElementGroup:
         self.coords = np.asarray(coords, dtype=float)
 
     # --------------------------------------------------------------------------- state
+    def begin_step(self, ctx: StepContext) -> None:
+        """Receive the context of the step the following ``update`` calls belong to.
+
+        Called whenever the domain sets the trial time (possibly more than once per step, and
+        with ``dt = 0`` at the committed time); must not change committed state."""
+        self.context = ctx
+
     def update(self, u: np.ndarray, v: np.ndarray) -> None:
         raise NotImplementedError
 
@@ -202,7 +217,11 @@ class ElementGroup:
         raise NotImplementedError
 
     def initial_stiffness(self) -> np.ndarray:
-        """Stiffness at the start of the analysis; the tangent for linear types."""
+        """Stiffness at the start of the analysis: the tangent for linear types; nonlinear
+        types must override it (initial-tangent Newton relies on it)."""
+        if not self.linear:
+            raise NotImplementedError(f"element type {self.type_name!r} is nonlinear and "
+                                      "defines no initial_stiffness()")
         return self.tangent_stiffness()
 
     def mass(self) -> np.ndarray | None:

@@ -4,7 +4,12 @@ Built from a `Model` (see `Model.domain`). State is kept in reduced coordinates:
 ``q``, velocities ``qd`` and accelerations ``qdd`` of the free DOFs, plus the values ``up``,
 ``vp`` of the prescribed DOFs, which follow from the load patterns at the trial time. Full
 nodal vectors are ``U = T_f q + T_p up``. Integrators set the trial state (`set_trial`), ask
-for forces and matrices, and commit or revert; they never see elements.
+for forces and matrices, and commit or revert; they never see elements. Setting the trial time
+hands every group a new `fem.context.StepContext` (`ElementGroup.begin_step`).
+
+Floating-point and linear-algebra errors raised inside a group's ``update``, forces or
+matrices, and a non-finite resisting force, are raised as `ElementError` naming the type and
+its elements (see docs/plugins.md, failure protocol).
 """
 
 from __future__ import annotations
@@ -15,8 +20,13 @@ import numpy as np
 
 from fem import registry
 from fem.assembler import Assembler, operator, sparsity_pattern
+from fem.context import StepContext
 from fem.dofs import DofMap, bandwidth_order, constraint_rows
-from fem.errors import ModelError
+from fem.errors import ElementError, ModelError
+
+# raised by numpy / scipy inside an element group's numerics; the domain reports them as the
+# group's `ElementError`, which the transient driver answers with its retry-and-bisection ladder
+NUMERIC_ERRORS = (ArithmeticError, np.linalg.LinAlgError)
 
 
 class DofLabel:
@@ -84,7 +94,8 @@ class Domain:
             tags = by_type[type_name]
             cls = registry.get(type_name)
             recs = [self.model.elements[t] for t in tags]
-            group = cls(tags, [r.params for r in recs], self.ndm, self.ndf)
+            group = registry.create(type_name, tags, [r.params for r in recs], self.ndm,
+                                    self.ndf)
             nodes = np.array([[self.node_index[n] for n in r.nodes] for r in recs])
             group.set_domain(self.coords[nodes])
             comps = np.array(cls.node_dofs(self.ndm, self.ndf))
@@ -171,13 +182,21 @@ class Domain:
         return up, vp
 
     # ------------------------------------------------------------------ state
-    def set_trial(self, q, qd=None, qdd=None, time: float | None = None) -> None:
-        """Set the trial state and update every element from it (committed state + trial)."""
+    def set_trial(self, q, qd=None, qdd=None, time: float | None = None, *,
+                  c_v: float = 0.0) -> None:
+        """Set the trial state and update every element from it (committed state + trial).
+
+        Giving `time` starts a step: every group receives ``StepContext(time, time - committed
+        time, c_v)``, `c_v` being the integrator's d(velocity)/d(displacement) coefficient.
+        """
         tr = self.trial
         if time is not None:
             tr.time = float(time)
             self.up, self.vp = self.prescribed_values(tr.time)
             self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
+            self.context = StepContext(tr.time, tr.time - self.committed.time, float(c_v))
+            for group in self.groups:
+                group.begin_step(self.context)
         if q is not tr.q:
             tr.q[:] = q
         if qd is not None and qd is not tr.qd:
@@ -187,7 +206,10 @@ class Domain:
         self.U = self._t_f @ tr.q + self._up_full
         self.V = self._t_f @ tr.qd + self._vp_full
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
-            group.update(self.U[idx], self.V[idx])
+            try:
+                group.update(self.U[idx], self.V[idx])
+            except NUMERIC_ERRORS as exc:
+                raise _numeric_failure(group, "update", exc) from exc
 
     def commit(self) -> None:
         for g in self.groups:
@@ -218,7 +240,7 @@ class Domain:
         """Reduced internal force vector of the trial state."""
         out = np.zeros(self.nfree)
         for b, g in self._blocks(groups):
-            out += self.assembler.vector(b, g.resisting_force())
+            out += self.assembler.vector(b, _checked_force(g))
         return out
 
     def stiffness_data(self, kind: str = "tangent", groups=None) -> np.ndarray:
@@ -231,7 +253,10 @@ class Domain:
                     self._linear_data[b] = self.assembler.matrix_data(b, g.tangent_stiffness())
                 out += self._linear_data[b]
                 continue
-            k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
+            try:
+                k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
+            except NUMERIC_ERRORS as exc:
+                raise _numeric_failure(g, f"{kind} stiffness", exc) from exc
             out += self.assembler.matrix_data(b, k)
         return out
 
@@ -249,7 +274,10 @@ class Domain:
     def element_damping_data(self) -> np.ndarray | None:
         data, found = np.zeros(self.assembler.nnz), False
         for b, g in self._blocks(None):
-            c = g.damping()
+            try:
+                c = g.damping()
+            except NUMERIC_ERRORS as exc:
+                raise _numeric_failure(g, "damping", exc) from exc
             if c is not None:
                 data += self.assembler.matrix_data(b, c)
                 found = True
@@ -298,7 +326,7 @@ class Domain:
         """Element forces of the trial state summed at every DOF (full vector, nall)."""
         f = np.zeros(self.nall)
         for idx, g in zip(self.group_dofs, self.groups, strict=True):
-            f += np.bincount(idx.ravel(), g.resisting_force().ravel(), minlength=self.nall)
+            f += np.bincount(idx.ravel(), _checked_force(g).ravel(), minlength=self.nall)
         return f
 
     def reactions(self) -> np.ndarray:
@@ -319,3 +347,25 @@ class Domain:
         quantity = {"disp": "displacement", "vel": "velocity", "accel": "acceleration",
                     "reaction": "reaction"}[what]
         return StateView(self).nodal(quantity, tag, dof)
+
+
+def _numeric_failure(group, what: str, exc: Exception) -> ElementError:
+    tags = group.tags.tolist()
+    shown = ", ".join(map(str, tags[:5])) + (", ..." if len(tags) > 5 else "")
+    return ElementError(f"element type {group.type_name!r} (elements {shown}): {what} failed: "
+                        f"{type(exc).__name__}: {exc}", element_type=group.type_name, tags=tags)
+
+
+def _checked_force(group) -> np.ndarray:
+    """The group's resisting force; `ElementError` naming the elements if it is not finite."""
+    try:
+        f = group.resisting_force()
+    except NUMERIC_ERRORS as exc:
+        raise _numeric_failure(group, "resisting force", exc) from exc
+    finite = np.isfinite(f)
+    if not finite.all():
+        bad = group.tags[~finite.reshape(len(f), -1).all(axis=1)]
+        raise ElementError(f"element type {group.type_name!r}: non-finite resisting force in "
+                           f"element(s) {bad[:5].tolist()}", element_type=group.type_name,
+                           tags=bad)
+    return f

@@ -49,7 +49,8 @@ class DisplacementControl(LoadControl):
         if not self.dt > 0:
             raise ModelError(f"DisplacementControl: step must be positive, got {self.dt!r}")
         qd = self._rate if self.velocity == "backward_euler" else c.qd
-        d.set_trial(c.q + self.dt * self._rate, qd, time=c.time + self.dt)
+        c_v = 1.0 / self.dt if self.velocity == "backward_euler" else 0.0
+        d.set_trial(c.q + self.dt * self._rate, qd, time=c.time + self.dt, c_v=c_v)
 
     def update(self, dq) -> None:
         d = self.domain

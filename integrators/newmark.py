@@ -124,7 +124,7 @@ class Newmark(Integrator):
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._p = self.external(c.time + dt)
         q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
-        d.set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
+        d.set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt, c_v=self.c_c)
 
     def update(self, dq: np.ndarray) -> None:
         d = self.domain

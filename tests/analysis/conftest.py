@@ -136,6 +136,9 @@ class AtanSpring(ElementGroup):
         k = self.p["f0"] / self.p["u0"] / (1.0 + (self.du / self.p["u0"]) ** 2)
         return k[:, None, None] * PAIR
 
+    def initial_stiffness(self):
+        return (self.p["f0"] / self.p["u0"])[:, None, None] * PAIR
+
 
 registry.register("test_friction_spring", FrictionSpring)
 registry.register("test_atan_spring", AtanSpring)

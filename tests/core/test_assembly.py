@@ -122,6 +122,9 @@ class HardeningSpring(ElementGroup):
         kt = self.p["k"] + 3 * self.p["c"] * self.du**2
         return kt[:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
 
+    def initial_stiffness(self):
+        return self.p["k"][:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
+
 
 def test_nonlinear_static_newton_converges_quadratically(monkeypatch):
     monkeypatch.setattr(registry, "_types", dict(registry._types))

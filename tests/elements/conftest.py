@@ -15,7 +15,7 @@ def build_group(type_name, coords, params, ndm, tags=None):
         params = [params] * len(coords)
     full = [cls.check_params(dict(p), ndm, ndf) for p in params]
     tags = list(range(1, len(coords) + 1)) if tags is None else tags
-    group = cls(tags, full, ndm, ndf)
+    group = registry.create(type_name, tags, full, ndm, ndf)
     group.set_domain(coords)
     return group
 

@@ -272,6 +272,7 @@ def test_tangent_includes_axial_and_velocity_coupling(build):
 def test_failed_local_iteration_names_the_element():
     class CappedFPLink(FPLink):
         local_max_iter = 1
+        type_name = "fp_link"  # built directly, not by the registry, which would set it
 
     params = [CappedFPLink.check_params(p, 3, 6) for p in (dict(FP2), dict(FP2, eta=3.0))]
     group = CappedFPLink([7, 19], params, 3, 6)

@@ -50,6 +50,9 @@ class TanhSpring(ElementGroup):
         kt = np.maximum(kt, 1e-6 * self.p["k"])
         return kt[:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
 
+    def initial_stiffness(self):
+        return self.p["k"][:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
+
     def response_components(self):
         return {"force": ("N",), "deformation": ("du",), "saturated": ("flag",)}
 
