@@ -122,6 +122,34 @@ def test_rigid_offset_arm_gives_exact_lever_arm_result():
     assert m.node_reaction(1, "mx") == pytest.approx(-P * a, rel=1e-10)
 
 
+def test_vertical_rigid_arm_on_a_master_twisting_about_x():
+    """A vertical rigid arm (r = (0, 0, a)) on the tip of a cantilever along X, loaded along Y
+    at its top - the theta_x r_z term of u_s = u_m + theta_m x r, as in the N-gon gap beams.
+
+    Hand solution: the arm carries to the tip the force P along Y and the moment
+    M = r x F = (-a P, 0, 0), so the tip twists theta_x = -P a L / (G J) and bends
+    v = P L^3 / (3 E I), theta_z = P L^2 / (2 E I); the arm top moves by
+    v_s = v_m - theta_x a = P L^3 / (3 E I) + P a^2 L / (G J), u_s = u_m + theta_y a = 0.
+    """
+    L, a, P = 3000.0, 800.0, 10.0
+    m = Model(ndm=3)
+    m.node(1, 0, 0, 0)
+    m.node(2, L, 0, 0)
+    m.node(3, L, 0, a)
+    m.fix(1)
+    m.element("elastic_beam_3d", 1, (1, 2), **SECTION_3D)
+    m.rigid_beam(2, 3)
+    m.pattern("p", Linear()).load(3, fy=P)
+    run_static(m)
+    twist = -P * a * L / (G * J)
+    assert m.node_disp(2, "rx") == pytest.approx(twist, rel=1e-10)
+    assert m.node_disp(2, "rz") == pytest.approx(P * L**2 / (2 * E * I), rel=1e-10)
+    assert m.node_disp(3, "uy") == pytest.approx(P * L**3 / (3 * E * I) - twist * a, rel=1e-10)
+    assert m.node_disp(3, "ux") == pytest.approx(0.0, abs=1e-12)
+    assert m.node_disp(3, "rx") == pytest.approx(twist, rel=1e-10)
+    assert m.node_reaction(1, "mx") == pytest.approx(P * a, rel=1e-10)
+
+
 def test_chained_rigid_beams_and_equal_dof():
     """A rigid chain 2 -> 3 -> 4 is one rigid body; equal_dof ties a truss node to it."""
     L, P = 2000.0, 3.0
