@@ -39,6 +39,17 @@ class CircularGap(TwoNodeLink):
     def example(cls, ndm):
         return np.zeros((2, ndm)), dict(gap=0.01, k=250.0), 0.02
 
+    @classmethod
+    def example_states(cls, ndm):
+        """Trial states just outside and just inside the free circle, for the checker."""
+        _, params, scale = cls.example(ndm)
+        direction = np.array([0.6, 0.8]) if ndm == 3 else np.array([1.0])
+        out = []
+        for size in (params["gap"] + 0.1 * scale, params["gap"] - 0.1 * scale):
+            u = np.concatenate([np.zeros_like(direction), size * direction])
+            out.append((u, np.zeros_like(u)))
+        return out
+
     def __init__(self, tags, params, ndm, ndf):
         super().__init__(tags, params, ndm, ndf)
         self.closed = np.zeros(self.n, bool)

@@ -155,6 +155,19 @@ class FPLink(TwoNodeLink):
                       shear_location=10.0, k_rot=50.0, mass=5e-7)
         return coords, params, 0.02
 
+    @classmethod
+    def example_states(cls, ndm):
+        """Trial states just in contact and just lifted off (the kink at zero axial
+        deformation), sliding with a velocity, for the checker."""
+        scale, ndf = 0.02, (6 if ndm == 3 else 3)
+        axial, shear = (ndf + 2, [ndf, ndf + 1]) if ndm == 3 else (ndf + 1, [ndf])
+        out = []
+        for e in (-0.1 * scale, 0.1 * scale):
+            u, v = np.zeros(2 * ndf), np.zeros(2 * ndf)
+            u[axial], u[shear], v[shear] = e, 0.7 * scale, 2.0 * scale
+            out.append((u, v))
+        return out
+
     # ----------------------------------------------------------------------- construction
     def __init__(self, tags, params, ndm, ndf):
         super().__init__(tags, params, ndm, ndf)

@@ -38,6 +38,17 @@ class Gap(TwoNodeLink):
         coords = np.array([[0.0] * ndm, [120.0, -90.0, 30.0][:ndm]])
         return coords, dict(gap=0.005, k=250.0), 0.02
 
+    @classmethod
+    def example_states(cls, ndm):
+        """Trial states just closed and just open (the kink at -e = gap), for the checker."""
+        coords, params, scale = cls.example(ndm)
+        axis = (coords[1] - coords[0]) / np.linalg.norm(coords[1] - coords[0])
+        out = []
+        for e in (-params["gap"] - 0.1 * scale, -params["gap"] + 0.1 * scale):
+            u = np.concatenate([np.zeros(ndm), e * axis])
+            out.append((u, np.zeros_like(u)))
+        return out
+
     def __init__(self, tags, params, ndm, ndf):
         super().__init__(tags, params, ndm, ndf)
         self.sign = np.where(self.p["tension"], 1.0, -1.0)  # +1: closes in tension
