@@ -13,7 +13,8 @@ displacement scale) in every dimension the type supports, and checks, raising
   F does not depend on v; ``initial_stiffness()`` exists and has the right shape;
 * purity: ``update`` twice with the same input gives the same output, and ``update(a)`` then
   ``update(b)`` equals a fresh ``update(b)`` (trial state computed from the committed state);
-* commit and revert: commit keeps the trial output, ``revert_to_last_commit`` goes back to the
+* commit and revert: after a commit, the committed state evaluated at the committed time
+  (``dt = 0``) gives back the trial force, ``revert_to_last_commit`` goes back to the
   committed state, ``revert_to_start`` to the virgin one;
 * rigid-body motion: zero resisting force under a random small rigid-body motion (and rigid
   velocity field) of the element's nodes (skip with ``rigid_body=False`` for types that are
@@ -199,8 +200,13 @@ def check_state(element_type, ndm: int, ndf: int, type_name: str | None = None) 
           _output(group), fresh_b)
     group.update(a, va)
     group.commit_state()
-    group.update(a, va)  # the force only: the tangent at a zero increment may be one-sided
-    _same(group, "commit at a, update(a) vs the trial output at a", _output(group)[:1], at_a)
+    # at the committed time (dt = 0) the committed state gives back the trial force at a
+    # (the force only: the tangent at a zero increment may be one-sided)
+    group.begin_step(StepContext(time=CONTEXT.time, dt=0.0, c_v=0.0))
+    group.update(a, va)
+    _same(group, "commit at a, update(a) with dt = 0 vs the trial output at a",
+          _output(group)[:1], at_a)
+    group.begin_step(CONTEXT)
     group.update(b, vb)
     from_a = _output(group)
     group.update(c, vc)
