@@ -16,8 +16,9 @@ displacement scale) in every dimension the type supports, and checks, raising
 * commit and revert: after a commit, the committed state evaluated at the committed time
   (``dt = 0``) gives back the trial force, ``revert_to_last_commit`` goes back to the
   committed state, ``revert_to_start`` to the virgin one;
-* rigid-body motion: zero resisting force under a random small rigid-body motion (and rigid
-  velocity field) of the element's nodes (skip with ``rigid_body=False`` for types that are
+* rigid-body motion: a random small rigid-body motion (and rigid velocity field) of the
+  element's nodes, alone or added to the deformed and near-kink states, changes no resisting
+  force (skip with ``rigid_body=False`` for types that are
   not invariant, e.g. a spring to the ground).
 
 Every update happens inside a `StepContext` handed to ``begin_step``, as in an analysis.
@@ -139,7 +140,7 @@ def assert_tangents(group, u, v, rtol: float = 1e-6, h: float = 1e-7, h_v: float
                 f"error {float(np.max(np.abs(analytic - fd) / scale)):.2g} > {rtol:g})")
 
 
-def _states(cls, ndm, nedof, scale):
+def trial_states(cls, ndm: int, nedof: int, scale: float) -> list:
     """Random trial states (u, v) ``(1, nedof)`` and the type's near-kink states."""
     out = []
     for seed in SEEDS:
@@ -157,7 +158,7 @@ def check_tangents(element_type, ndm: int, ndf: int, rtol: float = 1e-6,
     """Tangents against finite differences at random and near-kink states; initial stiffness."""
     cls, name = _class_and_name(element_type, type_name)
     group, scale = example_group(cls, ndm, ndf, name)
-    for u, v in _states(cls, ndm, group.nedof, scale):
+    for u, v in trial_states(cls, ndm, group.nedof, scale):
         group.revert_to_start()
         assert_tangents(group, u, v, rtol=rtol, h=1e-6 * scale, h_v=1e-6 * scale)
     k0 = group.initial_stiffness()
@@ -235,21 +236,46 @@ def rigid_body_field(coords, ndm, translation, rotation):
     return np.concatenate([trans, rot], axis=-1)
 
 
+def force_scale(group, states) -> float:
+    """The largest force of `group` over trial `states` (or of its initial stiffness at the
+    states' size), the yardstick of `assert_rigid_invariant`."""
+    ref = 0.0
+    for u, v in states:
+        group.revert_to_start()
+        group.update(u, v)
+        ref = max(ref, float(np.max(np.abs(group.resisting_force()))),
+                  float(np.max(np.abs(group.initial_stiffness()))) * float(np.max(np.abs(u))))
+    return max(ref, 1e-300)
+
+
+def assert_rigid_invariant(group, states, u_rigid, v_rigid, ref: float, tol: float = 1e-9):
+    """A rigid-body motion (u_rigid, v_rigid) ``(n, nedof)`` added to each trial state leaves
+    the resisting force unchanged, within ``tol * ref`` (exact for the linearized, small-
+    rotation kinematics the constraints also use)."""
+    for u, v in [(np.zeros_like(u_rigid), np.zeros_like(v_rigid)), *states]:
+        group.revert_to_start()
+        group.update(u, v)
+        f0 = group.resisting_force().copy()
+        group.revert_to_start()
+        group.update(u + u_rigid, v + v_rigid)
+        diff = float(np.max(np.abs(group.resisting_force() - f0)))
+        if diff > tol * ref:
+            raise ContractError(f"{group.type_name}: a rigid-body motion changes the resisting "
+                                f"force by {diff:.3g} (forces of deformations of that size: "
+                                f"{ref:.3g})")
+
+
 def check_rigid_body(element_type, ndm: int, ndf: int, trials: int = 5, tol: float = 1e-9,
                      type_name: str | None = None) -> None:
-    """Zero resisting force under random small rigid-body motions of the example element."""
+    """Random small rigid-body motions of the example element's nodes, alone and added to
+    deformed and near-kink states, change no resisting force."""
     cls, name = _class_and_name(element_type, type_name)
     group, scale = example_group(cls, ndm, ndf, name)
-    if cls.nodes_per_element < 2:
-        return
     coords = group.coords[0]
     comps = np.array(cls.node_dofs(ndm, ndf))
     size = max(float(np.max(np.ptp(coords, axis=0))), scale)
-    ref = 0.0
-    for u, v in _states(cls, ndm, group.nedof, scale):
-        group.update(u, v)
-        ref = max(ref, float(np.max(np.abs(group.resisting_force()))))
-    ref = max(ref, float(np.max(np.abs(group.initial_stiffness()))) * scale, 1e-300)
+    states = trial_states(cls, ndm, group.nedof, scale)
+    ref = force_scale(group, states)
     rng = np.random.default_rng(11)
     nrot = 3 if ndm == 3 else 1
     for _ in range(trials):
@@ -258,13 +284,7 @@ def check_rigid_body(element_type, ndm: int, ndf: int, trials: int = 5, tol: flo
             t = scale * rng.uniform(-1, 1, ndm)
             r = scale / size * rng.uniform(-1, 1, nrot)
             kin.append(rigid_body_field(coords, ndm, t, r)[:, comps].reshape(1, -1))
-        group.revert_to_start()
-        group.update(*kin)
-        f = group.resisting_force()
-        if np.max(np.abs(f)) > tol * ref:
-            raise ContractError(f"{group.type_name}: a rigid-body motion gives a resisting "
-                                f"force {np.max(np.abs(f)):.3g} (the force of a deformation of "
-                                f"the same size is {ref:.3g})")
+        assert_rigid_invariant(group, states, *kin, ref, tol)
 
 
 # ---------------------------------------------------------------------- all at once

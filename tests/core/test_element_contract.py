@@ -115,7 +115,7 @@ def test_checker_passes_a_correct_type():
     (WrongTangent, testing.check_tangents, r"CubicSpring.*dF/du\[.*finite differences give"),
     (HiddenDamping, testing.check_tangents, r"damping\(\) is None but dF/dv is not zero"),
     (Accumulating, testing.check_state, r"update\(a\) twice"),
-    (ToGround, testing.check_rigid_body, r"rigid-body motion gives a resisting force"),
+    (ToGround, testing.check_rigid_body, r"rigid-body motion changes the resisting force"),
 ])
 def test_checker_catches_a_broken_type(cls, check, message):
     with pytest.raises(testing.ContractError, match=message):
