@@ -81,11 +81,13 @@ def test_slow_cycle_energy_and_post_sliding_stiffness(build, case):
     f_path = c * (force[:, 0, 0] + force[:, 0, 1]) if case == "3d_diagonal" else force[:, 0, 0]
     cycle = slice(100, 501)  # t = T/4 .. 5T/4: +D -> -D -> +D
     energy = loop_area(s[cycle], f_path[cycle])
-    assert abs(energy / (4 * 0.02 * W * D) - 1) < 0.01
+    assert abs(energy / (4 * 0.02 * W * D) - 1) < 0.01  # the claim
+    assert abs(energy / (4 * 0.02 * W * D) - 1) < 1e-3  # regression: achieved 3.6e-4 - 4.0e-4
     # post-sliding stiffness on the reloading branch, -0.6 D .. +0.9 D
     rising = (ds > 0) & (t > 0.5 * period) & (s > -0.6 * D) & (s < 0.9 * D)
     slope = np.polyfit(s[rising], f_path[rising], 1)[0]
-    assert abs(slope / (W / R) - 1) < 0.005
+    assert abs(slope / (W / R) - 1) < 0.005  # the claim
+    assert abs(slope / (W / R) - 1) < 4e-5  # regression: achieved 1.3e-5
 
 
 def test_friction_at_given_sliding_speeds_matches_eq12(build):
@@ -381,7 +383,8 @@ def test_done_when_peak_force_and_energy_of_a_0_5_hz_cycle():
     peak = np.argmin(np.abs(t - 2.5))
     assert abs(u[peak] - D) < 1e-3
     hand = D / R + 0.02
-    assert abs(f[peak] / W / hand - 1) < 0.01
+    assert abs(f[peak] / W / hand - 1) < 0.01  # the claim
+    assert abs(f[peak] / W / hand - 1) < 2e-5  # regression: achieved 6.8e-6
     # one cycle, t = 0.5 .. 2.5 s, against the ideal rigid-plastic value
     cycle = (t > 0.5 - 1e-9) & (t < 2.5 + 1e-9)
     energy = loop_area(u[cycle], f[cycle])
@@ -391,13 +394,15 @@ def test_done_when_peak_force_and_energy_of_a_0_5_hz_cycle():
 
     ideal = W * quad(lambda s: mu(D * w * np.cos(w * s)) * abs(D * w * np.cos(w * s)),
                      0.5, 2.5, limit=200, points=[1.0, 2.0])[0]
-    assert abs(energy / ideal - 1) < 0.02
+    assert abs(energy / ideal - 1) < 0.02  # the claim
+    assert abs(energy / ideal - 1) < 4e-4  # regression: achieved 1.5e-4
     # the largest F/W of the loop comes just before the peak, where friction is still fast;
     # the ideal rigid-plastic loop, sampled finely, gives the same
     ts = np.linspace(0.5, 2.5, 200001)
     ideal_max = np.max(D * np.sin(w * ts) / R + mu(D * w * np.cos(w * ts)) * np.sign(
         np.cos(w * ts)))
-    assert abs(f[cycle].max() / W / ideal_max - 1) < 0.01
+    assert abs(f[cycle].max() / W / ideal_max - 1) < 0.01  # the claim
+    assert abs(f[cycle].max() / W / ideal_max - 1) < 2e-5  # regression: achieved 8.0e-6
     assert max(analysis.iterations) <= 3
 
 
