@@ -89,7 +89,7 @@ class TwoNodeLink(ElementGroup):
 
     Subclasses implement `basic_matrix` (B, ``(n, nb, nedof)``, global axes) and
     `basic_update`, which sets ``self.qb`` ``(n, nb)``, ``self.kb`` ``(n, nb, nb)`` and
-    ``self.cb`` (``(n, nb, nb)`` or None) from ``self.ub`` and ``self.vb``; optionally
+    ``self.cb`` (``(n, nb, nb)`` or None) from ``self.ub`` and ``self.vb``, and
     `initial_basic_stiffness`.
     """
 
@@ -102,7 +102,9 @@ class TwoNodeLink(ElementGroup):
         raise NotImplementedError
 
     def initial_basic_stiffness(self) -> np.ndarray:
-        return self.kb
+        """Basic stiffness at the start of the analysis (required, never the current one)."""
+        raise NotImplementedError(f"element type {self.type_name!r} defines no "
+                                  "initial_basic_stiffness()")
 
     def set_domain(self, coords):
         super().set_domain(coords)

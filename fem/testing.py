@@ -161,7 +161,10 @@ def check_tangents(element_type, ndm: int, ndf: int, rtol: float = 1e-6,
     for u, v in trial_states(cls, ndm, group.nedof, scale):
         group.revert_to_start()
         assert_tangents(group, u, v, rtol=rtol, h=1e-6 * scale, h_v=1e-6 * scale)
-    k0 = group.initial_stiffness()
+    try:
+        k0 = group.initial_stiffness()
+    except NotImplementedError as exc:
+        raise ContractError(f"{group.type_name}: {exc}") from None
     if np.shape(k0) != (1, group.nedof, group.nedof) or not np.all(np.isfinite(k0)):
         raise ContractError(f"{group.type_name}: initial_stiffness() must be finite, shape "
                             f"(n, {group.nedof}, {group.nedof}), got {np.shape(k0)}")
