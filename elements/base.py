@@ -172,6 +172,13 @@ class ElementGroup:
         parameters, and a displacement scale at which its response is interesting."""
         raise NotImplementedError(f"element type {cls.__name__} provides no example")
 
+    @classmethod
+    def example_states(cls, ndm: int) -> list:
+        """Trial kinematics ``(u, v)``, each ``(nedof,)``, of the `example` element a little
+        away from the type's kinks (contact, closure, stick-slip), where `fem.testing` checks
+        the tangent too."""
+        return []
+
     # ----------------------------------------------------------------------- construction
     def __init__(self, tags, params: list[dict], ndm: int, ndf: int):
         self.tags = np.asarray(tags, dtype=np.int64)

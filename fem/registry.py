@@ -98,10 +98,10 @@ def get(name: str) -> type:
         raise ModelError(f"unknown element type {name!r} (known types: {known})") from None
 
 
-def create(name: str, tags, params: list[dict], ndm: int, ndf: int):
-    """A group of element type `name`: its class's instance with ``type_name = name`` set
-    before ``__init__`` runs (so error messages of the constructor can name the type)."""
-    cls = get(name)
+def create(name: str, tags, params: list[dict], ndm: int, ndf: int, cls: type | None = None):
+    """A group of element type `name` (of class `cls`, default the registered one) with
+    ``type_name = name`` set before ``__init__`` runs, so the constructor can name it."""
+    cls = get(name) if cls is None else cls
     group = cls.__new__(cls)
     group.type_name = name
     group.__init__(tags, params, ndm, ndf)

@@ -74,9 +74,7 @@ def make_group(element_type, coords, params, ndm: int, ndf: int | None = None, t
     for c, p in zip(coords, full, strict=True):
         cls.check_geometry(c, p)
     tags = list(range(1, len(coords) + 1)) if tags is None else tags
-    group = cls.__new__(cls)
-    group.type_name = name
-    group.__init__(tags, full, ndm, ndf)
+    group = registry.create(name, tags, full, ndm, ndf, cls=cls)
     group.set_domain(coords)
     group.begin_step(CONTEXT)
     return group
@@ -147,7 +145,7 @@ def trial_states(cls, ndm: int, nedof: int, scale: float) -> list:
         rng = np.random.default_rng(seed)
         out.append((scale * rng.uniform(-1, 1, (1, nedof)),
                     scale * rng.uniform(-1, 1, (1, nedof))))
-    for u, v in getattr(cls, "example_states", lambda ndm: ())(ndm):
+    for u, v in cls.example_states(ndm):
         out.append((np.asarray(u, float).reshape(1, nedof),
                     np.asarray(v, float).reshape(1, nedof)))
     return out
