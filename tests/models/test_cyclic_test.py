@@ -24,6 +24,14 @@ PEAKS = {1.2: 0.02029, 25.0: 0.06508, 75.0: 0.12255, 115.0: 0.16963, 140.0: 0.27
 SERIES = series_parameters(paper_bearing("single"), inner_capacity="unlimited")
 CURVE = LoadingCurve.from_bearing(paper_bearing("single"))
 STEPS = {25.0: 800}  # steps per cycle (period 10 s); 400 unless given here
+# regression bounds, 2-3x the relative errors achieved (in brackets) against the references,
+# beside the claimed tolerances (1 %, 1 % / 3 %, 2 %); None where the claim is already as tight
+PEAK_REGRESSION = {1.2: 1.5e-3, 25.0: 2e-4, 75.0: 2e-4, 115.0: 4e-4, 140.0: 4e-3}
+#                 [6.2e-4,      6.7e-5,    6.0e-5,    1.6e-4,     1.7e-3]
+LOOP_REGRESSION = {1.2: None, 25.0: 5e-3, 75.0: 1e-3, 115.0: 7e-4, 140.0: 3.5e-3}
+#                 [1.7e-2,    2.1e-3,     4.0e-4,     2.7e-4,      1.4e-3]
+ENERGY_REGRESSION = {25.0: 5e-3, 75.0: 1.5e-3, 115.0: 1e-3, 140.0: 3e-4}
+#                   [2.0e-3,     5.8e-4,       4.4e-4,      1.1e-4]
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +68,7 @@ def test_peak_force_ratio_from_the_command_line(runs, amplitude):
     peak = runs[amplitude]["json"]["bearing_force_ratio"]
     assert peak["units"] == "-"
     assert abs(peak["value"]) == pytest.approx(PEAKS[amplitude], rel=0.01)
+    assert abs(peak["value"]) == pytest.approx(PEAKS[amplitude], rel=PEAK_REGRESSION[amplitude])
     assert runs[amplitude]["json"]["bearing_displacement"]["value"] == pytest.approx(amplitude)
 
 
@@ -73,6 +82,8 @@ def test_loop_follows_the_closed_form(runs, amplitude):
     error = np.percentile(np.abs(r["f"] - exact), 90)  # 10 %: the samples at the reversals
     # at 1.2 mm the links' elastic deformation (3 x ~0.01 mm) is 2.5 % of the amplitude
     assert error < (0.03 if amplitude == 1.2 else 0.01) * PEAKS[amplitude]
+    if LOOP_REGRESSION[amplitude] is not None:
+        assert error < LOOP_REGRESSION[amplitude] * PEAKS[amplitude]
 
 
 @pytest.mark.parametrize("amplitude", [25.0, 75.0, 115.0, 140.0])
@@ -85,6 +96,7 @@ def test_energy_per_cycle(runs, amplitude):
     exact = series_response(SERIES, r["u"][cycle])
     reference = loop_energy(exact.path_u, exact.path_F / SERIES.W)
     assert fe == pytest.approx(reference, rel=0.02)
+    assert fe == pytest.approx(reference, rel=ENERGY_REGRESSION[amplitude])
 
 
 def branch_line(u, f, f_low, f_high):

@@ -12,6 +12,9 @@ from fem.script import run_script
 
 SCRIPT = Path(__file__).parents[2] / "models" / "scripts" / "isolated_sdof.py"
 STEPS = (0.01, 0.005, 0.002, 0.001)
+# regression bounds on the relative error against 163.6 mm, 2-3x what each dt achieves
+# (0.19 %, 0.31 %, 0.34 %, 0.34 %), beside the paper's 3 %
+REGRESSION = {0.01: 0.005, 0.005: 0.008, 0.002: 0.008, 0.001: 0.008}
 
 
 @pytest.fixture(scope="module")
@@ -29,12 +32,15 @@ def peaks(tmp_path_factory):
 
 @pytest.mark.parametrize("dt", STEPS)
 def test_completes_and_matches_the_direct_integration(peaks, dt):
-    assert abs(peaks[dt]["isolator_displacement_x"]) == pytest.approx(163.6, rel=0.03)
+    peak = abs(peaks[dt]["isolator_displacement_x"])
+    assert peak == pytest.approx(163.6, rel=0.03)
+    assert peak == pytest.approx(163.6, rel=REGRESSION[dt])
 
 
 def test_peak_displacement_converged_in_dt(peaks):
     fine, finer = (abs(peaks[dt]["isolator_displacement_x"]) for dt in (0.002, 0.001))
     assert abs(fine - finer) / finer < 0.01
+    assert abs(fine - finer) / finer < 3e-5  # regression: achieved 9.5e-6
 
 
 @pytest.mark.parametrize("name,direct", [("roof_acceleration_x", -0.644), ("drift_x", 6.40)])
