@@ -159,7 +159,7 @@ class FPLink(TwoNodeLink):
     def example_states(cls, ndm):
         """Trial states just in contact and just lifted off (the kink at zero axial
         deformation), sliding with a velocity, for the checker."""
-        scale, ndf = 0.02, (6 if ndm == 3 else 3)
+        scale, ndf = cls.example(ndm)[2], (6 if ndm == 3 else 3)
         axial, shear = (ndf + 2, [ndf, ndf + 1]) if ndm == 3 else (ndf + 1, [ndf])
         out = []
         for e in (-0.1 * scale, 0.1 * scale):
