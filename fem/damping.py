@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem.errors import ModelError
+from fem.modal import modal_analysis
 
 
 class Rayleigh:
@@ -133,8 +134,6 @@ class ModalDamping:
         self.n_modes = n_modes
 
     def attach(self, domain) -> None:
-        from fem.modal import modal_analysis
-
         self.domain = domain
         m = domain.mass_matrix()
         n = self.n_modes or int(np.count_nonzero(m.diagonal() > 0))

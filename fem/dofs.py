@@ -18,13 +18,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from fem.constraints import EqualDOF
 from fem.errors import ModelError
 
 
 def constraint_rows(model, node_index: dict[int, int]) -> dict[int, list[tuple[int, float]]]:
     """Each slave DOF -> [(master DOF, coefficient), ...] from the model's constraints."""
-    from fem.model import EqualDOF
-
     ndf, ndm = model.ndf, model.ndm
     rows: dict[int, list[tuple[int, float]]] = {}
     for c in model.constraints:

@@ -17,6 +17,8 @@ from fem import registry
 from fem.assembler import Assembler, operator, sparsity_pattern
 from fem.dofs import DofMap, bandwidth_order, constraint_rows
 from fem.errors import ModelError
+from fem.groundmotion import ground_acceleration, influence_vector
+from fem.responses import StateView
 
 
 class DofLabel:
@@ -64,7 +66,11 @@ class Domain:
         n = self.dofmap.nfree
         self.trial = State(0.0, np.zeros(n), np.zeros(n), np.zeros(n))
         self.committed = self.trial.copy()
-        self.excitation_active = False  # set by transient analyses (see ground_acceleration)
+        # declared state that drivers set: whether the uniform excitations act (transient
+        # analyses switch it on; see ground_acceleration), and what the driver reports about
+        # the last committed step for recorders (step, time, dt, iterations, ...)
+        self.excitation_active = False
+        self.step_info: dict = {}
         self.set_trial(self.trial.q, self.trial.qd, self.trial.qdd, 0.0)
 
     # ------------------------------------------------------------------ construction
@@ -194,6 +200,18 @@ class Domain:
             g.commit_state()
         self.committed = self.trial.copy()
 
+    def set_initial_acceleration(self, qdd) -> None:
+        """Set the committed (and trial) acceleration at the start of a transient analysis
+        (the one in equilibrium with the start state); displacements, velocities, time and
+        element states are unchanged."""
+        qdd = np.asarray(qdd, dtype=float)
+        if qdd.shape != (self.nfree,) or not np.all(np.isfinite(qdd)):
+            raise ModelError(f"initial acceleration: expected {self.nfree} finite values, got "
+                             f"shape {qdd.shape}")
+        c = self.committed
+        self.committed = State(c.time, c.q, c.qd, qdd.copy())
+        self.trial.qdd[:] = qdd
+
     def revert(self) -> None:
         """Back to the last committed state (elements included)."""
         for g in self.groups:
@@ -268,16 +286,12 @@ class Domain:
     def influence_vector(self, direction: int) -> np.ndarray:
         """Reduced influence vector r of a rigid unit ground translation along global axis
         `direction` (0 = X, 1 = Y, 2 = Z); see `fem.groundmotion.influence_vector`."""
-        from fem.groundmotion import influence_vector
-
         return influence_vector(self, direction)
 
     @property
     def ground_acceleration(self) -> np.ndarray:
         """Ground acceleration (ndm,) at the committed time, model units; zero without
         uniform excitation and outside transient analyses (absolute = relative + r a_g)."""
-        from fem.groundmotion import ground_acceleration
-
         if not self.excitation_active:
             return np.zeros(self.ndm)
         return ground_acceleration(self, self.committed.time)
@@ -314,8 +328,6 @@ class Domain:
     def node_values(self, what: str, tag: int, dof: str | None = None):
         """Committed ``"disp"``, ``"vel"``, ``"accel"`` or ``"reaction"`` of node `tag` (all
         DOFs, or one by DOF or force name)."""
-        from fem.responses import StateView
-
         quantity = {"disp": "displacement", "vel": "velocity", "accel": "acceleration",
                     "reaction": "reaction"}[what]
         return StateView(self).nodal(quantity, tag, dof)

@@ -25,7 +25,10 @@ import numpy as np
 from sortedcontainers import SortedDict
 
 from fem import registry
+from fem.constraints import EqualDOF, RigidBeam
+from fem.domain import Domain
 from fem.errors import ModelError
+from fem.groundmotion import excitation
 from fem.loads import LoadPattern, TimeSeries
 from fem.responses import ResponseSet
 
@@ -48,21 +51,6 @@ class ElementRecord:
     type_name: str
     nodes: tuple[int, ...]
     params: dict
-
-
-@dataclass(frozen=True)
-class EqualDOF:
-    master: int
-    slave: int
-    dofs: tuple[int, ...]
-
-
-@dataclass(frozen=True)
-class RigidBeam:
-    """Slave node moves with the master as a rigid body (linearized, small rotations)."""
-
-    master: int
-    slave: int
 
 
 def _tag(value, what: str) -> int:
@@ -287,8 +275,6 @@ class Model:
         to the ground. Declaring an excitation does not rebuild the domain, so it may follow a
         gravity analysis.
         """
-        from fem.groundmotion import excitation
-
         exc = excitation(direction, motion, self.ndm, g=g, factor=factor)
         if any(e.direction == exc.direction for e in self.excitations):
             raise ModelError(f"uniform excitation along {'xyz'[exc.direction]} is already "
@@ -306,8 +292,6 @@ class Model:
     # ------------------------------------------------------------------ analysis state
     def domain(self):
         """The analysis domain of this model, built on first use and after any change."""
-        from fem.domain import Domain
-
         if self._domain is None or self._domain_version != self._version:
             self._domain = Domain(self)
             self._domain_version = self._version

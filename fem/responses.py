@@ -110,7 +110,7 @@ class StateView:
     def __init__(self, domain):
         self.domain = domain
         self.time = float(domain.committed.time)
-        self.step_info = dict(getattr(domain, "step_info", None) or {})
+        self.step_info = dict(domain.step_info)
         self._cache: dict = {}
 
     # ------------------------------------------------------------------ full vectors (nall,)

@@ -16,8 +16,9 @@ step recorded before is kept. Ctrl-C (KeyboardInterrupt) also leaves the domain 
 committed state.
 
 The same driver accepts the static integrators (`fem.integrators.load_control.LoadControl`,
-`fem.integrators.displacement_control.DisplacementControl`), whose pseudo-time then advances by dt,
-so a slow cyclic test gets sub-stepping too; damping and energy apply to dynamic integrators.
+`fem.integrators.imposed_displacement.ImposedDisplacementControl`), whose pseudo-time then
+advances by dt, so a slow cyclic test gets sub-stepping too; damping and energy apply to
+dynamic integrators.
 """
 
 from __future__ import annotations

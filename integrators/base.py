@@ -2,13 +2,23 @@
 
 An integrator owns how the trial state of a step is predicted and corrected and what the
 effective tangent and unbalance are. Algorithms call only `form_tangent`, `form_unbalance` and
-`update`; drivers call `attach`, `new_step`, `commit` and `revert`. Integrators work on the
-`fem.domain.Domain` interface and never import `fem.elements`.
+`update`; drivers call `attach`, `new_step`, `commit` and `revert` (dynamic integrators also
+`start` and `step_forces`). Integrators work on the public interface of `fem.domain.Domain`
+only (`set_trial`, `commit`, `revert`, `set_initial_acceleration`, the force, matrix and load
+methods; they read `trial` and `committed` and never write into them), and never import
+`fem.elements`.
 """
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
+
+from fem.damping import LowRankTangent
+from fem.groundmotion import effective_force
+
+log = logging.getLogger(__name__)
 
 
 class Integrator:
@@ -48,3 +58,112 @@ class StaticIntegrator(Integrator):
     def update(self, dq: np.ndarray) -> None:
         d = self.domain
         d.set_trial(d.trial.q + dq)
+
+
+class DynamicIntegrator(Integrator):
+    """What every time-stepping integrator of M a + f_d(v) + F(q, v) = P(t) - M r a_g shares:
+    the load (nodal plus effective earthquake force), the viscous damping force f_d = C v of a
+    `fem.damping` object, the start (initial acceleration), the effective tangent
+    ``c_m M + s (K + c_c (C + C_T))`` and the forces of the trial state.
+
+    The damping and element forces of a trial state are computed once (`trial_forces`) and
+    reused until the trial state changes, so the driver's energy bookkeeping (`step_forces`)
+    costs no assembly after convergence. Subclasses change the trial state only through
+    `_set_trial` (which forgets them).
+    """
+
+    dynamic = True
+
+    def attach(self, domain, damping=None) -> None:
+        self.domain = domain
+        self.damping = damping
+        self.mass = domain.mass_matrix()
+        self.mass_data = domain.mass_data()
+        if damping is not None:
+            damping.attach(domain)
+        self.started = False
+        self._trial_forces = None
+
+    def external(self, time: float) -> np.ndarray:
+        """Nodal loads plus the effective earthquake force at `time` (reduced)."""
+        d = self.domain
+        return d.external_force(time) + effective_force(d, time)
+
+    def _set_trial(self, q, qd=None, qdd=None, time=None) -> None:
+        self._trial_forces = None
+        self.domain.set_trial(q, qd, qdd, time)
+
+    def trial_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(damping force f_d, element force F) of the trial state, reduced; cached."""
+        if self._trial_forces is None:
+            d = self.domain
+            f_d = self.damping.force(d.trial.qd) if self.damping is not None \
+                else np.zeros(d.nfree)
+            self._trial_forces = (f_d, d.resisting_force())
+        return self._trial_forces
+
+    def start(self, solve_acceleration: bool = True) -> None:
+        """Before the first step: the forces of the committed state and, with
+        `solve_acceleration`, the acceleration that satisfies equilibrium at the DOFs with
+        mass (M a = P - f_d - F; DOFs without mass keep a = 0)."""
+        d = self.domain
+        c = d.committed
+        self._set_trial(c.q, c.qd, c.qdd, c.time)
+        p = self.external(c.time)
+        g = sum(self.trial_forces())
+        if solve_acceleration:
+            massive = np.flatnonzero(self.mass.diagonal() > 0)
+            a = np.zeros(d.nfree)
+            if len(massive):
+                m = self.mass[massive][:, massive].toarray()
+                a[massive] = np.linalg.solve(m, (p - g)[massive])
+            massless = np.setdiff1d(np.arange(d.nfree), massive)
+            if len(massless):
+                worst = massless[np.argmax(np.abs((p - g)[massless]))]
+                scale = max(np.max(np.abs(p)), np.max(np.abs(g)), 1e-300)
+                if abs((p - g)[worst]) > 1e-6 * scale:
+                    log.warning("transient start at t=%g: %s has no mass and is out of "
+                                "equilibrium by %.3g (run a static analysis first?)",
+                                c.time, d.label(int(worst)), (p - g)[worst])
+            d.set_initial_acceleration(a)
+        self._start(p, g)
+        self.started = True
+
+    def _start(self, p: np.ndarray, g: np.ndarray) -> None:
+        """Keep what the method needs of the start state: load `p`, force f_d + F `g`."""
+
+    def effective_tangent(self, kind: str, c_m: float, scale: float, c_c: float):
+        """``c_m M + scale (K + c_c (C + C_T))``; `kind` "initial" takes the elements' initial
+        stiffness (and no C_T), for initial-tangent Newton. C of modal damping stays a
+        low-rank term (`fem.damping.LowRankTangent`)."""
+        d = self.domain
+        k = d.stiffness_data(kind)
+        c = self.damping.data if self.damping is not None else None
+        if kind == "tangent":
+            c_t = d.element_damping_data()
+            if c_t is not None:
+                c = c_t if c is None else c + c_t
+        data = c_m * self.mass_data + scale * k
+        if c is not None:
+            data = data + scale * c_c * c
+        mat = d.matrix(data)
+        low_rank = getattr(self.damping, "low_rank", None)
+        if low_rank is not None:
+            return LowRankTangent(mat, low_rank[0], scale * c_c * low_rank[1])
+        return mat
+
+    def step_forces(self) -> dict:
+        """The converged forces of the trial state (reduced), for energy bookkeeping: those of
+        the last unbalance, not assembled again."""
+        f_d, f = self.trial_forces()
+        return {"external": self._p, "damping": f_d, "internal": f}
+
+    def commit(self) -> None:
+        self.domain.commit()
+        if self.damping is not None:
+            self.damping.commit()  # a committed-tangent C changes: f_d of the trial too
+        self._trial_forces = None
+
+    def revert(self) -> None:
+        self._trial_forces = None
+        self.domain.revert()

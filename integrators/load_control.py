@@ -2,7 +2,7 @@
 
 Loads are pattern reference values x series(t); with a `fem.loads.Linear` series the load
 factor equals t. Imposed displacements in the patterns follow the same t, so load control also
-drives displacement-controlled tests (see also `fem.integrators.displacement_control`).
+drives displacement-controlled tests (see also `fem.integrators.imposed_displacement`).
 """
 
 from __future__ import annotations

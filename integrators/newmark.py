@@ -32,20 +32,17 @@ import logging
 import math
 
 import numpy as np
-from fem.integrators.base import Integrator
+from fem.integrators.base import DynamicIntegrator
 
-from fem.damping import LowRankTangent
 from fem.errors import ModelError
-from fem.groundmotion import effective_force
 
 log = logging.getLogger(__name__)
 
 
-class Newmark(Integrator):
+class Newmark(DynamicIntegrator):
     """Newmark integrator; ``beta=1/4, gamma=1/2`` is the average-acceleration method."""
 
     alpha = 0.0
-    dynamic = True
 
     def __init__(self, beta: float = 0.25, gamma: float = 0.5):
         beta, gamma = float(beta), float(gamma)
@@ -63,52 +60,9 @@ class Newmark(Integrator):
     def __repr__(self) -> str:
         return f"{type(self).__name__}(beta={self.beta:g}, gamma={self.gamma:g})"
 
-    # ------------------------------------------------------------------ set-up
-    def attach(self, domain, damping=None) -> None:
-        self.domain = domain
-        self.damping = damping
-        self.mass = domain.mass_matrix()
-        self.mass_data = domain.mass_data()
-        if damping is not None:
-            damping.attach(domain)
-        self.started = False
-
-    def external(self, time: float) -> np.ndarray:
-        """Nodal loads plus the effective earthquake force at `time` (reduced)."""
-        d = self.domain
-        return d.external_force(time) + effective_force(d, time)
-
-    def _damping_force(self, v: np.ndarray) -> np.ndarray:
-        return self.damping.force(v) if self.damping is not None else np.zeros_like(v)
-
-    def start(self, solve_acceleration: bool = True) -> None:
-        """Before the first step: the forces of the committed state and, with
-        `solve_acceleration`, the acceleration that satisfies equilibrium at the DOFs with
-        mass (M a = P - f_d - F; DOFs without mass keep a = 0)."""
-        d = self.domain
-        c = d.committed
-        d.set_trial(c.q, c.qd, c.qdd, c.time)
-        p = self.external(c.time)
-        g = self._damping_force(c.qd) + d.resisting_force()
-        if solve_acceleration:
-            massive = np.flatnonzero(self.mass.diagonal() > 0)
-            a = np.zeros(d.nfree)
-            if len(massive):
-                m = self.mass[massive][:, massive].toarray()
-                a[massive] = np.linalg.solve(m, (p - g)[massive])
-            massless = np.setdiff1d(np.arange(d.nfree), massive)
-            if len(massless):
-                worst = massless[np.argmax(np.abs((p - g)[massless]))]
-                scale = max(np.max(np.abs(p)), np.max(np.abs(g)), 1e-300)
-                if abs((p - g)[worst]) > 1e-6 * scale:
-                    log.warning("transient start at t=%g: %s has no mass and is out of "
-                                "equilibrium by %.3g (run a static analysis first?)",
-                                c.time, d.label(int(worst)), (p - g)[worst])
-            c.qdd[:] = a
-            d.set_trial(c.q, c.qd, a, c.time)
+    def _start(self, p, g) -> None:
         self._p = self._p_n = p
         self._g_n = g
-        self.started = True
 
     # ------------------------------------------------------------------ step
     def new_step(self, dt: float) -> None:
@@ -117,68 +71,32 @@ class Newmark(Integrator):
         dt = float(dt)
         if not dt > 0:
             raise ModelError(f"{type(self).__name__}: time step must be positive, got {dt!r}")
-        d = self.domain
-        c = d.committed
+        c = self.domain.committed
         self.dt = dt
         self.c_c = self.gamma / (self.beta * dt)
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._p = self.external(c.time + dt)
         q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
-        d.set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
+        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
 
     def update(self, dq: np.ndarray) -> None:
-        d = self.domain
-        tr = d.trial
-        d.set_trial(tr.q + dq, tr.qd + self.c_c * dq, tr.qdd + self.c_m * dq)
-
-    def _forces(self):
-        """Damping plus element force at the trial state."""
-        d = self.domain
-        return self._damping_force(d.trial.qd) + d.resisting_force()
+        tr = self.domain.trial
+        self._set_trial(tr.q + dq, tr.qd + self.c_c * dq, tr.qdd + self.c_m * dq)
 
     def form_unbalance(self) -> np.ndarray:
-        d = self.domain
         alpha = self.alpha
-        inertia = self.mass @ d.trial.qdd
+        inertia = self.mass @ self.domain.trial.qdd
+        g = sum(self.trial_forces())
         if alpha == 0.0:
-            return self._p - inertia - self._forces()
-        return ((1 + alpha) * (self._p - self._forces()) - alpha * (self._p_n - self._g_n)
-                - inertia)
+            return self._p - inertia - g
+        return (1 + alpha) * (self._p - g) - alpha * (self._p_n - self._g_n) - inertia
 
     def form_tangent(self, kind: str = "tangent"):
-        """K_eff = c_m M + (1 + alpha)(K + c_c (C + C_T)); `kind` "initial" takes the elements'
-        initial stiffness (and no C_T), for initial-tangent Newton."""
-        d = self.domain
-        k = d.stiffness_data(kind)
-        c = self.damping.data if self.damping is not None else None
-        if kind == "tangent":
-            c_t = d.element_damping_data()
-            if c_t is not None:
-                c = c_t if c is None else c + c_t
-        scale = 1.0 + self.alpha
-        data = self.c_m * self.mass_data + scale * k
-        if c is not None:
-            data = data + scale * self.c_c * c
-        mat = d.matrix(data)
-        low_rank = getattr(self.damping, "low_rank", None)
-        if low_rank is not None:
-            return LowRankTangent(mat, low_rank[0], scale * self.c_c * low_rank[1])
-        return mat
+        """K_eff = c_m M + (1 + alpha)(K + c_c (C + C_T))."""
+        return self.effective_tangent(kind, self.c_m, 1.0 + self.alpha, self.c_c)
 
     # ------------------------------------------------------------------ commit
-    def step_forces(self) -> dict:
-        """Converged forces of the trial state (reduced), for energy bookkeeping."""
-        d = self.domain
-        return {"external": self._p, "damping": self._damping_force(d.trial.qd),
-                "internal": d.resisting_force()}
-
     def commit(self) -> None:
-        d = self.domain
         if self.alpha != 0.0:
-            self._p_n, self._g_n = self._p, self._forces()
-        d.commit()
-        if self.damping is not None:
-            self.damping.commit()
-
-    def revert(self) -> None:
-        self.domain.revert()
+            self._p_n, self._g_n = self._p, sum(self.trial_forces())
+        super().commit()

@@ -28,9 +28,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-import fem
+from fem._version import __version__
+from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, ModelError
-from fem.model import EqualDOF, RigidBeam
 from fem.recorders import Recorder
 from fem.responses import StateView
 
@@ -224,7 +224,7 @@ class ResultsWriter:
 
     def _create(self, f, units: str, attrs: dict) -> None:
         root = {
-            "format": FORMAT, "format_version": FORMAT_VERSION, "fem_version": fem.__version__,
+            "format": FORMAT, "format_version": FORMAT_VERSION, "fem_version": __version__,
             "hdf5_version": h5py.version.hdf5_version, "units": units,
             "start_time": datetime.now(UTC).isoformat(timespec="seconds"),
             "host": socket.gethostname(), "pid": os.getpid(), "status": "running",

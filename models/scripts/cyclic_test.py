@@ -15,9 +15,10 @@ Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 ``bearing_force_ratio`` (horizontal force / W).
 """
 
-from fem.integrators.displacement_control import DisplacementControl
+from fem.integrators.imposed_displacement import ImposedDisplacementControl
 from fem.models.assembly import add_triple_fp
 from fem.models.bearings import paper_bearing, series_parameters
+from fem.models.loops import plot_loop
 
 from fem import Constant, Model, Sine
 from fem.recorders import ElementRecorder, NodeRecorder
@@ -75,8 +76,6 @@ def run(session, amplitude, cycles, friction, bearing, period, steps_per_cycle, 
     with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
         test.analyze(cycles * period, period / steps_per_cycle, progress=progress)
     if plot:
-        from fem.models.figures import plot_loop
-
         plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm")
 
 
@@ -89,7 +88,8 @@ def cycle_analysis(model, friction, recorders) -> TransientAnalysis:
     """The displacement-controlled cycles; with velocity-dependent friction the nodes between
     the links get the backward-Euler velocity of the test."""
     velocity = "backward_euler" if friction == "velocity" else "none"
-    return TransientAnalysis(model, DisplacementControl(velocity=velocity), recorders=recorders)
+    return TransientAnalysis(model, ImposedDisplacementControl(velocity=velocity),
+                             recorders=recorders)
 
 
 class LoopRecorder:

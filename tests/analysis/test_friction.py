@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from fem.integrators.displacement_control import DisplacementControl
 from fem.integrators.hht import HHT
+from fem.integrators.imposed_displacement import ImposedDisplacementControl
 from scipy.optimize import brentq
 
 from fem import Model, Sine
@@ -127,7 +127,7 @@ def series_test_model(rate_velocity):
     m.element("test_friction_spring", 1, (1, 2), k=500.0, fy=1.0, fy_fast=2.0, rate=0.5)
     m.element("truss", 2, (2, 3), E=300.0, A=1.0)
     m.pattern("cyclic", series=Sine(4.0, amplitude=10.0)).impose(3, ux=1.0)
-    return m, DisplacementControl(0.01, velocity=rate_velocity)
+    return m, ImposedDisplacementControl(0.01, velocity=rate_velocity)
 
 
 @pytest.mark.parametrize("velocity", ["backward_euler", "none"])

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from fem.integrators.displacement_control import DisplacementControl
+from fem.integrators.imposed_displacement import ImposedDisplacementControl
 from fem.models.ground_motions import el_centro
 
 from fem import Constant, Linear, Model, Sine, StaticAnalysis
@@ -146,12 +146,12 @@ def test_displacement_control_static_and_its_errors():
     m.element("test_friction_spring", 1, (1, 2), k=500.0, fy=1.0)
     m.element("truss", 2, (2, 3), E=300.0, A=1.0)
     with pytest.raises(ModelError, match="imposes no displacement"):
-        StaticAnalysis(m, DisplacementControl(0.1))
+        StaticAnalysis(m, ImposedDisplacementControl(0.1))
     m.pattern("push", series=Linear()).impose(3, ux=0.01)
-    analysis = StaticAnalysis(m, DisplacementControl(0.1))
+    analysis = StaticAnalysis(m, ImposedDisplacementControl(0.1))
     analysis.analyze(10)  # u3 = 0.01: slips once the spring force reaches fy = 1
     f = m.domain().groups[0].get_response("force")[0, 0]
     assert f == pytest.approx(1.0, rel=1e-12)
     assert m.node_disp(2, "ux") == pytest.approx(0.01 - 1.0 / 300.0, rel=1e-10)
     with pytest.raises(ModelError, match="velocity must be one of"):
-        DisplacementControl(0.1, velocity="forward")
+        ImposedDisplacementControl(0.1, velocity="forward")

@@ -1,4 +1,7 @@
-"""Static displacement control: imposed displacement histories at one or more DOFs.
+"""Load control with imposed displacements: displacement histories prescribed at DOFs.
+
+(Not OpenSees's ``DisplacementControl``, which solves for the load factor that gives one DOF a
+displacement: that is `fem.integrators.displacement_control.DisplacementControl`.)
 
 The histories are the model's imposed displacements (``model.pattern(name, series).impose(
 node, ux=1.0)``: value x series(t)); the pseudo-time t advances by `increment` per step (or by
@@ -27,18 +30,18 @@ from fem.errors import ModelError
 VELOCITIES = ("none", "backward_euler")
 
 
-class DisplacementControl(LoadControl):
+class ImposedDisplacementControl(LoadControl):
     def __init__(self, increment: float = 0.01, velocity: str = "none"):
         super().__init__(increment)
         if velocity not in VELOCITIES:
-            raise ModelError(f"DisplacementControl: velocity must be one of "
+            raise ModelError(f"ImposedDisplacementControl: velocity must be one of "
                              f"{', '.join(VELOCITIES)}, got {velocity!r}")
         self.velocity = velocity
 
     def attach(self, domain) -> None:
         if not domain.imposed:
-            raise ModelError("DisplacementControl: the model imposes no displacement; declare "
-                             "one with model.pattern(name, series).impose(node, ux=...)")
+            raise ModelError("ImposedDisplacementControl: the model imposes no displacement; "
+                             "declare one with model.pattern(name, series).impose(node, ux=...)")
         super().attach(domain)
         self._rate = np.zeros(domain.nfree)  # (q_n - q_{n-1}) / dt_{n-1} of the free DOFs
 
@@ -47,7 +50,8 @@ class DisplacementControl(LoadControl):
         c = d.committed
         self.dt = self.increment if dt is None else float(dt)
         if not self.dt > 0:
-            raise ModelError(f"DisplacementControl: step must be positive, got {self.dt!r}")
+            raise ModelError(f"ImposedDisplacementControl: step must be positive, got "
+                             f"{self.dt!r}")
         qd = self._rate if self.velocity == "backward_euler" else c.qd
         d.set_trial(c.q + self.dt * self._rate, qd, time=c.time + self.dt)
 

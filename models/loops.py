@@ -1,0 +1,37 @@
+"""A force-displacement loop drawn over the closed-form loop of the same displacement history.
+
+The closed form is the rate-independent series model of `fem.models.oracle.series_response`;
+used by the cyclic-test script's ``plot`` and by `fem.models.figures` (matplotlib, Agg).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from fem.models.oracle import series_response
+
+
+def axes_loop(ax, u, f, series, title):
+    """Draw loop (`u` mm, `f` = F/W) and its closed form on the matplotlib axes `ax`."""
+    u, f = np.asarray(u, float), np.asarray(f, float)
+    exact = series_response(series, u)
+    ax.plot(exact.path_u, exact.path_F / series.W, color="0.6", lw=3, label="closed form")
+    ax.plot(u, f, color="C3", lw=1.0, label="fem (Figure 4 assembly)")
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("displacement (mm)")
+    ax.set_ylabel("F / W")
+    ax.grid(alpha=0.3)
+
+
+def plot_loop(u, f, series, path, title: str = "") -> None:
+    """One loop (`u` in mm, `f` = F/W) over the closed form, written to `path`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    axes_loop(ax, u, f, series, title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
