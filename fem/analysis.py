@@ -26,6 +26,7 @@ class StaticAnalysis:
         self.solver = solver or LinearSolver(self.domain.label)
         self.recorders = list(recorders)
         self.integrator.attach(self.domain)
+        self.integrator.set_solver(self.solver)
         self.iterations: list[int] = []
 
     def analyze(self, steps: int = 10, progress=None) -> int:

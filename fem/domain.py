@@ -168,6 +168,15 @@ class Domain:
             out += float(pattern.series(time)) * f
         return out
 
+    def external_force_rate(self, time: float) -> np.ndarray:
+        """d(external_force)/d(time) at `time`: each pattern's reference load x the derivative
+        of its series (the reference load of a static analysis whose load factor is the
+        pseudo-time; zero for held patterns)."""
+        out = np.zeros(self.nfree)
+        for pattern, f, _ in self.load_vectors:
+            out += float(pattern.series.derivative(time)) * f
+        return out
+
     def prescribed_values(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Values and rates of the prescribed DOFs at `time` (zero where fixed)."""
         up, vp = np.zeros(len(self.prescribed)), np.zeros(len(self.prescribed))

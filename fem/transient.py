@@ -98,6 +98,7 @@ class TransientAnalysis:
             self.integrator.attach(self.domain, damping)
         else:
             self.integrator.attach(self.domain)
+        self.integrator.set_solver(self.solver)
         self.energy = EnergyBalance() if (energy and self.dynamic) else None
         self.initial_acceleration = initial_acceleration
         self.step = 0

@@ -25,6 +25,9 @@ class Integrator:
     def attach(self, domain) -> None:
         self.domain = domain
 
+    def set_solver(self, solver) -> None:
+        """The driver's linear solver (for integrators that solve systems of their own)."""
+
     def new_step(self, dt: float) -> None:
         raise NotImplementedError
 
