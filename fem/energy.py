@@ -16,16 +16,53 @@ start of the analysis gives
 
 Every term is measured from the state at the start (after gravity: kinetic 0, elastic 0).
 Work integrals use the trapezoidal rule over each (sub-)step, 1/2 (f_n + f_{n+1}) . dq, with
-the converged forces at both ends; for the average-acceleration method this is exact, so the
-balance error measures convergence and bookkeeping, while HHT shows its numerical dissipation
-in it. The balance error of a run is max_t |input - sum| / max_t |input|.
+the converged forces at both ends (those of the integrator's last unbalance: no assembly after
+convergence); for the average-acceleration method this is exact, so the balance error measures
+convergence and bookkeeping, while HHT shows its numerical dissipation in it. The balance error
+of a run is max_t |input - sum| / max_t |input|. Elastic and hysteretic energy always add up to
+the work of the element forces, so the balance cannot see how that work is split: a linear
+elastic model must show zero hysteretic energy.
+
+Results files get the terms when the model records them (`record_energy`, before
+``session.start``): named responses ``energy_input`` ... ``energy_hysteretic`` and
+``energy_residual`` at every step (NaN in steps without energy bookkeeping, e.g. a static
+stage). A `fem.transient.TransientAnalysis` keeps the balance when the model records them
+(or when asked with ``energy=True``).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic")
+RESPONSES = {f"energy_{t}": t for t in (*TERMS, "residual")}  # response name -> term
+_DESCRIPTIONS = {
+    "input": "work of the loads and the effective earthquake force (relative energy)",
+    "kinetic": "kinetic energy (relative velocities)", "damping": "viscous damping work",
+    "elastic": "energy stored in the elements", "hysteretic": "dissipated by the elements",
+    "residual": "input - (kinetic + damping + elastic + hysteretic)",
+}
+
+
+def _term(term: str):
+    def value(s) -> float:
+        energy = s.step_info.get("energy")
+        return math.nan if energy is None else energy[term]
+    return value
+
+
+def record_energy(model, units: str = "force x length") -> None:
+    """Declare the energy terms as named responses of `model` (``energy_input``, ...), so that
+    results files store them and transient analyses of the model keep the balance."""
+    for name, term in RESPONSES.items():
+        model.response(name, _term(term), units, _DESCRIPTIONS[term])
+
+
+def records_energy(model) -> bool:
+    """Whether `model` records the energy terms (`record_energy`)."""
+    return any(name in model.responses for name in RESPONSES)
 
 
 def stored_energy(domain) -> float:

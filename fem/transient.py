@@ -30,7 +30,7 @@ from fem.algorithms import Newton
 from fem.analysis import StaticAnalysis
 from fem.convergence import with_max_iter
 from fem.damping import LowRankSolver
-from fem.energy import EnergyBalance
+from fem.energy import EnergyBalance, records_energy
 from fem.errors import (
     AnalysisError,
     ConvergenceError,
@@ -69,13 +69,14 @@ class TransientAnalysis:
     `damping` (`fem.damping.Rayleigh` or `ModalDamping`), `fallbacks` (algorithms tried in order
     when `algorithm` fails; None = `default_fallbacks`, ``()`` = none), `max_bisections`
     (depth of step halving), `grow_after` (sub-steps before the size doubles back), `energy`
-    (keep an `EnergyBalance` in `self.energy`), `initial_acceleration` (solve M a0 = P - F at
-    the start; else the committed acceleration is kept).
+    (keep an `EnergyBalance` in `self.energy` and in ``step_info["energy"]``; None: when the
+    model records the energy terms, `fem.energy.record_energy`), `initial_acceleration` (solve
+    M a0 = P - F at the start; else the committed acceleration is kept).
     """
 
     def __init__(self, model, integrator=None, algorithm=None, solver=None, recorders=(),
                  damping=None, *, fallbacks=None, max_bisections: int = 8, grow_after: int = 4,
-                 energy: bool = True, initial_acceleration: bool = True):
+                 energy: bool | None = None, initial_acceleration: bool = True):
         self.model = model
         self.domain = model.domain()
         self.integrator = integrator if integrator is not None else Newmark()
@@ -99,6 +100,11 @@ class TransientAnalysis:
         else:
             self.integrator.attach(self.domain)
         self.integrator.set_solver(self.solver)
+        if energy is None:
+            energy = records_energy(model)
+        elif not energy and records_energy(model):
+            raise ModelError("TransientAnalysis: the model records the energy terms "
+                             "(fem.energy.record_energy) but energy=False")
         self.energy = EnergyBalance() if (energy and self.dynamic) else None
         self.initial_acceleration = initial_acceleration
         self.step = 0
@@ -203,7 +209,7 @@ class TransientAnalysis:
         energy = None
         if self.energy is not None:
             self.energy.record(t_end)
-            energy = dict(self.energy.current)
+            energy = dict(self.energy.current, residual=self.energy.residual)
         d.step_info = {"step": self.step, "time": d.committed.time, "dt": dt,
                        "iterations": iterations, "substeps": substeps, "retries": retries,
                        "min_substep": min_h, "energy": energy}

@@ -15,7 +15,8 @@ numerical damping of high frequencies (spectral radius (1 + alpha)/(1 - alpha) =
 the nearly massless nodes between the links, which velocity-dependent friction would feel;
 at dt = 0.005 s its damping of the 0.2 s superstructure mode is still small (peaks within
 1.5 % of dt = 0.001 s; -1/3 would cost 9 % of the drift there). Superstructure damping: 0.25 %
-stiffness-proportional on the column only (docs/damping.md).
+stiffness-proportional on the column only (docs/damping.md). `energy`: the energy balance terms
+(`fem.energy`) as named responses ``energy_*`` (kN mm).
 """
 
 from fem.integrators.hht import HHT
@@ -26,6 +27,7 @@ from fem.models.ground_motions import el_centro
 
 from fem import Constant, Model
 from fem.damping import Rayleigh
+from fem.energy import record_energy
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, static_gravity
 
@@ -37,6 +39,7 @@ PARAMETERS = {
     "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
+    "energy": True,  # record the energy balance (/responses/energy_*; fem.energy)
 }
 UNITS = "kN, mm, s"
 
@@ -69,8 +72,10 @@ def build(friction, hysteresis):
     return model, share, bearing
 
 
-def run(session, dt, scale, duration, component, friction, hysteresis, alpha):
+def run(session, dt, scale, duration, component, friction, hysteresis, alpha, energy):
     model, share, bearing = build(friction, hysteresis)
+    if energy:
+        record_energy(model, units="kN mm")
     recorders = session.start(model, [
         NodeRecorder("nodes", ("displacement", "absolute_acceleration"),
                      nodes=[share.basemat, share.roof]),

@@ -96,7 +96,7 @@ def test_energy_balance_of_a_frictional_model(integrator, bound):
     model = block(k=2.0e3, fy_fast=1.6, rate=5.0)
     model.uniform_excitation("x", Sine(0.8, amplitude=2.5))
     kw = {} if integrator is None else {"integrator": integrator}
-    a = TransientAnalysis(model, damping=Rayleigh(alpha_m=0.3), **kw)
+    a = TransientAnalysis(model, damping=Rayleigh(alpha_m=0.3), energy=True, **kw)
     a.analyze(4.0, 0.002)
     e = a.energy.current
     assert a.energy.balance_error < bound

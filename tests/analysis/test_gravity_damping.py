@@ -66,7 +66,7 @@ def test_gravity_then_dynamic_under_ground_motion():
     m = column(lateral=False)
     m.uniform_excitation("x", el_centro("180"), g=G_M)
     rec = Rec()
-    analysis = gravity_then_dynamic(m, 2.0, 0.005, recorders=[rec])
+    analysis = gravity_then_dynamic(m, 2.0, 0.005, recorders=[rec], energy=True)
     ref_model = column(gravity=False, lateral=False)
     ref_model.uniform_excitation("x", el_centro("180"), g=G_M)
     ref = Rec()
@@ -121,7 +121,7 @@ def test_committed_stiffness_damping_follows_the_tangent():
         m.element("test_friction_spring", 1, (1, 2), k=400.0, fy=1.0)
         m.uniform_excitation("x", Sine(1.0, amplitude=4.0))
         damping = Rayleigh(beta_k=0.002, groups="test_friction_spring", stiffness=stiffness)
-        a = TransientAnalysis(m, damping=damping)
+        a = TransientAnalysis(m, damping=damping, energy=True)
         a.analyze(2.0, 0.002)
         assert a.energy.balance_error < 1e-8
         work[stiffness] = a.energy.current["damping"]

@@ -134,7 +134,7 @@ def test_el_centro_equals_modal_superposition(kind):
     gm = el_centro("180")
     model.uniform_excitation("x", gm, g=G_M)
     dt = 0.002
-    t, u, analysis = run(model, 4.0, dt, damping=damping)
+    t, u, analysis = run(model, 4.0, dt, damping=damping, energy=True)
     if kind == "modal":
         np.testing.assert_allclose(np.sort(analysis.damping.omega), omega, rtol=1e-10)
     ag = gm.in_model_units(G_M)(np.concatenate([[0.0], t]))
