@@ -71,6 +71,12 @@ class CircularGap(TwoNodeLink):
         """Energy stored in the closed gaps (n,), for the energy balance."""
         return self.energy
 
+    state_flag_names = ("open/closed",)
+
+    def state_flags(self) -> np.ndarray:
+        """Discrete state of the trial (n, 1): in contact (failure diagnosis)."""
+        return self.closed[:, None]
+
     def initial_basic_stiffness(self):
         m = self.dofs_per_node
         return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None] * np.eye(m)

@@ -285,6 +285,13 @@ class FPLink(TwoNodeLink):
             energy[self.pl] += 0.5 * f2[self.pl] / self.plastic.k
         return energy
 
+    state_flag_names = ("stick/slip", "uplift")
+
+    def state_flags(self) -> np.ndarray:
+        """Discrete state of the trial (n, 2): sliding, and uplift (no axial contact force)
+        (failure diagnosis, `fem.algorithms`)."""
+        return np.stack([self.sliding, self.N <= 0.0], axis=1)
+
     def commit_state(self):
         self.bouc_wen.commit_state()
         self.plastic.commit_state()

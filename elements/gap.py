@@ -59,6 +59,12 @@ class Gap(TwoNodeLink):
         """Energy stored in the closed gaps (n,), for the energy balance."""
         return self.energy
 
+    state_flag_names = ("open/closed",)
+
+    def state_flags(self) -> np.ndarray:
+        """Discrete state of the trial (n, 1): closed (failure diagnosis, `fem.algorithms`)."""
+        return self.closed[:, None]
+
     def initial_basic_stiffness(self):
         return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None]
 

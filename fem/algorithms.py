@@ -5,6 +5,11 @@ An algorithm drives an integrator through its hooks only (`form_tangent`, `form_
 integrators alike. Variants: modified Newton (tangent of the first iteration kept), initial-
 tangent Newton (``tangent="initial"``: the elements' initial stiffness in the effective
 tangent, factorized once), and Newton with a line search along each increment.
+
+A failed solve says where (`Switches`, read from the integrator's domain): the DOF with the
+largest unbalance after the last iteration, and the elements whose discrete state (the
+optional ``state_flags()`` hook of element groups: stick/slip, gap open/closed, uplift) kept
+switching over the iterations, e.g. ``gap 17 switched open/closed 6 times``.
 """
 
 from __future__ import annotations
@@ -70,6 +75,50 @@ class LineSearch:
         return eta, r
 
 
+class Switches:
+    """Counts, per element and flag, how often the discrete state changed over the iterations
+    of one solve. Element groups opt in with ``state_flags() -> (n, k)`` bool/int array of the
+    trial state and ``state_flag_names`` (k names, e.g. ``("open/closed",)``)."""
+
+    def __init__(self, domain):
+        groups = getattr(domain, "groups", ())
+        self.groups = [g for g in groups if callable(getattr(g, "state_flags", None))]
+        self.last = [np.array(g.state_flags()) for g in self.groups]
+        self.counts = [np.zeros(f.shape, np.int64) for f in self.last]
+
+    def observe(self) -> None:
+        """After an iteration: count the flags that differ from the previous iteration's."""
+        for i, g in enumerate(self.groups):
+            flags = np.array(g.state_flags())
+            self.counts[i] += flags != self.last[i]
+            self.last[i] = flags
+
+    def worst(self, limit: int = 5, at_least: int = 2) -> list[tuple[str, int, str, int]]:
+        """(type name, tag, flag name, switches) of the most switching elements."""
+        rows = []
+        for g, counts in zip(self.groups, self.counts, strict=True):
+            names = tuple(getattr(g, "state_flag_names", ())) or tuple(
+                f"flag {k}" for k in range(counts.shape[1]))
+            for e, k in zip(*np.nonzero(counts >= at_least), strict=True):
+                rows.append((g.type_name, int(g.tags[e]), names[k], int(counts[e, k])))
+        return sorted(rows, key=lambda row: -row[3])[:limit]
+
+
+def where_it_failed(domain, r: np.ndarray, switches: Switches) -> tuple[str, str | None, list]:
+    """The message tail, the label of the DOF with the largest unbalance and the switching
+    elements of a failed solve."""
+    parts, dof = [], None
+    if domain is not None and len(r) and np.any(np.isfinite(r)):
+        i = int(np.nanargmax(np.abs(np.where(np.isfinite(r), r, 0.0))))
+        dof = domain.label(i)
+        parts.append(f"largest unbalance {r[i]:.3e} at {dof}")
+    worst = switches.worst()
+    if worst:
+        parts.append(", ".join(f"{t} {tag} switched {flag} {n} times"
+                               for t, tag, flag, n in worst))
+    return ("; " + "; ".join(parts)) if parts else "", dof, worst
+
+
 class Newton:
     """Newton-Raphson: a new tangent every iteration.
 
@@ -104,6 +153,8 @@ class Newton:
         """Iterate until the test converges; returns the iterations used."""
         test = self.test
         test.start()
+        domain = getattr(integrator, "domain", None)
+        switches = Switches(domain)
         r = integrator.form_unbalance()
         k = None
         for it in range(1, test.max_iter + 1):
@@ -116,17 +167,22 @@ class Newton:
             if self.line_search is not None:
                 eta, r_new = self.line_search.search(integrator, dq, r, r_new)
                 dq = eta * dq
+            switches.observe()
             if not np.all(np.isfinite(r_new)):
-                raise ConvergenceError(f"{self.name}: unbalance not finite at iteration {it}",
-                                       iterations=it, norms=test.norms)
+                self._fail(f"{self.name}: unbalance not finite at iteration {it}", it,
+                           domain, r, switches)
             with np.errstate(over="ignore", invalid="ignore"):
                 converged = test.check(dq, r, r_new)
             if converged:
                 return it
             if not np.isfinite(test.norms[-1]):
-                raise ConvergenceError(f"{self.name} diverged at iteration {it} (the "
-                                       f"{test.name} norm overflowed)", iterations=it,
-                                       norms=test.norms)
+                self._fail(f"{self.name} diverged at iteration {it} (the {test.name} norm "
+                           "overflowed)", it, domain, r_new, switches)
             r = r_new
-        raise ConvergenceError(f"{self.name} did not converge in {test.max_iter} iterations; "
-                               f"{test.describe()}", iterations=test.max_iter, norms=test.norms)
+        self._fail(f"{self.name} did not converge in {test.max_iter} iterations; "
+                   f"{test.describe()}", test.max_iter, domain, r, switches)
+
+    def _fail(self, message, iterations, domain, r, switches):
+        tail, dof, worst = where_it_failed(domain, r, switches)
+        raise ConvergenceError(message + tail, iterations=iterations, norms=self.test.norms,
+                               dof=dof, switching=worst)

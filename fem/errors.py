@@ -38,12 +38,19 @@ class SingularMatrixError(FEMError):
 
 
 class ConvergenceError(FEMError):
-    """A solution algorithm did not converge within its iteration limit."""
+    """A solution algorithm did not converge within its iteration limit.
 
-    def __init__(self, message, *, iterations=None, norms=()):
+    `dof` names the DOF with the largest unbalance after the last iteration (``"node 3 DOF
+    ux"``); `switching` lists the elements whose discrete state kept switching over the
+    iterations, as (element type, tag, flag name, number of switches).
+    """
+
+    def __init__(self, message, *, iterations=None, norms=(), dof=None, switching=()):
         super().__init__(message)
         self.iterations = iterations
         self.norms = tuple(norms)
+        self.dof = dof
+        self.switching = tuple(switching)
 
 
 class AnalysisError(FEMError):
