@@ -129,11 +129,10 @@ class DynamicIntegrator(Integrator):
                                 "equilibrium by %.3g (run a static analysis first?)",
                                 c.time, d.label(int(worst)), (p - g)[worst])
             d.set_initial_acceleration(a)
-        self._start(p, g)
+        # load and force f_d + F of the step's start (methods that average them use these)
+        self._p = self._p_n = p
+        self._g_n = g
         self.started = True
-
-    def _start(self, p: np.ndarray, g: np.ndarray) -> None:
-        """Keep what the method needs of the start state: load `p`, force f_d + F `g`."""
 
     def effective_tangent(self, kind: str, c_m: float, scale: float, c_c: float):
         """``c_m M + scale (K + c_c (C + C_T))``; `kind` "initial" takes the elements' initial

@@ -2,14 +2,14 @@
 
 Equations of motion as in `fem.integrators.newmark` (M a + G(q, v) = P(t), G = f_d + F the
 damping and element forces, P the loads plus the effective earthquake force). The balance is
-taken at intermediate points, x_{n+1-a} = (1 - a) x_{n+1} + a x_n (Chung & Hulbert eq. 6, with
-forces averaged as for nonlinear systems):
+taken at intermediate points, x_{n+1-a} = (1 - a) x_{n+1} + a x_n, with the
+forces averaged (the usual extension to nonlinear systems):
 
     M [(1 - alpha_m) a_{n+1} + alpha_m a_n] + (1 - alpha_f) G_{n+1} + alpha_f G_n
         = (1 - alpha_f) P_{n+1} + alpha_f P_n
 
 with the Newmark relations between q, v and a (beta, gamma). For a spectral radius rho_inf in
-[0, 1] at infinite frequency (Chung & Hulbert eqs. 25, 17, 20):
+[0, 1] at infinite frequency (Chung & Hulbert's choice):
 
     alpha_m = (2 rho_inf - 1) / (rho_inf + 1),   alpha_f = rho_inf / (rho_inf + 1),
     gamma = 1/2 - alpha_m + alpha_f,             beta = (1 - alpha_m + alpha_f)^2 / 4,
@@ -51,7 +51,7 @@ class GeneralizedAlpha(DynamicIntegrator):
                 raise ModelError(f"GeneralizedAlpha: rho_inf must be in [0, 1], got {rho_inf!r}")
             alpha_m, alpha_f = (2 * rho - 1) / (rho + 1), rho / (rho + 1)
         self.alpha_m, self.alpha_f = float(alpha_m), float(alpha_f)
-        # unconditional stability: alpha_m <= alpha_f <= 1/2 (Chung & Hulbert eq. 22)
+        # unconditional stability (linear systems): alpha_m <= alpha_f <= 1/2
         if not (self.alpha_m <= self.alpha_f + 1e-12 and self.alpha_f <= 0.5 + 1e-12):
             raise ModelError(f"GeneralizedAlpha: needs alpha_m <= alpha_f <= 1/2, got "
                              f"alpha_m={self.alpha_m:g}, alpha_f={self.alpha_f:g}")
@@ -62,10 +62,6 @@ class GeneralizedAlpha(DynamicIntegrator):
 
     def __repr__(self) -> str:
         return f"GeneralizedAlpha(alpha_m={self.alpha_m:g}, alpha_f={self.alpha_f:g})"
-
-    def _start(self, p, g) -> None:
-        self._p = self._p_n = p
-        self._g_n = g
 
     def new_step(self, dt: float) -> None:
         if not self.started:

@@ -60,10 +60,6 @@ class Newmark(DynamicIntegrator):
     def __repr__(self) -> str:
         return f"{type(self).__name__}(beta={self.beta:g}, gamma={self.gamma:g})"
 
-    def _start(self, p, g) -> None:
-        self._p = self._p_n = p
-        self._g_n = g
-
     # ------------------------------------------------------------------ step
     def new_step(self, dt: float) -> None:
         if not self.started:
