@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from fem.integrators.displacement_control import DisplacementControl
 from fem.integrators.generalized_alpha import GeneralizedAlpha
 from fem.integrators.hht import HHT
 from fem.integrators.imposed_displacement import ImposedDisplacementControl
@@ -72,6 +73,8 @@ def test_static_integrators_use_the_public_interface(guarded):
     m.pattern("p", series=Linear()).load(2, fx=1.0)
     StaticAnalysis(m, LoadControl(0.25)).analyze(4)
     assert m.node_disp(2, "ux") == pytest.approx(0.2, rel=1e-12)
+    StaticAnalysis(m, DisplacementControl(2, "ux", 0.05)).analyze(2)
+    assert m.domain().committed.time == pytest.approx(1.5, rel=1e-12)  # u = 0.3 = 1.5 P / k
     m2 = line_model(None)
     m2.node(3, 2.0, 0.0)
     m2.fix(3, "uy")
