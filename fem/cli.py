@@ -6,7 +6,6 @@ run); ``--debug`` shows the traceback instead.
 
 from __future__ import annotations
 
-import functools
 import json
 import logging
 import sys
@@ -16,6 +15,7 @@ from pathlib import Path
 import click
 
 import fem
+from fem.cli_errors import clean_errors
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -23,30 +23,6 @@ import fem
 def main():
     """fem: response-history analysis of structures on triple friction pendulum bearings."""
     logging.basicConfig(level=logging.WARNING, format="warning: %(message)s")
-
-
-def _one_line(exc: BaseException) -> str:
-    from fem.errors import FEMError
-
-    text = " ".join(str(exc).split())
-    return text if isinstance(exc, (FEMError, OSError)) else f"{type(exc).__name__}: {text}"
-
-
-def clean_errors(command):
-    """Add ``--debug``; without it an exception becomes one ``error:`` line and exit code 1."""
-    @click.option("--debug", is_flag=True, help="Show the full traceback of an error.")
-    @functools.wraps(command)
-    def wrapper(*args, debug: bool, **kwargs):
-        try:
-            return command(*args, debug=debug, **kwargs)
-        except (click.ClickException, click.exceptions.Exit, click.Abort):
-            raise
-        except Exception as exc:
-            if debug:
-                raise
-            click.echo(f"error: {_one_line(exc)}", err=True)
-            sys.exit(1)
-    return wrapper
 
 
 @main.command()

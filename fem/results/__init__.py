@@ -17,12 +17,19 @@ from fem.results.reader import (
     Results,
     ResultsFileError,
     Stage,
-    open,
     peak,
 )
+from fem.results.study import StudyResults, is_study_file
 from fem.results.writer import FORMAT, FORMAT_VERSION, STATUSES, ResultsWriter
+
+
+def open(path):  # shadows the builtin on purpose: fem.results.open, like h5py.File
+    """Open the results file `path` for reading: a `Results`, or a `StudyResults` for the file
+    of a study (`fem study`), which holds one run per variant."""
+    return StudyResults(path) if is_study_file(path) else Results(path)
+
 
 __all__ = [
     "FORMAT", "FORMAT_VERSION", "STATUSES", "History", "Peak", "RecorderInfo", "Results",
-    "ResultsFileError", "ResultsWriter", "Stage", "open", "peak",
+    "ResultsFileError", "ResultsWriter", "Stage", "StudyResults", "open", "peak",
 ]

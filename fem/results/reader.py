@@ -101,14 +101,6 @@ def _texts(values) -> tuple[str, ...]:
     return tuple(_text(v) for v in np.atleast_1d(values))
 
 
-def open(path):  # shadows the builtin on purpose: fem.results.open, like h5py.File
-    """Open the results file `path` for reading: a `Results`, or a `StudyResults` for the file
-    of a study (`fem study`), which holds one run per variant."""
-    from fem.results.study import StudyResults, is_study_file
-
-    return StudyResults(path) if is_study_file(path) else Results(path)
-
-
 class Results:
     """A fem results file, read-only. Use as a context manager or call `close`.
 

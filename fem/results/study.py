@@ -23,7 +23,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-import fem
+from fem._version import __version__
 from fem.results.reader import Peak, Results, ResultsFileError, _text
 from fem.results.writer import LIBVER
 
@@ -81,7 +81,7 @@ class StudyWriter:
                 f.attrs.update({"format": STUDY_FORMAT, "format_version": STUDY_FORMAT_VERSION,
                                 "start_time": _now()})
                 f.create_group("variants", track_order=True)
-            f.attrs.update({**attrs, "fem_version": fem.__version__, "status": "running",
+            f.attrs.update({**attrs, "fem_version": __version__, "status": "running",
                             "message": ""})
 
     @contextlib.contextmanager

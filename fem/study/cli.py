@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from fem.cli import clean_errors
+from fem.cli_errors import clean_errors
 
 _out = click.option("--out", "-o", required=True,
                     type=click.Path(dir_okay=False, path_type=Path),

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from fem.integrators.displacement_control import DisplacementControl
+from fem.integrators.imposed_displacement import ImposedDisplacementControl
 from fem.models.ground_motions import el_centro
 
 from fem import Constant, Linear, Model, Sine, StaticAnalysis
@@ -66,7 +66,7 @@ def test_gravity_then_dynamic_under_ground_motion():
     m = column(lateral=False)
     m.uniform_excitation("x", el_centro("180"), g=G_M)
     rec = Rec()
-    analysis = gravity_then_dynamic(m, 2.0, 0.005, recorders=[rec])
+    analysis = gravity_then_dynamic(m, 2.0, 0.005, recorders=[rec], energy=True)
     ref_model = column(gravity=False, lateral=False)
     ref_model.uniform_excitation("x", el_centro("180"), g=G_M)
     ref = Rec()
@@ -121,7 +121,7 @@ def test_committed_stiffness_damping_follows_the_tangent():
         m.element("test_friction_spring", 1, (1, 2), k=400.0, fy=1.0)
         m.uniform_excitation("x", Sine(1.0, amplitude=4.0))
         damping = Rayleigh(beta_k=0.002, groups="test_friction_spring", stiffness=stiffness)
-        a = TransientAnalysis(m, damping=damping)
+        a = TransientAnalysis(m, damping=damping, energy=True)
         a.analyze(2.0, 0.002)
         assert a.energy.balance_error < 1e-8
         work[stiffness] = a.energy.current["damping"]
@@ -146,12 +146,12 @@ def test_displacement_control_static_and_its_errors():
     m.element("test_friction_spring", 1, (1, 2), k=500.0, fy=1.0)
     m.element("truss", 2, (2, 3), E=300.0, A=1.0)
     with pytest.raises(ModelError, match="imposes no displacement"):
-        StaticAnalysis(m, DisplacementControl(0.1))
+        StaticAnalysis(m, ImposedDisplacementControl(0.1))
     m.pattern("push", series=Linear()).impose(3, ux=0.01)
-    analysis = StaticAnalysis(m, DisplacementControl(0.1))
+    analysis = StaticAnalysis(m, ImposedDisplacementControl(0.1))
     analysis.analyze(10)  # u3 = 0.01: slips once the spring force reaches fy = 1
     f = m.domain().groups[0].get_response("force")[0, 0]
     assert f == pytest.approx(1.0, rel=1e-12)
     assert m.node_disp(2, "ux") == pytest.approx(0.01 - 1.0 / 300.0, rel=1e-10)
     with pytest.raises(ModelError, match="velocity must be one of"):
-        DisplacementControl(0.1, velocity="forward")
+        ImposedDisplacementControl(0.1, velocity="forward")
