@@ -136,7 +136,9 @@ class Newton:
         self.modified = modified
         self.tangent = tangent
         self.line_search = LineSearch() if line_search is True else (line_search or None)
-        self.iterations = 0
+        self.iterations = 0  # of the last solve
+        self.iterations_total = 0  # of every solve, failed ones included (benchmarks)
+        self.failures = 0  # solves that raised (non-convergence, element or solver error)
 
     @property
     def name(self) -> str:
@@ -151,6 +153,13 @@ class Newton:
 
     def solve(self, integrator, solver) -> int:
         """Iterate until the test converges; returns the iterations used."""
+        try:
+            return self._iterate(integrator, solver)
+        except Exception:
+            self.failures += 1
+            raise
+
+    def _iterate(self, integrator, solver) -> int:
         test = self.test
         test.start()
         domain = getattr(integrator, "domain", None)
@@ -159,6 +168,7 @@ class Newton:
         k = None
         for it in range(1, test.max_iter + 1):
             self.iterations = it
+            self.iterations_total += 1
             if k is None or not (self.modified or self.tangent == "initial"):
                 k = self._tangent(integrator)
             dq = solver.solve(k, r)
