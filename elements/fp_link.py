@@ -190,6 +190,7 @@ class FPLink(TwoNodeLink):
         self.z = np.zeros((self.n, self.m))
         self.sliding = np.zeros(self.n, bool)
         self.N = np.zeros(self.n)
+        self._eye = np.eye(self.m)
 
     def basic_matrix(self):
         vecxz = self.p["vecxz"]
@@ -197,81 +198,104 @@ class FPLink(TwoNodeLink):
             vecxz = np.array([np.full(3, np.nan) if v is None else v for v in vecxz], float)
         lam, length = link_axes(self.coords, vecxz if self.ndm == 3 else None)
         self.shear_distance = self._filled("shear_location", 0.5 * length)
-        return frame_basic_matrix(lam, length, self.shear_distance)
+        b = frame_basic_matrix(lam, length, self.shear_distance)
+        nb = b.shape[1]
+        self._kb_rotation = np.zeros((self.n, nb, nb))
+        rot = np.arange(1 + self.m, nb)
+        self._kb_rotation[:, rot, rot] = self.p["k_rot"][:, None]
+        return b
 
     # --------------------------------------------------------------------------- state
     def basic_update(self):
+        # one numpy call costs ~1 us against ~0.1 us of arithmetic on a few elements: this runs
+        # in every Newton iteration, so it is written for few calls (slices, not index arrays;
+        # no per-model scatter when every element has the same hysteresis model)
         ub, vb, p = self.ub, self.vb, self.p
-        if not (np.all(np.isfinite(ub)) and np.all(np.isfinite(vb))):
+        if not np.isfinite(ub.sum() + vb.sum()):  # one test in the usual, finite case
             bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
-            raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
-                               f"in element(s) {self.tags[bad[:5]].tolist()}",
-                               element_type=self.type_name, tags=self.tags[bad])
-        n, m, s, r = self.n, self.m, self.shear, self.rot
+            if len(bad):
+                raise ElementError(f"{self.type_name}: non-finite trial deformation or "
+                                   f"velocity in element(s) {self.tags[bad[:5]].tolist()}",
+                                   element_type=self.type_name, tags=self.tags[bad])
+        m, bw, pl = self.m, self.bw, self.pl
+        shear, rot = slice(1, 1 + m), slice(1 + m, self.nb)
         kv, radius = p["kv"], p["R"]
         axial = ub[:, 0]
-        contact = axial <= 0.0
         N = kv * np.maximum(-axial, 0.0)
-        dN = np.where(contact, -kv, 0.0)  # dN / d(axial deformation)
-        us, vs = ub[:, s], vb[:, s]
-        bw, pl = self.bw, self.pl
+        dN = np.where(axial <= 0.0, -kv, 0.0)  # dN / d(axial deformation)
+        us, vs = ub[:, shear], vb[:, shear]
         # friction direction nf (unit) and d(nf)/du from the hysteretic state
-        z_bw = dz_bw = None
-        nf, dnf = np.zeros((n, m)), np.zeros((n, m, m))
+        nf = dnf = nf_pl = dnf_pl = None
         if len(bw):
-            z_bw, dz_bw = self.bouc_wen.set_trial(us[bw], reset=~contact[bw])
-            size = np.linalg.norm(z_bw, axis=1)
-            safe = np.where(size > 0, size, 1.0)
-            nf[bw] = np.where((size > 0)[:, None], z_bw / safe[:, None], 0.0)
-            proj = np.eye(m) - nf[bw, :, None] * nf[bw, None, :]
-            dnf[bw] = proj @ dz_bw / safe[:, None, None]
+            z_bw, dz_bw = self.bouc_wen.set_trial(self._rows(us, bw),
+                                                  reset=self._rows(axial, bw) > 0.0)
+            size = np.sqrt((z_bw * z_bw).sum(axis=1))
+            safe = np.where(size > 0, size, 1.0)[:, None]
+            nf = z_bw / safe  # zero where Z = 0
+            dnf = (dz_bw - nf[:, :, None] * (nf[:, None, :] @ dz_bw)) / safe[:, :, None]
         if len(pl):
-            nf[pl], dnf[pl] = self.plastic.direction(us[pl])
+            nf_pl, dnf_pl = self.plastic.direction(us[pl])
+        nf, dnf = self._merge(nf, nf_pl), self._merge(dnf, dnf_pl)
         # sliding speed: the velocity along the friction force, zero against it (see module doc)
-        along = np.einsum("ni,ni->n", vs, nf)
-        active = along > 0.0
-        speed = np.where(active, along, 0.0)
-        mu, dmu = self.friction.coefficient(speed)
-        dmu = np.where(active, dmu, 0.0)
+        along = (vs * nf).sum(axis=1)
+        if self.rate_dependent:
+            active = along > 0.0
+            mu, dmu = self.friction.coefficient(np.maximum(along, 0.0))
+            dmu = dmu * active
+        else:
+            mu = self.friction.mu_fast
         qy = mu * N
 
-        f, z = np.zeros((n, m)), np.zeros((n, m))
-        df_du, df_dqy = np.zeros((n, m, m)), np.zeros((n, m))
-        sliding = np.zeros(n, bool)
+        parts = {}
         if len(bw):
-            z[bw], df_dqy[bw] = z_bw, z_bw
-            f[bw] = qy[bw, None] * z_bw
-            df_du[bw] = qy[bw, None, None] * dz_bw
-            sliding[bw] = np.linalg.norm(z_bw, axis=1) >= 0.99 * self.z_bound[bw]
+            qy_bw = self._rows(qy, bw)[:, None]
+            parts["bw"] = (z_bw, qy_bw * z_bw, qy_bw[:, :, None] * dz_bw, z_bw,
+                           size >= 0.99 * self.z_bound[bw])
         if len(pl):
-            f[pl], df_du[pl], df_dqy[pl], sliding[pl] = self.plastic.set_trial(us[pl], qy[pl])
-            z[pl] = f[pl] / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
-        # the speed depends on u through the friction direction: d(qy)/du = N dmu v^T d(nf)/du
-        dqy_du = (N * dmu)[:, None] * np.einsum("ni,nij->nj", vs, dnf)
-        df_du += df_dqy[:, :, None] * dqy_du[:, None, :]
+            f_pl, dfdu_pl, dfdqy_pl, sliding_pl = self.plastic.set_trial(us[pl], qy[pl])
+            z_pl = f_pl / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
+            parts["pl"] = (z_pl, f_pl, dfdu_pl, dfdqy_pl, sliding_pl)
+        z, f, df_du, df_dqy, sliding = (
+            self._merge(*(parts[k][i] if k in parts else None for k in ("bw", "pl")))
+            for i in range(5))
+        if self.rate_dependent:
+            # the speed depends on u through the friction direction: dqy/du = N dmu v^T dnf/du
+            n_dmu = N * dmu
+            dqy_du = n_dmu[:, None] * (vs[:, None, :] @ dnf)[:, 0, :]
+            df_du = df_du + df_dqy[:, :, None] * dqy_du[:, None, :]
         self.z, self.sliding, self.N, self.f = z, sliding & (N > 0), N, f
 
-        qb = np.zeros((n, self.nb))
+        qb = np.empty((self.n, self.nb))
         qb[:, 0] = -N
-        qb[:, s] = (N / radius)[:, None] * us + f  # spec eq. 16, restrainer term excluded
-        qb[:, r] = p["k_rot"][:, None] * ub[:, r]
+        qb[:, shear] = (N / radius)[:, None] * us + f  # spec eq. 16, restrainer term excluded
+        qb[:, rot] = p["k_rot"][:, None] * ub[:, rot]
 
-        eye = np.eye(m)
-        kb = np.zeros((n, self.nb, self.nb))
+        kb = self._kb_rotation.copy()  # the constant rotational springs
         kb[:, 0, 0] = -dN
-        kb[:, s, 0] = dN[:, None] * (us / radius[:, None] + mu[:, None] * df_dqy)
-        k_shear = (N / radius)[:, None, None] * eye + df_du
-        k_shear += (p["k_eff"] * (axial == 0.0))[:, None, None] * eye
-        kb[:, s[:, None], s[None, :]] = k_shear
-        kb[:, r, r] = p["k_rot"][:, None]
+        kb[:, shear, 0] = dN[:, None] * (us / radius[:, None] + mu[:, None] * df_dqy)
+        diagonal = N / radius + p["k_eff"] * (axial == 0.0)  # k_eff: see the parameter table
+        kb[:, shear, shear] = diagonal[:, None, None] * self._eye + df_du
         self.qb, self.kb = qb, kb
 
         self.cb = None
         if self.rate_dependent:  # dF/dv = df/dqy (N dmu nf)^T
-            cb = np.zeros((n, self.nb, self.nb))
-            cb[:, s[:, None], s[None, :]] = ((N * dmu)[:, None, None] * df_dqy[:, :, None]
-                                             * nf[:, None, :])
+            cb = np.zeros((self.n, self.nb, self.nb))
+            cb[:, shear, shear] = n_dmu[:, None, None] * df_dqy[:, :, None] * nf[:, None, :]
             self.cb = cb
+
+    def _rows(self, a, rows):
+        """a[rows], or a itself when `rows` are all the elements."""
+        return a if len(rows) == self.n else a[rows]
+
+    def _merge(self, bw_value, pl_value):
+        """Rows of the Bouc-Wen elements and of the plastic ones in one array (element order)."""
+        if pl_value is None:
+            return bw_value
+        if bw_value is None:
+            return pl_value
+        out = np.empty((self.n, *bw_value.shape[1:]), bw_value.dtype)
+        out[self.bw], out[self.pl] = bw_value, pl_value
+        return out
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))

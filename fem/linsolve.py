@@ -31,12 +31,26 @@ FACTOR_OPTIONS = (
 
 
 class _DenseLU:
+    """LAPACK getrf/getrs called directly: scipy.linalg's lu_factor and lu_solve wrappers
+    (argument checks, batching) cost several times the factorization of a small system."""
+
     def __init__(self, a: np.ndarray):
-        self.lu_piv = sla.lu_factor(a, check_finite=False)
-        self.pivots = np.abs(np.diag(self.lu_piv[0]))
+        self.lu, self.piv, _ = _GETRF(a, overwrite_a=True)
+        self.pivots = np.abs(np.diagonal(self.lu))
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        return sla.lu_solve(self.lu_piv, b, check_finite=False)
+        return _GETRS(self.lu, self.piv, b)[0]
+
+
+_GETRF, _GETRS = sla.get_lapack_funcs(("getrf", "getrs"), dtype=np.float64)
+
+
+def dense_positions(k: sp.csr_matrix) -> np.ndarray | None:
+    """Column-major flat positions of the entries of CSR `k` (None if an entry repeats)."""
+    n = k.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(k.indptr))
+    pos = k.indices.astype(np.int64) * n + rows
+    return pos if len(np.unique(pos)) == len(pos) else None
 
 
 class LinearSolver:
@@ -46,15 +60,18 @@ class LinearSolver:
         self.label = label or (lambda i: f"equation {i}")
         self._data = None
         self._lu = None
+        self._pattern = (None, None, None)  # (indices, indptr, dense positions) of the last K
         self.factorizations = 0
 
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if k.shape[0] == 0:
             return np.zeros(0)
-        if self._lu is None or self._data is None or not np.array_equal(self._data, k.data):
+        data = self._data
+        if self._lu is None or data is None or data.shape != k.data.shape or \
+                not (data == k.data).all():
             self._factorize(k)
         x = self._lu.solve(np.asarray(b, dtype=float))
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             self.reset()
             self._raise_singular(k, "the solution is not finite")
         return x
@@ -64,20 +81,20 @@ class LinearSolver:
 
     def _factorize(self, k: sp.csr_matrix) -> None:
         self.reset()
-        scale = float(np.max(np.abs(k.diagonal()))) if k.nnz else 0.0
-        if not np.all(np.isfinite(k.data)):
+        if not np.isfinite(k.data).all():
             bad = np.flatnonzero(~np.isfinite(k.diagonal()))
             where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
             raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
                                       **self._where(int(bad[0]) if len(bad) else None))
         if k.shape[0] <= DENSE_LIMIT:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", sla.LinAlgWarning)  # zero pivots: checked below
-                lu = _DenseLU(k.toarray())
-            if scale > 0 and np.min(lu.pivots) > PIVOT_TOLERANCE * scale:
+            a = self._dense(k)
+            scale = float(np.abs(np.diagonal(a)).max())  # before getrf overwrites a
+            lu = _DenseLU(a)
+            if scale > 0 and lu.pivots.min() > PIVOT_TOLERANCE * scale:
                 self._accept(lu, k)
                 return
             self._raise_singular(k, "a pivot vanishes")
+        scale = float(np.max(np.abs(k.diagonal()))) if k.nnz else 0.0
         kc = k.tocsc()
         for options in FACTOR_OPTIONS:
             try:
@@ -90,6 +107,20 @@ class LinearSolver:
                 self._accept(lu, k)
                 return
         self._raise_singular(k, "a pivot vanishes")
+
+    def _dense(self, k: sp.csr_matrix) -> np.ndarray:
+        """K as a Fortran-ordered dense array (LAPACK's order), through positions kept per
+        pattern (the assembler's matrices share their index arrays)."""
+        indices, indptr, pos = self._pattern
+        if indices is not k.indices or indptr is not k.indptr:
+            pos = dense_positions(k)
+            self._pattern = (k.indices, k.indptr, pos)
+        n = k.shape[0]
+        if pos is None:
+            return np.asfortranarray(k.toarray())
+        out = np.zeros(n * n)
+        out[pos] = k.data
+        return out.reshape(n, n, order="F")
 
     def _accept(self, lu, k) -> None:
         self._lu, self._data = lu, k.data.copy()

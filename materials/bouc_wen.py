@@ -76,6 +76,22 @@ def _step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol):
     return z, dz, converged
 
 
+def _step_eta2(z_c, du, uy, A, gamma, beta, eye):
+    """`_step` for eta = 2 everywhere, constants as columns ``(n, 1)``: the closed-form root
+    with the exponents folded away (|b|^0 = 1, lam^1, lam^2), a third of the numpy calls."""
+    b = uy * z_c + A * du
+    w = gamma * np.sign(b * du) + beta  # gamma sign(b_j du_j) + beta
+    wb = w * b
+    c = (wb * du).sum(axis=1, keepdims=True)
+    pb = ((b * b).sum(axis=1, keepdims=True) > 0.0).astype(float)  # |b|^(eta-2), 0 at b = 0
+    q = pb * c
+    lam = 2.0 / (uy + np.sqrt(uy * uy + 4.0 * q))
+    z = lam * b
+    dlam = (-(lam * lam) / (uy + 2.0 * q * lam)) * (pb * w * (A * du + b))
+    dz = (lam * A)[:, :, None] * eye + b[:, :, None] * dlam[:, None, :]
+    return z, dz
+
+
 def _newton(uy, q, eta, max_iter, tol):
     """Root of lam uy + q lam^eta = 1 from the right (monotone Newton on a convex function)."""
     lam = np.minimum(1.0 / uy, q ** (-1.0 / eta))
@@ -120,6 +136,11 @@ class BoucWen:
         self.owner, self.max_iter, self.tol = owner, int(max_iter), float(tol)
         self.u_c = np.zeros((n, self.ndim))
         self.z_c = np.zeros((n, self.ndim))
+        # eta = 2 everywhere (the paper's): the closed-form step on (n, 1) columns
+        self._eta2 = bool(np.all(self.eta == 2.0))
+        self._columns = tuple(x[:, None].copy() for x in (self.uy, self.A, self.gamma,
+                                                           self.beta))
+        self._eye = np.eye(self.ndim)
         self.revert_to_start()
 
     def set_trial(self, u, reset=None):
@@ -128,16 +149,24 @@ class BoucWen:
         # a diverging global iteration can send du to ~1e200: report it as a failed step of
         # these points (an ElementError the driver handles), not as floating-point warnings
         with np.errstate(over="ignore", invalid="ignore"):
-            z, dz, ok = _step(self.z_c, du, self.uy, self.A, self.gamma, self.beta,
-                              self.eta, self.max_iter, self.tol)
-        ok &= np.isfinite(z).all(axis=1) & np.isfinite(dz).all(axis=(1, 2))
-        if not ok.all():
-            bad = np.flatnonzero(~ok)[:5]
-            state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, du={du[i].tolist()}"
-                              for i in bad)
-            raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
-                               f"{self.max_iter} iterations (or overflowed) for element(s) "
-                               f"{state}", element_type=self.owner, tags=self.tags[~ok])
+            if self._eta2:
+                z, dz = _step_eta2(self.z_c, du, *self._columns, self._eye)
+                converged = None  # closed form
+            else:
+                z, dz, converged = _step(self.z_c, du, self.uy, self.A, self.gamma, self.beta,
+                                         self.eta, self.max_iter, self.tol)
+            suspect = converged is not None or not np.isfinite(z.sum() + dz.sum())
+        if suspect:  # per point, only when the one-number test above cannot clear them all
+            ok = np.isfinite(z).all(axis=1) & np.isfinite(dz).all(axis=(1, 2))
+            if converged is not None:
+                ok &= converged
+            if not ok.all():
+                bad = np.flatnonzero(~ok)[:5]
+                state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, "
+                                  f"du={du[i].tolist()}" for i in bad)
+                raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
+                                   f"{self.max_iter} iterations (or overflowed) for element(s) "
+                                   f"{state}", element_type=self.owner, tags=self.tags[~ok])
         if reset is not None and np.any(reset):
             z[reset] = 0.0
             dz[reset] = 0.0
