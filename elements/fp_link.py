@@ -246,18 +246,18 @@ class FPLink(TwoNodeLink):
             mu = self.friction.mu_fast
         qy = mu * N
 
-        parts = {}
+        # (Z, f, df/du, df/dqy, sliding) of each model's elements
+        parts_bw = parts_pl = (None,) * 5
         if len(bw):
             qy_bw = self._rows(qy, bw)[:, None]
-            parts["bw"] = (z_bw, qy_bw * z_bw, qy_bw[:, :, None] * dz_bw, z_bw,
-                           size >= 0.99 * self.z_bound[bw])
+            parts_bw = (z_bw, qy_bw * z_bw, qy_bw[:, :, None] * dz_bw, z_bw,
+                        size >= 0.99 * self._rows(self.z_bound, bw))
         if len(pl):
             f_pl, dfdu_pl, dfdqy_pl, sliding_pl = self.plastic.set_trial(us[pl], qy[pl])
             z_pl = f_pl / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
-            parts["pl"] = (z_pl, f_pl, dfdu_pl, dfdqy_pl, sliding_pl)
-        z, f, df_du, df_dqy, sliding = (
-            self._merge(*(parts[k][i] if k in parts else None for k in ("bw", "pl")))
-            for i in range(5))
+            parts_pl = (z_pl, f_pl, dfdu_pl, dfdqy_pl, sliding_pl)
+        z, f, df_du, df_dqy, sliding = [self._merge(a, b)
+                                        for a, b in zip(parts_bw, parts_pl, strict=True)]
         if self.rate_dependent:
             # the speed depends on u through the friction direction: dqy/du = N dmu v^T dnf/du
             n_dmu = N * dmu
@@ -327,7 +327,9 @@ class FPLink(TwoNodeLink):
     def state_flags(self) -> np.ndarray:
         """Discrete state of the trial (n, 2): sliding, and uplift (no axial contact force)
         (failure diagnosis, `fem.algorithms`)."""
-        return np.stack([self.sliding, self.N <= 0.0], axis=1)
+        flags = np.empty((self.n, 2), bool)
+        flags[:, 0], flags[:, 1] = self.sliding, self.N <= 0.0
+        return flags
 
     def commit_state(self):
         self.bouc_wen.commit_state()

@@ -83,15 +83,21 @@ class Switches:
     def __init__(self, domain):
         groups = getattr(domain, "groups", ())
         self.groups = [g for g in groups if callable(getattr(g, "state_flags", None))]
-        self.last = [np.array(g.state_flags()) for g in self.groups]
-        self.counts = [np.zeros(f.shape, np.int64) for f in self.last]
+        self.history = [[np.array(g.state_flags()) for g in self.groups]]
 
     def observe(self) -> None:
-        """After an iteration: count the flags that differ from the previous iteration's."""
-        for i, g in enumerate(self.groups):
-            flags = np.array(g.state_flags())
-            self.counts[i] += flags != self.last[i]
-            self.last[i] = flags
+        """After an iteration: keep the flags (compared only when a solve fails)."""
+        self.history.append([np.array(g.state_flags()) for g in self.groups])
+
+    @property
+    def counts(self) -> list[np.ndarray]:
+        """Per group (n, k): how often each flag changed from one iteration to the next."""
+        out = []
+        for i in range(len(self.groups)):
+            seq = [flags[i] for flags in self.history]
+            out.append(sum((b != a for a, b in zip(seq, seq[1:], strict=False)),
+                           np.zeros(seq[0].shape, np.int64)))
+        return out
 
     def worst(self, limit: int = 5, at_least: int = 2) -> list[tuple[str, int, str, int]]:
         """(type name, tag, flag name, switches) of the most switching elements."""

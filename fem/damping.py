@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fem.assembler import operator
 from fem.errors import ModelError
 from fem.modal import modal_analysis
 
@@ -96,6 +97,7 @@ class Rayleigh:
             data = data + self.beta_k * d.stiffness_data(kind, groups=self.groups)
         self.data = data
         self.matrix = d.matrix(data)
+        self._product = operator(self.matrix)  # dense when small (cheaper products)
 
     def commit(self) -> None:
         """After a step: refresh K from the committed tangent (``stiffness="committed"``)."""
@@ -103,7 +105,7 @@ class Rayleigh:
             self._build("tangent")
 
     def force(self, v: np.ndarray) -> np.ndarray:
-        return self.matrix @ v
+        return self._product @ v
 
 
 @dataclass

@@ -15,6 +15,7 @@ import logging
 
 import numpy as np
 
+from fem.assembler import operator
 from fem.damping import LowRankTangent
 from fem.groundmotion import effective_force
 
@@ -82,6 +83,7 @@ class DynamicIntegrator(Integrator):
         self.domain = domain
         self.damping = damping
         self.mass = domain.mass_matrix()
+        self._mass_product = operator(self.mass)  # dense when small: M @ a in every iteration
         self.mass_data = domain.mass_data()
         if damping is not None:
             damping.attach(domain)
@@ -96,6 +98,10 @@ class DynamicIntegrator(Integrator):
     def _set_trial(self, q, qd=None, qdd=None, time=None) -> None:
         self._trial_forces = None
         self.domain.set_trial(q, qd, qdd, time, c_v=self.c_c)
+
+    def inertia(self, a: np.ndarray) -> np.ndarray:
+        """M a (reduced)."""
+        return self._mass_product @ a
 
     def trial_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """(damping force f_d, element force F) of the trial state, reduced; cached."""

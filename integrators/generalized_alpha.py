@@ -85,7 +85,7 @@ class GeneralizedAlpha(DynamicIntegrator):
         am, af = self.alpha_m, self.alpha_f
         a = (1 - am) * self.domain.trial.qdd + am * self._a_n
         g = sum(self.trial_forces())
-        return (1 - af) * (self._p - g) + af * (self._p_n - self._g_n) - self.mass @ a
+        return (1 - af) * (self._p - g) + af * (self._p_n - self._g_n) - self.inertia(a)
 
     def form_tangent(self, kind: str = "tangent"):
         return self.effective_tangent(kind, (1 - self.alpha_m) * self.c_m, 1 - self.alpha_f,

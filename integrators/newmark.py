@@ -81,7 +81,7 @@ class Newmark(DynamicIntegrator):
 
     def form_unbalance(self) -> np.ndarray:
         alpha = self.alpha
-        inertia = self.mass @ self.domain.trial.qdd
+        inertia = self.inertia(self.domain.trial.qdd)
         g = sum(self.trial_forces())
         if alpha == 0.0:
             return self._p - inertia - g
