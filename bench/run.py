@@ -38,46 +38,44 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ROOT / "models" / "scripts"
 
-# name -> (script, parameters, peak response, needs element type)
+# name -> (script, parameters, peak responses (the first is the table's), needs element type)
+ALONG_X = ("isolator_displacement_x", "roof_acceleration_x", "drift_x")
+PLAN = ("isolator_displacement", "roof_acceleration", "drift")
 CASES = {
-    "sdof": ("isolated_sdof.py", {}, "isolator_displacement_x", None),
-    "building-x": ("shear_building.py", {"direction": "x"}, "isolator_displacement_x", None),
+    "sdof": ("isolated_sdof.py", {}, ALONG_X, None),
+    "building-x": ("shear_building.py", {"direction": "x"}, ALONG_X, None),
     "building-x-triple": ("shear_building.py", {"direction": "x", "bearing": "triple"},
-                          "isolator_displacement_x", "triple_fp"),
-    "building-xy-8": ("shear_building.py", {"direction": "xy", "gaps": 8},
-                      "isolator_displacement", None),
-    "building-xy-64": ("shear_building.py", {"direction": "xy", "gaps": 64},
-                       "isolator_displacement", None),
-    "building-xy-circle": ("shear_building.py", {"direction": "xy", "gaps": "circle"},
-                           "isolator_displacement", None),
-    "cyclic": ("cyclic_test.py", {}, "bearing_displacement", None),
+                          ALONG_X, "triple_fp"),
+    "building-xy-8": ("shear_building.py", {"direction": "xy", "gaps": 8}, PLAN, None),
+    "building-xy-64": ("shear_building.py", {"direction": "xy", "gaps": 64}, PLAN, None),
+    "building-xy-circle": ("shear_building.py", {"direction": "xy", "gaps": "circle"}, PLAN,
+                           None),
+    "cyclic": ("cyclic_test.py", {}, ("bearing_displacement", "bearing_force_ratio"), None),
 }
 DYNAMIC = {"isolated_sdof.py", "shear_building.py"}  # scripts with a `duration` parameter
 
 
 class BenchSession:
     """The session an input script receives (docs/scripts.md), keeping nothing but the counts:
-    steps, Newton iterations, CPU and wall time of each stage, and the peak of one named
-    response."""
+    steps, CPU and wall time of each stage, and the signed peaks (largest magnitude) of a few
+    named responses."""
 
-    def __init__(self, peak_name: str):
-        self.peak_name, self.peak = peak_name, 0.0
+    def __init__(self, peak_names):
+        self.peaks = dict.fromkeys(peak_names, 0.0)
         self.stages, self.analyses = [], []
-        self.steps = 0
 
     def start(self, model, recorders=(), **_):
-        responses = model.responses
-        self.response = responses[self.peak_name] if self.peak_name in responses else None
+        self.responses = [model.responses[n] for n in self.peaks if n in model.responses]
         return [self]
 
     def record(self, domain) -> None:
         from fem.responses import StateView
 
-        self.steps += 1
-        if self.response is not None:
-            value = float(self.response.evaluate(StateView(domain)))
-            if abs(value) > abs(self.peak):
-                self.peak = value
+        view = StateView(domain)
+        for response in self.responses:
+            value = float(response.evaluate(view))
+            if abs(value) > abs(self.peaks[response.name]):
+                self.peaks[response.name] = value
 
     @contextlib.contextmanager
     def stage(self, name, analysis=None, **_):
@@ -122,7 +120,7 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
     """One run of case `name` in this process; the measurements as a dict."""
     from fem.script import load_script
 
-    script_name, params, peak_name, _ = CASES[name]
+    script_name, params, peak_names, _ = CASES[name]
     script = load_script(SCRIPTS / script_name)
     params = dict(params)
     if duration is not None:
@@ -131,7 +129,7 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
         elif script_name == "cyclic_test.py":
             params["cycles"] = max(1, round(duration / 10.0))
     values = script.resolve(params)
-    session = BenchSession(peak_name)
+    session = BenchSession(peak_names)
     cpu, wall = time.process_time(), time.perf_counter()
     if profile:
         import cProfile
@@ -149,7 +147,7 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
         "case": name, "steps": steps, "iterations": its, "failed": fails,
         "cpu_total": cpu, "wall_total": wall, "cpu": last[1], "wall": last[2],
         "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-        "peak": session.peak, "peak_name": peak_name,
+        "peak": session.peaks[peak_names[0]], "peaks": session.peaks,
     }
 
 

@@ -63,12 +63,13 @@ class Gap(TwoNodeLink):
         self.closed = penetration >= 0.0
         k = np.where(self.closed, self.p["k"], 0.0)
         self.qb = (self.sign * k * penetration)[:, None]
-        self.energy = 0.5 * k * np.maximum(penetration, 0.0) ** 2
         self.kb = k[:, None, None]
+        self._penetration = penetration
 
     def elastic_energy(self) -> np.ndarray:
         """Energy stored in the closed gaps (n,), for the energy balance."""
-        return self.energy
+        k = self.kb[:, 0, 0]
+        return 0.5 * k * np.maximum(self._penetration, 0.0) ** 2
 
     state_flag_names = ("open/closed",)
 
