@@ -116,9 +116,27 @@ def missing(name: str) -> str | None:
     return None
 
 
-def worker(name: str, duration: float | None, profile: str | None) -> dict:
+def line_search_first() -> None:
+    """Make Newton with a line search the default algorithm of `TransientAnalysis` in this
+    process (the fallbacks stay the default ones), to measure that choice on the scripts."""
+    import fem.transient
+    from fem.algorithms import Newton
+
+    init = fem.transient.TransientAnalysis.__init__
+
+    def patched(self, model, integrator=None, algorithm=None, *args, **kwargs):
+        init(self, model, integrator, algorithm or Newton(line_search=True), *args, **kwargs)
+
+    fem.transient.TransientAnalysis.__init__ = patched
+
+
+def worker(name: str, duration: float | None, profile: str | None,
+           line_search: bool = False) -> dict:
     """One run of case `name` in this process; the measurements as a dict."""
     from fem.script import load_script
+
+    if line_search:
+        line_search_first()
 
     script_name, params, peak_names, _ = CASES[name]
     script = load_script(SCRIPTS / script_name)
@@ -151,10 +169,12 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
     }
 
 
-def run_case(name: str, duration: float | None) -> dict:
+def run_case(name: str, duration: float | None, line_search: bool) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", name]
     if duration is not None:
         cmd += ["--duration", repr(duration)]
+    if line_search:
+        cmd += ["--line-search-first"]
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     if out.returncode != 0:
         raise RuntimeError(f"case {name} failed:\n{out.stderr[-3000:]}")
@@ -185,11 +205,15 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=None, help="repeats per case (default 5)")
     ap.add_argument("--duration", type=float, default=None, help="seconds of record")
     ap.add_argument("--only", nargs="*", default=None, help="case names to run")
+    ap.add_argument("--line-search-first", action="store_true",
+                    help="Newton with a line search as the transient default (fallbacks as "
+                         "they are)")
     ap.add_argument("--profile", default=None, help="with --worker: write cProfile stats here")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(args.worker, args.duration, args.profile)))
+        print(json.dumps(worker(args.worker, args.duration, args.profile,
+                                args.line_search_first)))
         return 0
     duration = args.duration if args.duration is not None else (5.0 if args.quick else None)
     repeats = args.repeats or (3 if args.quick else 5)
@@ -202,12 +226,13 @@ def main(argv=None) -> int:
     results: dict[str, list[dict]] = {n: [] for n in runnable}
     for k in range(repeats):  # rounds: every case once per round, so load changes hit all
         for name in runnable:
-            results[name].append(run_case(name, duration))
+            results[name].append(run_case(name, duration, args.line_search_first))
             print(f"round {k + 1}/{repeats} {name}: CPU {results[name][-1]['cpu']:.2f} s",
                   file=sys.stderr)
     load = ", ".join(f"{x:.1f}" for x in _loadavg())
     print(f"python {sys.version.split()[0]}; {repeats} repeats (median), record "
-          f"{'full' if duration is None else f'{duration:g} s'}; load average {load}")
+          f"{'full' if duration is None else f'{duration:g} s'}; load average {load}"
+          + ("; Newton with line search first" if args.line_search_first else ""))
     print(table(results))
     for name, why in skipped.items():
         print(f"skipped {name}: {why}")
