@@ -45,6 +45,10 @@ class VelocityDependent(FrictionLaw):
         self.mu_slow = np.asarray(mu_slow, dtype=float)
         self.mu_fast = np.asarray(mu_fast, dtype=float)
         self.rate = np.asarray(rate, dtype=float)
+        # the constant factors of `coefficient`, once (it runs in every Newton iteration)
+        self._neg_rate = -self.rate
+        self._span = self.mu_fast - self.mu_slow
+        self._rate_span = self.rate * self._span
 
     @property
     def constant(self) -> bool:
@@ -52,6 +56,5 @@ class VelocityDependent(FrictionLaw):
         return bool(np.all((self.mu_fast == self.mu_slow) | (self.rate == 0.0)))
 
     def coefficient(self, speed):
-        decay = np.exp(-self.rate * np.abs(speed))
-        span = self.mu_fast - self.mu_slow
-        return self.mu_fast - span * decay, self.rate * span * decay
+        decay = np.exp(self._neg_rate * np.abs(speed))
+        return self.mu_fast - self._span * decay, self._rate_span * decay
