@@ -8,7 +8,7 @@ from fem.integrators.load_control import LoadControl
 
 from fem import Constant, Linear, Path, Sine
 from fem.algorithms import Newton
-from fem.convergence import NormUnbalance
+from fem.convergence import NormDispIncr, NormUnbalance
 from fem.errors import AnalysisError, ConvergenceError, SingularMatrixError
 from fem.linsolve import LinearSolver
 from fem.loads import TimeSeries
@@ -174,3 +174,15 @@ def test_analysis_arguments_are_checked():
     m.pattern("late", series=Linear()).load(2, fx=1.0)
     with pytest.raises(ValueError, match="the model changed"):
         a.analyze(0.1, 0.1)
+
+
+def test_newton_counts_every_iteration_and_every_failed_solve():
+    """`iterations_total` and `failures` of the algorithms (read by bench/run.py) add up to
+    the driver's counts: a primary Newton allowed 1 iteration fails wherever the predictor is not
+    already the solution (after its one iteration) and the fallback converges those steps."""
+    primary, fallback = Newton(NormDispIncr(1e-10, 1)), Newton(NormDispIncr(1e-10, 25))
+    out, analysis = run(block(), 0.01, duration=1.0, algorithm=primary, fallbacks=[fallback])
+    retries = int(out[:, 3].sum())
+    assert primary.failures == retries > 0 and fallback.failures == 0
+    total = primary.iterations_total + fallback.iterations_total
+    assert total == sum(analysis.iterations) + retries
