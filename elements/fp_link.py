@@ -186,6 +186,8 @@ class FPLink(TwoNodeLink):
                                 p["eta"][bw], ndim=self.m, tags=self.tags[bw],
                                 owner=self.type_name, max_iter=self.local_max_iter)
         self.z_bound = (p["A"] / (p["gamma"] + p["beta"])) ** (1.0 / p["eta"])
+        self._sliding_bound = 0.99 * self.z_bound  # |Z| from which a link counts as sliding
+        self._minus_kv = -p["kv"]
         self.plastic = PlasticFriction(self._filled("k_elastic", np.nan)[self.pl], ndim=self.m)
         self.z = np.zeros((self.n, self.m))
         self.sliding = np.zeros(self.n, bool)
@@ -222,7 +224,7 @@ class FPLink(TwoNodeLink):
         kv, radius = p["kv"], p["R"]
         axial = ub[:, 0]
         N = kv * np.maximum(-axial, 0.0)
-        dN = np.where(axial <= 0.0, -kv, 0.0)  # dN / d(axial deformation)
+        dN = np.where(axial <= 0.0, self._minus_kv, 0.0)  # dN / d(axial deformation)
         us, vs = ub[:, shear], vb[:, shear]
         # friction direction nf (unit) and d(nf)/du from the hysteretic state
         nf = dnf = nf_pl = dnf_pl = None
@@ -251,7 +253,7 @@ class FPLink(TwoNodeLink):
         if len(bw):
             qy_bw = self._rows(qy, bw)[:, None]
             parts_bw = (z_bw, qy_bw * z_bw, qy_bw[:, :, None] * dz_bw, z_bw,
-                        size >= 0.99 * self._rows(self.z_bound, bw))
+                        size >= self._rows(self._sliding_bound, bw))
         if len(pl):
             f_pl, dfdu_pl, dfdqy_pl, sliding_pl = self.plastic.set_trial(us[pl], qy[pl])
             z_pl = f_pl / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
@@ -267,13 +269,14 @@ class FPLink(TwoNodeLink):
 
         qb = np.empty((self.n, self.nb))
         qb[:, 0] = -N
-        qb[:, shear] = (N / radius)[:, None] * us + f  # spec eq. 16, restrainer term excluded
+        pendulum = N / radius
+        qb[:, shear] = pendulum[:, None] * us + f  # spec eq. 16, restrainer term excluded
         qb[:, rot] = p["k_rot"][:, None] * ub[:, rot]
 
         kb = self._kb_rotation.copy()  # the constant rotational springs
         kb[:, 0, 0] = -dN
         kb[:, shear, 0] = dN[:, None] * (us / radius[:, None] + mu[:, None] * df_dqy)
-        diagonal = N / radius + p["k_eff"] * (axial == 0.0)  # k_eff: see the parameter table
+        diagonal = pendulum + p["k_eff"] * (axial == 0.0)  # k_eff: see the parameter table
         kb[:, shear, shear] = diagonal[:, None, None] * self._eye + df_du
         self.qb, self.kb = qb, kb
 
