@@ -30,6 +30,7 @@ class StaticAnalysis:
 
     def analyze(self, steps: int = 10, progress=None) -> int:
         """Run `steps` steps; returns the number run. Raises `AnalysisError` on failure."""
+        self.model.require_current(self.domain, "StaticAnalysis")
         steps = int(steps)
         for step in range(1, steps + 1):
             self.integrator.new_step(None)

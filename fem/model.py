@@ -297,11 +297,14 @@ class Model:
         return exc
 
     # ------------------------------------------------------------------ named responses
-    def response(self, name: str, function, units: str = "", description: str = ""):
+    def response(self, name: str, function, units: str = "", description: str = "",
+                 limit: float | None = None):
         """Declare the named response `name` = ``function(state)``, a number in `units`, where
         `state` is a `fem.responses.StateView` of the committed state (results files store it
-        at every step). Does not change the model."""
-        return self.responses.add(name, function, units, description)
+        at every step). `limit`: the magnitude beyond which the value is physically
+        meaningless (a results file warns once when it is passed). Does not change the
+        model."""
+        return self.responses.add(name, function, units, description, limit)
 
     # ------------------------------------------------------------------ analysis state
     def domain(self):
@@ -317,6 +320,13 @@ class Model:
         """Whether `domain` is this model's domain and the model has not changed since."""
         return domain is self._domain and self._domain_version == self._version
 
+    def require_current(self, domain, analysis: str) -> None:
+        """Raise `ModelError` unless `domain` is current (`domain_is_current`): an analysis set
+        up before a change of the model (a node, element, load pattern ...) would analyse the
+        old model."""
+        if not self.domain_is_current(domain):
+            raise ModelError(f"the model changed after this {analysis} was set up (its domain "
+                             f"is rebuilt); create a new {analysis}")
     def node_disp(self, tag: int, dof: str | None = None):
         """Committed displacement of node `tag` (all DOFs, or one by name)."""
         return self.domain().node_values("disp", tag, dof)

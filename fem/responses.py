@@ -6,7 +6,9 @@ A named response is a scalar function of the committed state that a model declar
     model.response("base_shear_ratio", lambda s: -s.reaction([1, 2], "ux").sum() / W)
 
 The function receives a `StateView` `s` of the domain after a committed step and returns a
-number. Results files store every named response at every committed step, at
+number. A `limit` (e.g. a bearing's displacement capacity) is the magnitude beyond which the
+value is physically meaningless: the results writer warns once when a step passes it. Names are
+restricted to `SAFE_NAME_TEXT`. Results files store every named response at every committed step, at
 ``/responses/<name>`` with its ``units`` (see docs/results.md). Responses are stored in the
 model's `ResponseSet` (``model.responses``); declaring one does not change the model.
 
@@ -18,6 +20,8 @@ static part, as ``Domain.reactions``); and element responses by element tag.
 
 from __future__ import annotations
 
+import math
+import re
 import weakref
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -31,10 +35,20 @@ class ResponseError(FEMError):
     """A named response could not be evaluated (its function raised or returned a non-number)."""
 
 
+SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}\Z")
+SAFE_NAME_TEXT = ("1 to 64 characters among letters, digits, '_', '.', '-', not starting with "
+                  "'.' or '-'")
+
+
+def is_safe_name(name) -> bool:
+    """Whether `name` is usable as an HDF5 path component and a file name on every OS."""
+    return isinstance(name, str) and SAFE_NAME.match(name) is not None
+
+
 def check_name(name, what: str) -> str:
-    """A name usable as one HDF5 path component: a non-empty string without '/'."""
-    if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
-        raise ModelError(f"{what} name must be a non-empty string without '/', got {name!r}")
+    """A recorder or response name: `SAFE_NAME_TEXT` (no path separator of any OS)."""
+    if not is_safe_name(name):
+        raise ModelError(f"{what} name must be {SAFE_NAME_TEXT}, got {name!r}")
     return name
 
 
@@ -46,6 +60,7 @@ class Response:
     function: Callable
     units: str = ""
     description: str = ""
+    limit: float | None = None
 
     def evaluate(self, view: StateView) -> float:
         try:
@@ -63,7 +78,7 @@ class ResponseSet:
         self._items: dict[str, Response] = {}
 
     def add(self, name: str, function: Callable, units: str = "",
-            description: str = "") -> Response:
+            description: str = "", limit: float | None = None) -> Response:
         check_name(name, "response")
         if name in self._items:
             raise ModelError(f"named response {name!r} already exists")
@@ -72,7 +87,15 @@ class ResponseSet:
                              f"{type(function).__name__}")
         if not isinstance(units, str) or not isinstance(description, str):
             raise ModelError(f"named response {name!r}: units and description must be strings")
-        self._items[name] = Response(name, function, units, description)
+        if limit is not None:
+            try:
+                limit = float(limit)
+            except (TypeError, ValueError):
+                limit = math.nan
+            if not limit > 0:
+                raise ModelError(f"named response {name!r}: limit must be a positive number "
+                                 "or None")
+        self._items[name] = Response(name, function, units, description, limit)
         return self._items[name]
 
     def __iter__(self) -> Iterator[Response]:

@@ -130,9 +130,7 @@ class TransientAnalysis:
         n = int(steps) if steps is not None else int(math.ceil(float(duration) / dt - 1e-9))
         if n < 0:
             raise ModelError(f"TransientAnalysis.analyze: negative number of steps {n}")
-        if not self.model.domain_is_current(self.domain):
-            raise ModelError("the model changed after this analysis was set up (its domain is "
-                             "rebuilt); create a new TransientAnalysis")
+        self.model.require_current(self.domain, "TransientAnalysis")
         if not self._started:
             self._start()
         t0 = self.domain.committed.time
