@@ -40,8 +40,8 @@ Parameters (units: any consistent set; the project uses kN, mm, s):
 
 ============== ======================================================================
 R              radius of the sliding surface (length); pendulum stiffness N/R
-mu_slow        friction coefficient at vanishing sliding speed (fmin)
-mu_fast        friction coefficient at high speed (fmax); default: mu_slow (constant)
+mu_slow        friction coefficient at vanishing sliding speed (fmin), in [0, 1)
+mu_fast        friction coefficient at high speed (fmax), in [mu_slow, 1); default: mu_slow
 rate           a of eq. 12 (time/length, s/mm); default 0
 kv             vertical (axial) stiffness in compression (force/length)
 hysteresis     "bouc_wen" (default) or "plastic" (return mapping)
@@ -89,6 +89,11 @@ def _hysteresis(value) -> str | None:
     return None if value in HYSTERESIS else f"must be one of {', '.join(HYSTERESIS)}"
 
 
+def _coefficient(x) -> str | None:
+    """A friction coefficient, as models/bearings.py (SurfaceFriction) accepts it."""
+    return None if 0.0 <= float(x) < 1.0 else "must be in [0, 1)"
+
+
 def _at_least_one(x) -> str | None:
     return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
 
@@ -98,8 +103,9 @@ class FPLink(TwoNodeLink):
 
     params = {
         "R": Param(check=positive, doc="radius of the sliding surface (length)"),
-        "mu_slow": Param(check=non_negative, doc="friction coefficient at low speed"),
-        "mu_fast": Param(None, check=non_negative, doc="friction coefficient at high speed"),
+        "mu_slow": Param(check=_coefficient, doc="friction coefficient at low speed, [0, 1)"),
+        "mu_fast": Param(None, check=_coefficient,
+                         doc="friction coefficient at high speed, [mu_slow, 1)"),
         "rate": Param(0.0, check=non_negative, doc="rate parameter a (time/length)"),
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
         "hysteresis": Param("bouc_wen", kind=object, check=_hysteresis,
@@ -128,6 +134,10 @@ class FPLink(TwoNodeLink):
 
     @classmethod
     def check_element(cls, params, ndm, ndf):
+        slow, fast = params["mu_slow"], params["mu_fast"]
+        if fast is not None and slow > fast:  # falling friction: negative damping
+            raise ValueError(f"mu_slow must not exceed mu_fast, got mu_slow = {slow} > "
+                             f"mu_fast = {fast}")
         if params["gamma"] < abs(params["beta"]):
             raise ValueError(f"Bouc-Wen parameters need gamma >= |beta| (got gamma="
                              f"{params['gamma']!r}, beta={params['beta']!r})")

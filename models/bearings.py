@@ -28,6 +28,10 @@ class NotAdaptiveWarning(UserWarning):
     """The bearing is outside the fully adaptive configuration of spec section 1."""
 
 
+class ImplausibleGeometryWarning(UserWarning):
+    """A surface's displacement capacity exceeds its effective radius: no real bearing."""
+
+
 def _check(ok: bool, message: str) -> None:
     if not ok:
         raise BearingError(message)
@@ -125,6 +129,12 @@ class TripleFPBearing:
                    f"SurfaceFriction, got {type(f).__name__}")
         object.__setattr__(self, "friction", friction)
         object.__setattr__(self, "W", _positive("W", self.W))
+        beyond = [f"d{i + 1} = {d:g} mm > Reff{i + 1} = {r:g} mm"
+                  for i, (d, r) in enumerate(zip(self.d, self.R_eff, strict=True)) if d > r]
+        if beyond:  # the slider would turn past 57 degrees on its surface
+            warnings.warn(f"implausible triple FP bearing geometry: displacement capacity beyond "
+                          f"the effective radius ({'; '.join(beyond)})",
+                          ImplausibleGeometryWarning, stacklevel=3)
         failed = self.failed_assumptions()
         if failed:
             warnings.warn(
@@ -135,6 +145,11 @@ class TripleFPBearing:
                 NotAdaptiveWarning,
                 stacklevel=3,
             )
+
+    @property
+    def capacity(self) -> float:
+        """Total displacement capacity d1 + d2 + d3 + d4 (mm), top relative to bottom."""
+        return sum(self.d)
 
     def failed_assumptions(self) -> list[str]:
         """The assumptions (a)-(d) of spec section 1 that this bearing violates (empty if none).

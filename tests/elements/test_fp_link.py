@@ -299,6 +299,11 @@ def test_non_finite_trial_is_an_element_error(build):
     (dict(FP2, R=-1.0), 3, "'R' must be positive"),
     (dict(FP2, eta=0.5), 3, "'eta' must be >= 1"),
     ({k: v for k, v in FP2.items() if k != "kv"}, 3, "'kv' is required"),
+    # the wording of models/bearings.py (SurfaceFriction)
+    (dict(FP2, mu_slow=0.06, mu_fast=0.02), 3,
+     "mu_slow must not exceed mu_fast, got mu_slow = 0.06 > mu_fast = 0.02"),
+    (dict(FP2, mu_slow=1.0, mu_fast=1.2), 3, "'mu_slow' must be in [0, 1), got 1.0"),
+    (dict(FP2, mu_fast=1.5), 2, "'mu_fast' must be in [0, 1), got 1.5"),
 ])
 def test_bad_parameters_name_element_and_parameter(params, ndm, message):
     m = Model(ndm)

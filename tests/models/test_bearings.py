@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from fem.models.bearings import (
     BearingError,
+    ImplausibleGeometryWarning,
     NotAdaptiveWarning,
     SurfaceFriction,
     TripleFPBearing,
@@ -124,6 +125,12 @@ def test_non_adaptive_bearing_warns_which_assumption_fails(kwargs, tag):
     failed = b.failed_assumptions()
     assert len(record) == 1 and len(failed) == 1
     assert failed[0].startswith(tag) and tag in str(record[0].message)
+
+
+def test_capacity_beyond_the_effective_radius_warns_as_implausible():
+    with pytest.warns(ImplausibleGeometryWarning, match=r"d2 = 60 mm > Reff2 = 53 mm"):
+        b = bearing(d=(64, 60, 19, 64))
+    assert b.capacity == 64 + 60 + 19 + 64
 
 
 def test_velocity_bearing_checked_at_fast_friction_too():
