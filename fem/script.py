@@ -4,6 +4,9 @@ An input script is a Python file that defines
 
 * ``PARAMETERS`` (optional): a dict of parameter names and their defaults (Python literals);
   ``fem run --set name=value`` overrides them;
+* ``CHECKS`` (optional): a dict of parameter names to a declared range or choice set
+  (`positive`, `at_least`, `greater_than`, `at_most`, `between`, `one_of` below), e.g.
+  ``{"dt": between(1e-5, 0.1), "gaps": one_of(2, 4, 8, "circle")}``;
 * ``UNITS`` (optional): the model's units, e.g. ``"kN, mm, s"``;
 * ``run(session, **parameters)``: builds the model, declares its named responses, starts
   recording with ``recorders = session.start(model, [NodeRecorder(...), ...])`` and runs its
@@ -14,7 +17,8 @@ An input script is a Python file that defines
 `RunResult` whatever happened (complete, failed, interrupted), and raises `ScriptError` only when
 the script cannot be run at all (missing file, bad parameters). ``--set`` values are read with
 `ast.literal_eval` (a bare word such as ``velocity`` is taken as a string); nothing given on the
-command line is ever evaluated as code.
+command line is ever evaluated as code. Every value is checked (`check_value`) against the type
+of its default and the script's ``CHECKS`` before anything is built or written.
 
 SIGINT (Ctrl-C) and SIGTERM stop a run cleanly: the first one stops it after the step in progress
 (so that step is recorded), a second one at once; the file then says ``interrupted``.
@@ -29,6 +33,7 @@ import importlib.util
 import inspect
 import itertools
 import logging
+import math
 import re
 import signal
 import sys
@@ -52,11 +57,17 @@ class ScriptError(FEMError):
 
 
 # ---------------------------------------------------------------------- parameters
+_NON_FINITE = {"nan": math.nan, "inf": math.inf, "+inf": math.inf, "-inf": -math.inf,
+               "infinity": math.inf, "+infinity": math.inf, "-infinity": -math.inf}
+
+
 def parse_value(text: str):
-    """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...), or a
-    bare word (letters, digits, ``_ . + - / : ~``, starting with a letter, ``_``, ``.``, ``/``
-    or ``~``, so that file paths work) taken as a string.
-    Never evaluated as code."""
+    """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...),
+    ``nan`` / ``inf`` / ``-inf`` (numbers, so that checks refuse them as non-finite), or a bare
+    word (letters, digits, ``_ . + - / : ~``, starting with a letter, ``_``, ``.``, ``/`` or
+    ``~``, so that file paths work) taken as a string. Never evaluated as code."""
+    if text.strip().lower() in _NON_FINITE:
+        return _NON_FINITE[text.strip().lower()]
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
@@ -81,6 +92,136 @@ def parse_assignments(items) -> dict:
     return out
 
 
+# ---------------------------------------------------------------------- declared checks
+class Check:
+    """A declared condition on a parameter's value (``CHECKS`` of an input script): `ok(value)`
+    tells whether a value meets it, `text` says what it asks (``"> 0"``, ``"in [0, 1]"``)."""
+
+    text = ""
+
+    def ok(self, value) -> bool:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.text})"
+
+
+class Range(Check):
+    """``low <(=) value <(=) high`` (None: no bound); the value must be a number."""
+
+    def __init__(self, low=None, high=None, *, low_open: bool = False, high_open: bool = False):
+        for bound in (low, high):
+            if bound is not None and (isinstance(bound, bool) or not isinstance(
+                    bound, (int, float)) or not math.isfinite(bound)):
+                raise TypeError(f"a Range bound must be a finite number or None, got {bound!r}")
+        self.low, self.high, self.low_open, self.high_open = low, high, low_open, high_open
+        if low is not None and high is not None:
+            self.text = (f"in {'(' if low_open else '['}{low:g}, {high:g}"
+                         f"{')' if high_open else ']'}")
+        elif low is not None:
+            self.text = f"{'>' if low_open else '>='} {low:g}"
+        elif high is not None:
+            self.text = f"{'<' if high_open else '<='} {high:g}"
+
+    def ok(self, value) -> bool:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False
+        lo, hi = self.low, self.high
+        return ((lo is None or (value > lo if self.low_open else value >= lo))
+                and (hi is None or (value < hi if self.high_open else value <= hi)))
+
+
+class Choice(Check):
+    """One of the given values (compared with their type: 2 is not 2.0 nor True)."""
+
+    def __init__(self, *values):
+        if not values:
+            raise TypeError("a Choice needs at least one value")
+        self.values = values
+        self.text = "one of " + ", ".join(repr(v) for v in values)
+
+    def ok(self, value) -> bool:
+        return any(type(value) is type(v) and value == v for v in self.values)
+
+
+def positive() -> Range:
+    """``> 0``."""
+    return Range(0, low_open=True)
+
+
+def at_least(low) -> Range:
+    """``>= low``."""
+    return Range(low)
+
+
+def greater_than(low) -> Range:
+    """``> low``."""
+    return Range(low, low_open=True)
+
+
+def at_most(high) -> Range:
+    """``<= high``."""
+    return Range(None, high)
+
+
+def between(low, high) -> Range:
+    """``low <= value <= high``."""
+    return Range(low, high)
+
+
+def one_of(*values) -> Choice:
+    """Any of `values`."""
+    return Choice(*values)
+
+
+_KINDS = ((bool, "True or False"), (int, "an integer"), (float, "a number"), (str, "a string"),
+          (list, "a list"), (tuple, "a list or tuple"), (dict, "a dict"))
+
+
+def check_value(name: str, value, default, check: Check | None = None, *, prefix="--set"):
+    """`value` for the parameter `name` whose default is `default`, made to the default's type
+    (an int for a float default becomes a float, an integral float for an int default an int,
+    an int for a str default its text) and checked against `check`; raises `ScriptError`
+    ``--set name: expected ... (default ...), got ...`` otherwise. Numbers must be finite. With
+    a `Choice` the choices alone decide; with a None default any type passes the type check."""
+    def refuse(what: str):
+        raise ScriptError(f"{prefix} {name}: expected {what} (default {default!r}), got "
+                          f"{value!r}")
+
+    if isinstance(check, Choice):
+        if isinstance(value, int) and not isinstance(value, bool) and check.ok(str(value)):
+            value = str(value)
+        if not check.ok(value):
+            refuse(check.text)
+        return value
+    kind, what = next(((k, w) for k, w in _KINDS if isinstance(default, k)), (None, "a value"))
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is float or kind is int:
+        if not numeric:
+            refuse(f"{what} {check.text}" if check else what)
+        if not math.isfinite(value):
+            refuse(f"a finite number {check.text}" if check else "a finite number")
+        if kind is float:
+            value = float(value)
+        elif isinstance(value, float):
+            if not value.is_integer():
+                refuse(f"{what} {check.text}" if check else what)
+            value = int(value)
+    elif kind is str and isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    elif kind in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            refuse(what)
+        value = kind(value)
+    elif kind is not None and not isinstance(value, kind):
+        refuse(what)
+    elif kind is None and numeric and not math.isfinite(value):
+        refuse("a finite number")
+    if check is not None and value is not None and not check.ok(value):
+        refuse(f"{what if kind is not None else 'a value'} {check.text}")
+    return value
+
+
 # ---------------------------------------------------------------------- loading
 @dataclass
 class Script:
@@ -92,10 +233,12 @@ class Script:
     units: str
     title: str
     source: str
+    checks: dict
 
     def resolve(self, overrides: dict) -> dict:
-        """The defaults with `overrides` applied; an int given for a float default becomes a
-        float. Unknown names are an error that lists the valid ones."""
+        """The defaults with `overrides` applied, each checked by `check_value` against its
+        default's type and the script's ``CHECKS``. Unknown names are an error that lists the
+        valid ones."""
         unknown = sorted(set(overrides) - set(self.parameters))
         if unknown:
             valid = ", ".join(self.parameters) or "none: this script has no parameters"
@@ -103,11 +246,7 @@ class Script:
                               f"(valid: {valid})")
         out = dict(self.parameters)
         for name, value in overrides.items():
-            default = self.parameters[name]
-            if (isinstance(default, float) and isinstance(value, int)
-                    and not isinstance(value, bool)):
-                value = float(value)
-            out[name] = value
+            out[name] = check_value(name, value, self.parameters[name], self.checks.get(name))
         return out
 
 
@@ -157,8 +296,19 @@ def load_script(path) -> Script:
     except TypeError as exc:
         raise ScriptError(f"script {path}: run() must take the session and the parameters "
                           f"{', '.join(parameters) or '(none)'} as keywords ({exc})") from None
+    checks = getattr(module, "CHECKS", {})
+    if not isinstance(checks, dict) or not all(
+            k in parameters and isinstance(c, Check) for k, c in checks.items()):
+        raise ScriptError(f"script {path}: CHECKS must be a dict of parameter names (of "
+                          "PARAMETERS) to checks of fem.script (positive(), between(a, b), "
+                          "one_of(...) ...)")
+    for name, check in checks.items():
+        try:
+            check_value(name, parameters[name], parameters[name], check, prefix="default of")
+        except ScriptError as exc:
+            raise ScriptError(f"script {path}: {exc}") from None
     title = (module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else ""
-    return Script(path, module, dict(parameters), units, title, source)
+    return Script(path, module, dict(parameters), units, title, source, dict(checks))
 
 
 @contextlib.contextmanager

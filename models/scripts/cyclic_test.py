@@ -22,6 +22,7 @@ from fem.models.bearings import paper_bearing, series_parameters
 from fem import Constant, Model, Sine
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.responses import StateView
+from fem.script import at_least, between, one_of, positive
 from fem.transient import TransientAnalysis, static_gravity
 
 PARAMETERS = {
@@ -34,8 +35,17 @@ PARAMETERS = {
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "plot": None,  # path of a loop plot over the closed form (PNG or PDF), or None
 }
-UNITS = "kN, mm, s"
 BEARINGS = ("series",)
+CHECKS = {
+    "amplitude": positive(),
+    "cycles": at_least(1),
+    "friction": one_of("single", "velocity"),
+    "bearing": one_of(*BEARINGS),
+    "period": positive(),
+    "steps_per_cycle": between(4, 1_000_000),
+    "hysteresis": one_of("bouc_wen", "plastic"),
+}
+UNITS = "kN, mm, s"
 HEIGHT = 125.0  # mm, bottom to top of the assembly (spec section 5 link heights)
 
 

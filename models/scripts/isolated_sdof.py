@@ -27,6 +27,7 @@ from fem.models.ground_motions import el_centro
 from fem import Constant, Model
 from fem.damping import Rayleigh
 from fem.recorders import ElementRecorder, NodeRecorder
+from fem.script import at_least, between, one_of, positive
 from fem.transient import TransientAnalysis, static_gravity
 
 PARAMETERS = {
@@ -37,6 +38,15 @@ PARAMETERS = {
     "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
+}
+CHECKS = {
+    "dt": between(1e-5, 0.1),
+    "scale": at_least(0),
+    "duration": positive(),
+    "component": one_of("180", "270"),
+    "friction": one_of("velocity", "single"),
+    "hysteresis": one_of("bouc_wen", "plastic"),
+    "alpha": between(-1 / 3, 0),
 }
 UNITS = "kN, mm, s"
 

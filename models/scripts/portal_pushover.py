@@ -16,6 +16,7 @@ from fem.integrators.load_control import LoadControl
 
 from fem import Model, Path, Ramp, StaticAnalysis
 from fem.recorders import ElementRecorder, NodeRecorder
+from fem.script import at_least, between, positive
 
 PARAMETERS = {
     "steps": 2000,  # load steps of the pushover stage
@@ -24,6 +25,13 @@ PARAMETERS = {
     "height": 3000.0,  # mm, story height
     "span": 6000.0,  # mm, bay width
     "record_every": 10,  # element forces every this many steps
+}
+CHECKS = {
+    "steps": between(1, 10_000_000),
+    "weight": at_least(0),
+    "height": positive(),
+    "span": positive(),
+    "record_every": at_least(1),
 }
 UNITS = "kN, mm, s"
 
