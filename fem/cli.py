@@ -140,8 +140,13 @@ def _run_script(script, out, assignments, quiet: bool, debug: bool):
         return result
     if debug and result.exception is not None:
         traceback.print_exception(result.exception, file=sys.stderr)
-    click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; "
-               f"{result.rows} steps saved in {result.path}", err=True)
+    if result.saved:
+        where = f"{result.rows} steps saved in {result.path}"
+    else:
+        where = "no results file written" + (f" ({result.path} left as it was)"
+                                             if result.path.exists() else "")
+    click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; {where}",
+               err=True)
     sys.exit(130 if result.status == "interrupted" else 1)
 
 

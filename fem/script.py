@@ -21,7 +21,15 @@ command line is ever evaluated as code. Every value is checked (`check_value`) a
 of its default and the script's ``CHECKS`` before anything is built or written.
 
 SIGINT (Ctrl-C) and SIGTERM stop a run cleanly: the first one stops it after the step in progress
-(so that step is recorded), a second one at once; the file then says ``interrupted``.
+(so that step is recorded), a second one at once; the file then says ``interrupted``. SIGXFSZ
+is ignored during a run, so that a file-size limit fails a write (status ``failed``) instead of
+killing the process.
+
+The results file is never replaced by a run that has nothing better (`fem.results.writer`): the
+run holds the lock ``<file>.lock`` from before the script runs, writes ``<file>.part`` and
+renames it onto ``<file>`` at the end; a run that is not complete and recorded no step leaves
+no file. Warnings logged by `fem` (or Python warnings) during a run are printed once and stored
+in the file's ``warnings`` attribute.
 """
 
 from __future__ import annotations
@@ -39,12 +47,14 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
 from fem.errors import AnalysisError, FEMError, ModelError
-from fem.results.writer import ResultsWriter, describe, to_json
+from fem.results import lock
+from fem.results.writer import ResultsWriteError, ResultsWriter, describe, to_json
 
 log = logging.getLogger(__name__)
 
@@ -340,6 +350,8 @@ class _Signals:
         if self.enabled:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old[sig] = signal.signal(sig, self._handle)
+            if hasattr(signal, "SIGXFSZ"):
+                self._old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         return self
 
     def __exit__(self, *exc):
@@ -359,6 +371,36 @@ class _Signals:
             raise Interrupted(f"interrupted by {self.pending}")
 
 
+# ---------------------------------------------------------------------- warnings
+class _Warnings(logging.Handler):
+    """Collect the warnings of a run: `fem` log records of level WARNING and up, and Python
+    warnings (logged through this module's logger, so printed once as ``warning: ...``)."""
+
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+        self._catch = warnings.catch_warnings()
+
+    def emit(self, record) -> None:
+        text = " ".join(record.getMessage().split())
+        if text not in self.messages:
+            self.messages.append(text)
+
+    def _show(self, message, category, filename, lineno, file=None, line=None) -> None:
+        log.warning("%s", message)
+
+    def __enter__(self):
+        logging.getLogger("fem").addHandler(self)
+        self._catch.__enter__()
+        warnings.simplefilter("default")  # each distinct warning once
+        warnings.showwarning = self._show
+        return self
+
+    def __exit__(self, *exc):
+        self._catch.__exit__(*exc)
+        logging.getLogger("fem").removeHandler(self)
+
+
 # ---------------------------------------------------------------------- the session
 class Session:
     """What an input script's ``run`` receives: parameters, recording and analysis stages.
@@ -376,6 +418,7 @@ class Session:
         self._progress = progress
         self._signals = signals or _Signals(False)
         self._stage = None
+        self.warnings: list[str] = []  # filled by run_script while the script runs
 
     def start(self, model, recorders=(), *, flush_every: int = 100,
               flush_seconds: float = 5.0) -> list:
@@ -436,26 +479,39 @@ class Session:
         return f"at time {self.writer.last_time:g}{stage}, after {self.writer.rows} steps"
 
     def finish(self, status: str, message: str) -> None:
-        """Close the results file with `status` (a file is written even if the script failed
-        before `start`)."""
+        """Close the results file with `status` and the run's warnings. A script that ends
+        before `start` leaves no file unless it completed (then a file without steps)."""
         if self.writer is None:
-            if status == "complete":
-                log.warning("script %s never called session.start: nothing was recorded",
-                            self.script.path.name)
+            if status != "complete":
+                return
+            log.warning("script %s never called session.start: nothing was recorded",
+                        self.script.path.name)
             self.writer = ResultsWriter(self.path, None, units=self.units, attrs=self._attrs())
+        for text in self.warnings:
+            if text not in self.writer.warnings:
+                self.writer.warnings.append(text)
         self.writer.close(status, message)
+
+    @property
+    def saved(self) -> bool:
+        """Whether the run left its results file (see `finish`)."""
+        w = self.writer
+        return w is not None and not (w.rows_saved == 0 and w.status != "complete")
 
 
 @dataclass
 class RunResult:
-    """How a run ended: results file, status, message, recorded steps, and the exception
-    (for a failed run)."""
+    """How a run ended: results file, status, message, recorded steps, the exception (for a
+    failed run), whether the file was written (`saved`; not when the run recorded nothing and
+    did not complete: an earlier file at `path` is then left as it was) and the warnings."""
 
     path: Path
     status: str
     message: str
     rows: int
     exception: BaseException | None = None
+    saved: bool = True
+    warnings: tuple[str, ...] = ()
 
 
 def run_script(script, out=None, params: dict | None = None, *, progress=None,
@@ -463,7 +519,8 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
     """Run the input script `script` (a path or a `Script`) with parameter overrides `params`
     (Python values), writing the results file `out` (default: the script's name with .h5, in
     the current folder). `handle_signals` (default: in the main thread) installs the SIGINT /
-    SIGTERM handling of the module docstring for the duration of the run."""
+    SIGTERM handling of the module docstring for the duration of the run. Raises
+    `fem.results.lock.ResultsFileLocked` at once if another process writes `out`."""
     s = script if isinstance(script, Script) else load_script(script)
     values = s.resolve(params or {})
     path = Path(out) if out is not None else Path.cwd() / f"{s.path.stem}.h5"
@@ -471,8 +528,9 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
         raise ScriptError(f"results file {path}: folder {path.parent} does not exist")
     if handle_signals is None:
         handle_signals = threading.current_thread() is threading.main_thread()
-    with _Signals(handle_signals) as signals:
+    with lock.held(path), _Signals(handle_signals) as signals, _Warnings() as caught:
         session = Session(s, values, path, progress, signals)
+        session.warnings = caught.messages
         status, message, error = "complete", "", None
         try:
             with _script_dir_on_path(s.path):
@@ -482,7 +540,7 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             signals.closing = True
             status = "interrupted"
             message = f"{str(exc) or 'interrupted (KeyboardInterrupt)'} {session.where()}"
-        except AnalysisError as exc:
+        except (AnalysisError, ResultsWriteError) as exc:
             signals.closing = True
             status, message, error = "failed", str(exc), exc
         except SystemExit as exc:  # sys.exit() in the script
@@ -499,4 +557,8 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             session.finish(status, message)
         except OSError as exc:
             raise ScriptError(str(exc)) from exc
-    return RunResult(path, status, message, session.writer.rows, error)
+        if session.writer is not None:
+            status, message = session.writer.status, session.writer.message or message
+    rows = session.writer.rows_saved if session.writer is not None else 0
+    return RunResult(path, status, message, rows, error, session.saved,
+                     tuple(caught.messages))

@@ -105,6 +105,7 @@ class TransientAnalysis:
         self._level = 0
         self._successes = 0
         self._started = False
+        self._warned_records: set[str] = set()
 
     # ------------------------------------------------------------------ running
     def _start(self) -> None:
@@ -131,6 +132,7 @@ class TransientAnalysis:
         if n < 0:
             raise ModelError(f"TransientAnalysis.analyze: negative number of steps {n}")
         self.model.require_current(self.domain, "TransientAnalysis")
+        self._check_record_step(dt)
         if not self._started:
             self._start()
         t0 = self.domain.committed.time
@@ -139,6 +141,19 @@ class TransientAnalysis:
             if progress is not None:
                 progress(k / n)
         return n
+
+    def _check_record_step(self, dt: float) -> None:
+        """Warn (once per analysis and record) when `dt` exceeds a ground motion's own time
+        step: the analysis then steps over samples of the record."""
+        for exc in self.model.excitations if self.dynamic else ():
+            series = getattr(exc.series, "series", exc.series)  # through a scaling wrapper
+            step = getattr(series, "dt", None)
+            name = getattr(series, "name", "") or "the ground motion"
+            if step is not None and dt > step * (1 + 1e-9) and name not in self._warned_records:
+                self._warned_records.add(name)
+                log.warning("time step dt = %g s exceeds the time step %g s of record %s: the "
+                            "analysis steps over its samples (use dt <= %g s)", dt, step, name,
+                            step)
 
     def _attempt(self, h: float) -> tuple[int, int]:
         """One sub-step of size h with the algorithm and its fallbacks: (iterations, failed

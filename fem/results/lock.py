@@ -60,8 +60,8 @@ def acquire(path) -> Path:
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise ResultsFileLocked(f"results file {path}: cannot create its lock file {lock} "
-                                    f"({exc.strerror})") from None
+            raise OSError(exc.errno, f"cannot create results file {path}: its lock file "
+                          f"{lock.name} cannot be created ({exc.strerror})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -1,16 +1,23 @@
 """Reading results files: ``res = fem.results.open("run.h5")`` (layout: docs/results.md).
 
 A `Results` opens the file read-only (in SWMR mode unless it is finished), so it reads finished
-files, files still being written by another process (`refresh` to see new steps) and files of
-runs that were killed. After a crash, datasets may differ in length by up to one flush; every
-accessor here uses the rows that all of them hold. Histories come back as `History` (time,
+files, files still being written by another process (`refresh` to see new steps), files of runs
+that were killed and files cut short (a full disk, a file-size limit, a partial copy: `truncated`;
+what lies beyond the end is left out). After a crash, datasets may differ in length by up to one
+flush; every accessor here uses the rows that all of them hold, counting only rows whose chunks
+are in the file. `complete` says whether the file is a finished, complete run. Declared sizes
+are checked against the file before anything is read (a damaged or crafted file cannot make the
+reader allocate more than the file could hold). Histories come back as `History` (time,
 values, label, units); `peak` is the signed value of max |x| and its time.
 """
 
 from __future__ import annotations
 
+import builtins
+import ctypes
 import json
 import os
+import re
 import socket
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,9 +26,12 @@ import h5py
 import numpy as np
 
 from fem.errors import FEMError
+from fem.responses import SAFE_NAME_TEXT, is_safe_name
 from fem.results.writer import FORMAT, FORMAT_VERSION
 
 STEP_DATASETS = ("time", "step", "stage", "dt", "iterations", "substeps", "retries")
+DEFLATE_RATIO = 1100  # above the largest expansion of deflate (1032:1)
+SLACK_BYTES = 1 << 20
 
 
 class ResultsFileError(FEMError):
@@ -101,6 +111,35 @@ def _texts(values) -> tuple[str, ...]:
     return tuple(_text(v) for v in np.atleast_1d(values))
 
 
+def _hdf5_library():
+    """The HDF5 C library h5py uses (ctypes), for what h5py does not wrap; None if unknown."""
+    try:
+        with builtins.open("/proc/self/maps", encoding="utf-8") as maps:
+            paths = set(re.findall(r"(/\S*/libhdf5[-.][^/\s]*)", maps.read()))
+        return ctypes.CDLL(next(p for p in sorted(paths) if "_hl" not in Path(p).name))
+    except (OSError, StopIteration):
+        return None
+
+
+def _open_without_retries(p: Path):
+    """Open `p` in SWMR mode with one metadata read attempt (H5Pset_metadata_read_attempts),
+    so that metadata beyond the end of a truncated file fails at once; None if not possible."""
+    lib = _hdf5_library()
+    if lib is None or not hasattr(lib, "H5Pset_metadata_read_attempts"):
+        return None
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    setter = lib.H5Pset_metadata_read_attempts
+    setter.argtypes, setter.restype = [ctypes.c_int64, ctypes.c_uint], ctypes.c_int
+    if setter(fapl.id, 1) < 0:
+        return None
+    try:
+        fid = h5py.h5f.open(os.fsencode(p), h5py.h5f.ACC_RDONLY | h5py.h5f.ACC_SWMR_READ,
+                            fapl=fapl)
+    except (OSError, RuntimeError) as exc:
+        raise ResultsFileError(f"{p}: truncated file, unreadable ({exc})") from None
+    return h5py.File(fid)
+
+
 def open(path) -> Results:  # shadows the builtin on purpose: fem.results.open, like h5py.File
     """Open the results file `path` for reading."""
     return Results(path)
@@ -112,43 +151,56 @@ class Results:
     def __init__(self, path):
         self.path = Path(path)
         self._file = None
+        self.truncated = False
         self._open()
 
     # ------------------------------------------------------------------ opening
     def _open(self) -> None:
         p = self.path
         if not p.exists():
-            raise ResultsFileError(f"{p}: no such file")
+            part = p.with_name(p.name + ".part")
+            raise ResultsFileError(f"{p}: no such file" + (
+                f" (a run writing it, or killed, left {part.name}: open that)"
+                if part.exists() else ""))
         if p.is_dir():
             raise ResultsFileError(f"{p}: is a directory, not a results file")
         if not h5py.is_hdf5(p):
             raise ResultsFileError(f"{p}: not an HDF5 file")
         f = self._open_hdf5(p)
         self._file = f
+        self._size = os.path.getsize(p)
         try:
-            if _text(f.attrs.get("format", "")) != FORMAT:
-                raise ResultsFileError(f"{p}: an HDF5 file but not a fem results file (no "
-                                       f"format={FORMAT!r} attribute)")
-            version = int(f.attrs.get("format_version", -1))
-            if version > FORMAT_VERSION:
-                raise ResultsFileError(f"{p}: results format version {version} is newer than "
-                                       f"this fem reads ({FORMAT_VERSION}); update fem")
-            self._scan()
+            try:
+                if self.truncated and "format" not in f.attrs:
+                    raise OSError("its root attributes lie beyond its end")
+                if _text(f.attrs.get("format", "")) != FORMAT:
+                    raise ResultsFileError(f"{p}: an HDF5 file but not a fem results file (no "
+                                           f"format={FORMAT!r} attribute)")
+                version = int(f.attrs.get("format_version", -1))
+                if version > FORMAT_VERSION:
+                    raise ResultsFileError(f"{p}: results format version {version} is newer "
+                                           f"than this fem reads ({FORMAT_VERSION}); update fem")
+                self._scan()
+            except (OSError, RuntimeError, KeyError, ValueError, TypeError) as exc:
+                what = " ".join(str(exc).split())
+                if not self.truncated:
+                    raise ResultsFileError(f"{p}: damaged file ({what})") from None
+                raise ResultsFileError(f"{p}: truncated file ({self._size} bytes of "
+                                       f"{f.id.get_filesize()}) and the part it holds cannot "
+                                       f"be read ({what})") from None
         except BaseException:
             f.close()
             self._file = None
             raise
 
-    @staticmethod
-    def _open_hdf5(p: Path):
+    def _open_hdf5(self, p: Path):
         """A plain read-only open for a finished file (HDF5 checks it is complete); SWMR mode
-        for one still being written or left by a killed run (HDF5 refuses a plain open of
-        those), after checking its size, since an SWMR reader retries failed reads for long."""
+        for one still being written, left by a killed run or cut short (HDF5 refuses a plain
+        open of those); then `truncated` says whether the file is shorter than it says."""
         try:
             f = h5py.File(p, "r")
         except OSError as exc:
-            if "truncated file" in str(exc):
-                raise ResultsFileError(f"{p}: truncated file ({exc})") from None
+            self.truncated = "truncated file" in str(exc)
             f = None
         if f is not None:
             try:
@@ -162,15 +214,63 @@ class Results:
             f = h5py.File(p, "r", swmr=True)
         except OSError as exc:
             raise ResultsFileError(f"{p}: cannot open HDF5 file ({exc})") from None
-        size, expected = os.path.getsize(p), f.id.get_filesize()
-        if expected > size:
+        self.truncated = f.id.get_filesize() > os.path.getsize(p)
+        if self.truncated:  # an SWMR reader retries a read beyond the end for up to an hour
             f.close()
-            raise ResultsFileError(f"{p}: truncated file ({size} bytes of {expected})")
+            f = _open_without_retries(p)
+            if f is None:
+                raise ResultsFileError(f"{p}: truncated file ({os.path.getsize(p)} bytes) and "
+                                       "this HDF5 library cannot read it safely")
         return f
+
+    def _held_rows(self, ds) -> int:
+        """Rows of the per-step dataset `ds` that the file holds: its length, less the rows
+        whose chunks are missing or lie beyond the end of the file."""
+        n = len(ds)
+        chunks = ds.chunks
+        if n == 0 or chunks is None:
+            return n if self._fits(ds, n) else 0
+        per = chunks[0]
+        try:
+            count = ds.id.get_num_chunks()
+            if not self.truncated and count * per >= n:
+                return n
+            spans = []
+            for i in range(count):
+                info = ds.id.get_chunk_info(i)
+                if info.byte_offset is not None and info.byte_offset + info.size <= self._size:
+                    spans.append(info.chunk_offset[0])
+        except (OSError, RuntimeError):
+            if not self.truncated:
+                raise
+            return 0  # its chunk index lies beyond the end: none of its rows can be trusted
+        held = 0
+        for start in sorted(spans):
+            if start != held:
+                break
+            held = min(start + per, n)
+        return held
+
+    def _fits(self, ds, rows: int | None = None) -> bool:
+        """Whether reading `rows` rows (all) of `ds` stays within what the file can hold."""
+        rows = len(ds) if rows is None and ds.shape else (rows or 1)
+        one = ds.dtype.itemsize * int(np.prod(ds.shape[1:], dtype=np.int64)) if ds.shape \
+            else ds.dtype.itemsize
+        limit = self._size * (DEFLATE_RATIO if ds.compression else 1) + SLACK_BYTES
+        return rows * one <= limit
 
     def _read(self, name: str, sel=()):
         try:
-            return self._file[name][sel]
+            ds = self._file[name]
+            rows = sel.stop if isinstance(sel, slice) else (
+                sel[0].stop if isinstance(sel, tuple) and sel and isinstance(sel[0], slice)
+                else None)
+            if not self._fits(ds, rows):
+                raise ResultsFileError(
+                    f"{self.path}: dataset {name} declares {ds.shape} x {ds.dtype.itemsize} "
+                    f"bytes, more than a file of {self._size} bytes holds: damaged or crafted "
+                    "file")
+            return ds[sel]
         except KeyError:
             raise ResultsFileError(f"{self.path}: no dataset {name}") from None
         except OSError as exc:
@@ -179,20 +279,36 @@ class Results:
 
     def _scan(self) -> None:
         f = self._file
-        self.attrs = {k: (_text(v) if isinstance(v, (bytes, str)) else v)
-                      for k, v in f.attrs.items()}
+        self.attrs = {}
+        for k in f.attrs:  # one by one: in a truncated file some may lie beyond its end
+            try:
+                v = f.attrs[k]
+            except (OSError, RuntimeError):
+                if not self.truncated:
+                    raise
+                continue
+            self.attrs[k] = _text(v) if isinstance(v, (bytes, str)) else v
         row_sets = [f[n] for n in STEP_DATASETS if n in f]
         responses = f["responses"] if "responses" in f else {}
         row_sets += [responses[n] for n in responses]
-        self.rows = min(len(d) for d in row_sets)
+        self.rows = min(self._held_rows(d) for d in row_sets)
         self._time = self._read("time", slice(0, self.rows)) if "time" in f else np.zeros(0)
         self._time.flags.writeable = False  # shared by every History of this file
         self.responses = {n: _text(responses[n].attrs.get("units", "")) for n in responses}
         self.recorders = {}
-        for name, g in (f["recorders"].items() if "recorders" in f else ()):
+        groups = f["recorders"] if "recorders" in f else {}
+        for name in [*self.responses, *groups]:
+            if not is_safe_name(name):
+                raise ResultsFileError(f"{self.path}: response or recorder name {name!r} is not "
+                                       f"{SAFE_NAME_TEXT}: damaged or crafted file")
+        for name, g in groups.items():
             quantities = {q: (np.asarray(g[q].attrs["tags"]), _texts(g[q].attrs["components"]))
                           for q in g if q not in ("time", "row")}
-            n = min(len(g[d]) for d in g)
+            for q in quantities:
+                if not is_safe_name(q):
+                    raise ResultsFileError(f"{self.path}: recorder {name!r} quantity {q!r} is "
+                                           f"not {SAFE_NAME_TEXT}: damaged or crafted file")
+            n = min(self._held_rows(g[d]) for d in g)
             rows = int(np.searchsorted(self._read(f"recorders/{name}/row", slice(0, n)),
                                        self.rows))
             self.recorders[name] = RecorderInfo(
@@ -201,8 +317,12 @@ class Results:
                 quantities, rows)
 
     def refresh(self) -> None:
-        """Re-read the file (to see new steps of a run that is still writing it)."""
+        """Re-read the file (to see new steps of a run that is still writing it); a run's
+        ``<file>.part`` that has been renamed onto ``<file>`` since is followed there."""
         self.close()
+        p = self.path
+        if p.suffix == ".part" and not p.exists() and p.with_suffix("").exists():
+            self.path = p.with_suffix("")
         self._open()
 
     def close(self) -> None:
@@ -221,6 +341,20 @@ class Results:
     def status(self) -> str:
         """running, complete, failed or interrupted (a killed run stays ``running``)."""
         return _text(self._read("status"))
+
+    @property
+    def complete(self) -> bool:
+        """Whether the file holds a complete run: status ``complete`` and not truncated."""
+        return self.incomplete_reason() is None
+
+    def incomplete_reason(self) -> str | None:
+        """Why the file is not a complete run (None when it is), in a few words."""
+        if self.truncated:
+            return (f"truncated ({self._size} bytes of {self._file.id.get_filesize()}; it "
+                    f"holds {self.rows} steps, status {self.status!r})")
+        if self.status != "complete":
+            return f"status {self.status!r} ({self.rows} steps)"
+        return None
 
     @property
     def message(self) -> str:
@@ -250,7 +384,8 @@ class Results:
 
     @property
     def stages(self) -> list[Stage]:
-        n = min(len(self._file["stages"][d]) for d in ("name", "settings", "first_row"))
+        n = min(self._held_rows(self._file["stages"][d])
+                for d in ("name", "settings", "first_row"))
         names = self._read("stages/name", slice(0, n))
         settings = self._read("stages/settings", slice(0, n))
         first = [int(x) for x in self._read("stages/first_row", slice(0, n))]
@@ -381,7 +516,8 @@ class Results:
     def elements(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Element type -> (tags (e,), node tags (e, nodes per element))."""
         g = self._file.get("model/elements", {})
-        return {t: (g[t]["tags"][()], g[t]["nodes"][()]) for t in g}
+        return {t: (self._read(f"model/elements/{t}/tags"),
+                    self._read(f"model/elements/{t}/nodes")) for t in g}
 
     # ------------------------------------------------------------------ summary
     def summary(self) -> str:
@@ -397,6 +533,10 @@ class Results:
                              " the file holds the steps up to its last flush)",
                       None: f" (written on {a.get('host')}, or killed)"}[alive]
         lines.append(f"  status:     {state}")
+        if self.truncated:
+            lines.append(f"  incomplete: truncated, {self._size} bytes of "
+                         f"{self._file.id.get_filesize()} (disk full, file-size limit or a "
+                         "partial copy); the steps below are those it holds")
         if self.message:
             lines.append(f"  message:    {self.message}")
         if a.get("script"):

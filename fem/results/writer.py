@@ -12,10 +12,20 @@ The live status is the scalar dataset ``/status`` (with ``/message``), updated i
 the writer closes, it reopens the file outside SWMR mode and also writes them as the root
 attributes ``status`` and ``message`` (if another process holds the file open then, the
 datasets alone carry them, and a warning is logged).
+
+Safe replacement: the writer holds the lock ``<file>.lock`` (`fem.results.lock`) for its whole
+life, writes the sibling ``<file>.part`` and, when it closes, renames that onto ``<file>``
+(atomically), so an existing file is never touched before the new run has something to put in
+its place; a run that ends not complete without a single recorded step removes its ``.part``
+and leaves ``<file>`` as it was. Running out of space: before every flush the writer reserves
+the file space that flush can need (`os.posix_fallocate`, with a margin for closing), so a full
+disk or a file-size limit stops it with `ResultsWriteError` while HDF5 can still close the file
+cleanly, as ``failed``, holding the steps of the last good flush.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import math
@@ -29,10 +39,11 @@ import h5py
 import numpy as np
 
 import fem
-from fem.errors import AnalysisError, ModelError
+from fem.errors import AnalysisError, FEMError, ModelError
 from fem.model import EqualDOF, RigidBeam
 from fem.recorders import Recorder
-from fem.responses import StateView
+from fem.responses import StateView, check_name
+from fem.results import lock
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +54,18 @@ LIBVER = ("v110", "v110")  # SWMR needs at least the 1.10 format; readable by HD
 STATUS_BYTES, MESSAGE_BYTES = 16, 4096
 STAGE_NAME_BYTES, SETTINGS_BYTES = 64, 16384
 BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
+RESERVE_MARGIN = 32 << 10  # file space kept free beyond each flush, for closing cleanly
+_NO_SPACE = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+class ResultsWriteError(FEMError):
+    """The results file cannot grow (disk full, file-size limit): the run must stop."""
+
+
+def temporary_path(path) -> Path:
+    """The sibling file a run writes before it is renamed onto `path`."""
+    path = Path(path)
+    return path.with_name(path.name + ".part")
 
 
 def to_json(value) -> str:
@@ -140,6 +163,11 @@ class _Table:
     def rows(self) -> int:
         return self.written + self.n
 
+    @property
+    def pending_bytes(self) -> int:
+        """Uncompressed bytes of the buffered rows (a bound on what `write_out` writes)."""
+        return sum(b[: self.n].nbytes for b in self.buffers.values())
+
     def append(self, values: dict) -> None:
         for name, buf in self.buffers.items():
             buf[self.n] = values[name]
@@ -175,6 +203,7 @@ class ResultsWriter:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
         self.path = Path(path)
+        self.temp_path = temporary_path(self.path)
         self.model = model
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
@@ -186,8 +215,17 @@ class ResultsWriter:
         self._stage = -1
         self._last_view = None
         self.last_time = math.nan
-        self.status = "running"
-        self._open(units, attrs or {})
+        self.status, self.message = "running", ""
+        self.warnings: list[str] = []
+        self._warned: set[str] = set()
+        self._write_error: str | None = None
+        self._reserve = True
+        self._lock = lock.acquire(self.path)
+        try:
+            self._open(units, attrs or {})
+        except BaseException:
+            lock.release(self._lock)
+            raise
 
     # ------------------------------------------------------------------ creation
     def _check(self, model) -> None:
@@ -195,6 +233,7 @@ class ResultsWriter:
         for r in self.recorders:
             if not isinstance(r, Recorder):
                 raise ModelError(f"recorders must be fem.recorders objects, got {r!r}")
+            check_name(r.name, "recorder")
             if names.count(r.name) > 1:
                 raise ModelError(f"two recorders are named {r.name!r}")
         if model is None:
@@ -206,20 +245,23 @@ class ResultsWriter:
             r.layouts(domain)
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
+            check_name(response.name, "response")
             response.evaluate(view)
 
     def _open(self, units: str, attrs: dict) -> None:
         try:
             # no chunk cache: chunks are written whole, once; a cache (1 MB per dataset by
             # default) would only keep copies of written rows, memory growing with the run
-            f = h5py.File(self.path, "w", libver=LIBVER, track_order=True, rdcc_nbytes=0)
+            f = h5py.File(self.temp_path, "w", libver=LIBVER, track_order=True,
+                          rdcc_nbytes=0)
         except OSError as exc:
-            raise OSError(f"cannot create results file {self.path}: {exc}") from None
+            raise OSError(f"cannot create results file {self.temp_path}: {exc}") from None
         self._file = f
         try:
             self._create(f, units, attrs)
         except BaseException:
             f.close()
+            self.temp_path.unlink(missing_ok=True)
             raise
 
     def _create(self, f, units: str, attrs: dict) -> None:
@@ -276,6 +318,12 @@ class ResultsWriter:
         """Committed steps recorded so far."""
         return self._main.rows
 
+    @property
+    def rows_saved(self) -> int:
+        """Steps in the file as of its last flush (all of them once it is closed, unless a
+        write failed for lack of space)."""
+        return self._rows_at_flush
+
     def begin_stage(self, name: str, settings: dict | None = None) -> None:
         """Start a new analysis stage (``/stages``); recorders count steps from zero again."""
         self._require_open()
@@ -309,6 +357,15 @@ class ResultsWriter:
         view = StateView(domain)
         info = view.step_info
         values = {r.name: r.evaluate(view) for r in self.responses}
+        for r in self.responses:
+            if r.limit is not None and abs(values[r.name]) > r.limit \
+                    and r.name not in self._warned:
+                self._warned.add(r.name)
+                units = f" {r.units}" if r.units else ""
+                self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
+                          f"{view.time:g} passes its limit {r.limit:g}{units}"
+                          f"{f' ({r.description})' if r.description else ''}: the results "
+                          "beyond it are physically meaningless")
         samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
         row = self.rows
         dt, step = info.get("dt"), info.get("step")
@@ -325,10 +382,40 @@ class ResultsWriter:
                 or now - self._last_flush >= self.flush_seconds):
             self.flush()
 
+    def warn(self, message: str) -> None:
+        """Log the warning `message` (once) and keep it for the file's ``warnings``."""
+        if message not in self.warnings:
+            self.warnings.append(message)
+            log.warning("%s", message)
+
+    def _make_room(self, tables) -> None:
+        """Reserve the space the next flush can take, or raise `ResultsWriteError`."""
+        if not self._reserve:
+            return
+        need = sum(t.pending_bytes for t in tables) + RESERVE_MARGIN
+        try:
+            fd = self._file.id.get_vfd_handle()
+            os.posix_fallocate(fd, 0, self._file.id.get_filesize() + need)
+        except (AttributeError, ValueError, TypeError):  # no descriptor, no fallocate
+            self._reserve = False
+        except OSError as exc:
+            if exc.errno not in _NO_SPACE:
+                self._reserve = False
+                return
+            reason = {errno.EFBIG: "the file-size limit is reached"}.get(
+                exc.errno, "no space left on the device")
+            self._write_error = (f"cannot write results file {self.path}: {reason} after "
+                                 f"{self._rows_at_flush} steps")
+            raise ResultsWriteError(self._write_error) from None
+
     def flush(self) -> None:
         """Write out every buffered row and flush the file to disk."""
         self._require_open()
-        for table in (self._response_table, *self._tables.values(), self._main):
+        if self._write_error is not None:
+            raise ResultsWriteError(self._write_error)
+        tables = (self._response_table, *self._tables.values(), self._main)
+        self._make_room(tables)
+        for table in tables:
             table.write_out()
         self._file.flush()
         try:
@@ -343,29 +430,56 @@ class ResultsWriter:
         self._file["message"][()] = fixed_bytes(message, MESSAGE_BYTES)
 
     def _require_open(self) -> None:
-        if self.status != "running":
+        if self.status != "running" or self._file is None:
             raise ModelError(f"results file {self.path} is already closed ({self.status})")
 
     # ------------------------------------------------------------------ closing
     def close(self, status: str = "complete", message: str = "") -> None:
-        """Flush, set the final `status` (complete, failed, interrupted) and `message`."""
+        """Flush, set the final `status` (complete, failed, interrupted) and `message`, and
+        put the file in place (see the module docstring); a write that fails for lack of
+        space makes the status ``failed`` with a message saying so."""
         if self.status != "running":
             return
         if status not in STATUSES[1:]:
             raise ValueError(f"final status must be one of {', '.join(STATUSES[1:])}, got "
                              f"{status!r}")
         try:
-            self.flush()
+            try:
+                self.flush()
+            except ResultsWriteError:
+                pass
+            if self._write_error is not None:
+                status = "failed"
+                message = self._write_error if not message or self._write_error in message \
+                    else f"{self._write_error} ({message})"
             self._set_status(status, message)
             self._file.flush()
         finally:
             self._file.close()
-            self.status = status
-        final = {"status": status, "message": message, "rows": self.rows,
+            self.status, self.message = status, message
+            self._finish(status, message)
+
+    def _finish(self, status: str, message: str) -> None:
+        """Final attributes, then the ``.part`` file onto the target (or removed), unlock."""
+        try:
+            if self.rows_saved == 0 and status != "complete":
+                self.temp_path.unlink(missing_ok=True)  # nothing better than what is there
+                return
+            if self._write_error is None:  # no room for more: /status holds the outcome
+                self._final_attrs(status, message)
+            _trim(self.temp_path)
+            os.replace(self.temp_path, self.path)
+        finally:
+            lock.release(self._lock)
+
+    def _final_attrs(self, status: str, message: str) -> None:
+        final = {"status": status, "message": message, "rows": self.rows_saved,
                  "end_time": datetime.now(UTC).isoformat(timespec="seconds"),
                  "elapsed_seconds": round(_time.monotonic() - self._t0, 3)}
+        if self.warnings:
+            final["warnings"] = to_json(self.warnings)
         try:
-            with h5py.File(self.path, "r+", libver=LIBVER) as f:
+            with h5py.File(self.temp_path, "r+", libver=LIBVER) as f:
                 for key, value in final.items():
                     f.attrs[key] = value
                 if self.model is not None:  # excitations may be declared after the start
@@ -387,6 +501,17 @@ class ResultsWriter:
         else:
             self.close("failed", f"{type(exc).__name__}: {exc}")
         return False
+
+
+def _trim(path: Path) -> None:
+    """Give back the space reserved beyond the end of the HDF5 file at `path`."""
+    try:
+        with h5py.File(path, "r") as f:
+            end = f.id.get_filesize()
+        if os.path.getsize(path) > end:
+            os.truncate(path, end)
+    except OSError:  # a reader holds it, or it cannot be opened plainly: leave it
+        pass
 
 
 def _params_dataset(group, name: str, values: list) -> None:

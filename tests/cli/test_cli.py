@@ -224,7 +224,7 @@ def test_run_failures_print_one_line_and_keep_the_file(tmp_path):
     script.write_text("def run(session):\n    raise RuntimeError('no model yet')\n")
     one_error_line(fem_cli("run", script, "--out", tmp_path / "r.h5"),
                    "run failed: RuntimeError: no model yet (raises.py, line 2)",
-                   "0 steps saved")
+                   "no results file written")
 
 
 def test_demo_prints_peaks_beside_the_paper_and_checks_them(tmp_path):

@@ -136,19 +136,26 @@ def test_an_exception_inside_the_script_says_failed_with_its_line(tmp_path):
     line = script.read_text().splitlines().index("        {}['boom']") + 1
     assert result.status == "failed" and result.rows == 0
     assert result.message == f"KeyError: 'boom' (boom.py, line {line})"
-    with fem.results.open(result.path) as res:
-        assert (res.status, res.message) == ("failed", result.message)
-        assert "recorders" in res._file and res.recorder("spring").rows == 0
+    assert not result.saved and not result.path.exists()  # nothing recorded: no file
+    assert not list(tmp_path.glob("b.h5*"))  # nor its .part or .lock
 
 
-def test_a_script_that_fails_before_start_still_leaves_a_failed_file(tmp_path):
+def test_a_script_that_fails_before_its_first_step_leaves_an_earlier_file_intact(tmp_path):
+    out = tmp_path / "e.h5"
+    assert run_script(SPRING, out, {"steps": 5}).status == "complete"
+    before = out.read_bytes()
     script = write(tmp_path, "from fem import Model\n\ndef run(session):\n"
                              "    Model(ndm=2).fix(4)\n", "early.py")
-    result = run_script(script, tmp_path / "e.h5")
-    assert result.status == "failed"
+    result = run_script(script, out)
+    assert result.status == "failed" and not result.saved and result.rows == 0
     assert result.message == "ModelError: fix: node 4 does not exist (early.py, line 4)"
-    with fem.results.open(result.path) as res:
-        assert (res.status, res.rows, res.recorders, res.responses) == ("failed", 0, {}, {})
+    assert out.read_bytes() == before
+    bad = run_script(SPRING, out, {"steps": 5, "load": 50.0})  # fails at the first step
+    assert (bad.status, bad.rows, bad.saved) == ("failed", 0, False)
+    assert out.read_bytes() == before
+    with fem.results.open(out) as res:
+        assert (res.status, res.rows) == ("complete", 5)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["e.h5", "early.py"]
 
 
 def test_output_folder_must_exist(tmp_path):
@@ -163,5 +170,7 @@ def test_sys_exit_in_a_script(tmp_path, code, status):
     assert result.status == status
     if code:
         assert result.message == "the script exited with sys.exit(3) (ex.py, line 4)"
-    with fem.results.open(result.path) as res:
+        assert not result.path.exists()  # failed before any step: no file
+        return
+    with fem.results.open(result.path) as res:  # complete without steps: a file says so
         assert res.status == status

@@ -1,9 +1,9 @@
 """Runs stopped part-way by SIGINT, SIGTERM and SIGKILL, in real subprocesses of `fem run`.
 
 The script (tests/cli/scripts/spring_push.py) pauses 2 ms per step and flushes every 20 steps;
-the test process watches the file while it is written (SWMR) and stops the run once it holds
-40 steps. Every recorded step is checked against u(t) = 0.5 atanh(0.5 t) (k = 2, Fy = 1,
-load 0.5).
+the test process watches the file while it is written (SWMR; a live run writes ``<out>.part``,
+renamed onto ``<out>`` when it ends) and stops the run once it holds 40 steps. Every recorded
+step is checked against u(t) = 0.5 atanh(0.5 t) (k = 2, Fy = 1, load 0.5).
 """
 
 import signal
@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import fem.results
+from fem.results.writer import temporary_path
 
 SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
 FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
@@ -30,8 +31,9 @@ def start(out: Path, steps=100000, pause=0.002):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def wait_for_rows(path: Path, proc, rows: int, timeout: float = 60.0) -> int:
-    """Watch the file being written until it holds `rows` steps; returns how many it held."""
+def wait_for_rows(out: Path, proc, rows: int, timeout: float = 60.0) -> int:
+    """Watch the run writing `out` until it holds `rows` steps; returns how many it held."""
+    path = temporary_path(out)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()
@@ -82,6 +84,8 @@ def test_killed_run_leaves_a_readable_file_with_the_flushed_steps(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGKILL
+    assert not out.exists()  # the killed run's steps stay in its .part file
+    out = temporary_path(out)
     with h5py.File(out, "r", swmr=True) as f:  # plain h5py opens it
         assert f["status"][()] == b"running" and f.attrs["status"] == "running"
         assert len(f["time"]) >= seen
@@ -100,10 +104,11 @@ def test_final_status_survives_a_reader_holding_the_file(tmp_path):
     out = tmp_path / "run.h5"
     proc = start(out, steps=400, pause=0.004)
     wait_for_rows(out, proc, FLUSH)
-    with fem.results.open(out) as watching:
+    with fem.results.open(temporary_path(out)) as watching:
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0
-        watching.refresh()
+        watching.refresh()  # follows the .part file to where the run renamed it
+        assert watching.path == out
         assert (watching.status, watching.rows) == ("complete", 400)
     locked = "could not write the final status attributes" in err  # HDF5 file locking
     with h5py.File(out, "r") as f:

@@ -87,7 +87,10 @@ def test_state_view_accessors_and_errors():
 @pytest.mark.parametrize("recorder, words", [
     (lambda: NodeRecorder("n", "stress"), "unknown quantity 'stress'"),
     (lambda: NodeRecorder("n", every=0), "every must be a positive integer"),
-    (lambda: NodeRecorder("a/b"), "recorder name must be a non-empty string without '/'"),
+    (lambda: NodeRecorder("a/b"), "recorder name must be 1 to 64 characters among letters"),
+    (lambda: NodeRecorder("a\\b"), r"not starting with '\.' or '-', got 'a\\\\b'"),
+    (lambda: NodeRecorder(".."), "recorder name must be"),
+    (lambda: NodeRecorder("c:x"), "recorder name must be"),
 ])
 def test_recorder_arguments_are_checked(recorder, words):
     with pytest.raises(ModelError, match=words):

@@ -194,23 +194,39 @@ def test_opening_what_is_not_a_results_file(tmp_path, written):
         f.attrs["format_version"] = 99
     cases = [(tmp_path / "missing.h5", "no such file"), (text, "not an HDF5 file"),
              (foreign, "not a fem results file"), (newer, "format version 99 is newer")]
-    data = written[0].read_bytes()
-    for fraction in (0.2, 0.5, 0.7, 0.95):
-        cases.append((tmp_path / f"cut{fraction}.h5", "truncated file"))
-        cases[-1][0].write_bytes(data[: int(len(data) * fraction)])
     for path, words in cases:
         with pytest.raises(ResultsFileError, match=words) as err:
             fem.results.open(path)
         assert str(path) in str(err.value)
 
 
+def test_a_cut_copy_opens_as_truncated_or_says_why_not(tmp_path, written):
+    """A partial copy of a finished file: what it holds is read and it says it is truncated;
+    if even that cannot be read, one error says so. Never a hang (SWMR retries), never
+    rows that are not in the file."""
+    data = written[0].read_bytes()
+    with fem.results.open(written[0]) as full:
+        tip = full.response("tip").values
+    for fraction in (0.2, 0.5, 0.7, 0.95):
+        cut = tmp_path / f"cut{fraction}.h5"
+        cut.write_bytes(data[: int(len(data) * fraction)])
+        try:
+            res = fem.results.open(cut)
+        except ResultsFileError as exc:
+            assert str(cut) in str(exc) and "truncated file" in str(exc)
+            continue
+        with res:
+            assert res.truncated and not res.complete and "truncated" in res.incomplete_reason()
+            np.testing.assert_array_equal(res.response("tip").values, tip[: res.rows])
+
+
 def test_a_copy_of_a_file_being_written_reads_as_a_killed_run(tmp_path):
     """The bytes on disk while a run is going (what a SIGKILL leaves): SWMR flags still set,
-    status running, every flushed step; cut short, it is reported as truncated."""
+    status running, every flushed step; cut short, it gives the steps it holds."""
     m = cantilever()
     with ResultsWriter(tmp_path / "live.h5", m, [NodeRecorder("n")], flush_every=3) as w:
         StaticAnalysis(m, LoadControl(0.1), recorders=[w]).analyze(7)  # flushed at 3 and 6
-        data = (tmp_path / "live.h5").read_bytes()
+        data = w.temp_path.read_bytes()
     killed = tmp_path / "killed.h5"
     killed.write_bytes(data)
     with pytest.raises(OSError, match="already open for write"):
@@ -221,8 +237,14 @@ def test_a_copy_of_a_file_being_written_reads_as_a_killed_run(tmp_path):
     for fraction in (0.3, 0.6, 0.9):
         cut = tmp_path / f"killed{fraction}.h5"
         cut.write_bytes(data[: int(len(data) * fraction)])
-        with pytest.raises(ResultsFileError, match="truncated file"):
-            fem.results.open(cut)
+        try:
+            with fem.results.open(cut) as res:
+                # (the writer reserves space ahead: a cut may still hold the whole file)
+                assert res.rows == 6 if not res.truncated else res.rows <= 6
+                np.testing.assert_allclose(res.response("tip").values, TIP * T[:res.rows],
+                                           rtol=1e-9)
+        except ResultsFileError as exc:
+            assert "truncated file" in str(exc)
 
 
 def test_context_manager_status_on_failure_and_interrupt(tmp_path):
