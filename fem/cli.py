@@ -150,10 +150,16 @@ def _run_script(script, out, assignments, quiet: bool, debug: bool):
     sys.exit(130 if result.status == "interrupted" else 1)
 
 
-def _open(path):
+def _open(path, warn: bool = False):
+    """The results file `path`; with `warn`, a warning line on stderr unless it is complete."""
     import fem.results
 
-    return fem.results.open(path)
+    res = fem.results.open(path)
+    reason = res.incomplete_reason() if warn else None
+    if reason:
+        click.echo(f"warning: {res.path} is not a complete run: {reason}; what follows is "
+                   "from the steps it holds", err=True)
+    return res
 
 
 @main.command()
@@ -168,14 +174,18 @@ def info(file, debug):
 @main.command()
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True,
-              help='JSON: {name: {"value": v, "time": t, "units": u}}.')
+              help='JSON: {name: {"value": v, "time": t, "units": u}}, plus "@file": '
+                   '{"path", "status", "complete", "truncated", "message"}.')
 @clean_errors
 def peaks(file, as_json, debug):
     """Peak (signed value of max |x|, and its time) of every named response in FILE."""
-    with _open(file) as res:
+    with _open(file, warn=True) as res:
         found = res.peaks()
-    if as_json:
-        click.echo(json.dumps({n: p.as_dict() for n, p in found.items()}, indent=2))
+        about = {"path": str(res.path), "status": res.status, "complete": res.complete,
+                 "truncated": res.truncated, "message": res.message}
+    if as_json:  # "@file" cannot be a response name (fem.responses.SAFE_NAME)
+        click.echo(json.dumps({**{n: p.as_dict() for n, p in found.items()},
+                               "@file": about}, indent=2))
         return
     if not found:
         click.echo("no named responses")
@@ -207,7 +217,7 @@ def plot(file, series, loops, trajectories, out, title, debug):
     """
     from fem import plotting
 
-    with _open(file) as res:
+    with _open(file, warn=True) as res:
         if not (series or loops or trajectories):
             series = tuple(res.responses)
         histories = [res.series(s) for s in series]
@@ -227,6 +237,6 @@ def export(file, folder, debug):
     """Export FILE to CSV files: stages, steps, named responses, one per recorded quantity."""
     from fem.results.export import export_csv
 
-    with _open(file) as res:
+    with _open(file, warn=True) as res:
         written = export_csv(res, folder)
     click.echo(f"wrote {len(written)} CSV files to {folder}")

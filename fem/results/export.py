@@ -3,8 +3,11 @@
 Files written into a folder: ``stages.csv`` (index, name, first row, rows of every analysis
 stage), ``steps.csv`` (row, then the per-step datasets of docs/results.md, for
 every recorded step), ``responses.csv`` (time and every named response), and one
-``<recorder>_<quantity>.csv`` per recorded quantity (time, then a column per item and
-component named ``node<tag>_<component>`` or ``element<tag>_<component>``).
+``recorders/<recorder>/<quantity>.csv`` per recorded quantity (time, then a column per item and
+component named ``node<tag>_<component>`` or ``element<tag>_<component>``). Recorder and
+quantity names are restricted to a safe character set (`fem.responses.SAFE_NAME`, checked when
+the file is read), each recorder has its own folder, and the file names are checked to be
+distinct (ignoring case, for case-insensitive file systems) before anything is written.
 """
 
 from __future__ import annotations
@@ -14,8 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from fem.responses import is_safe_name
+from fem.results.reader import ResultsFileError
+
 
 def _write(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="", encoding="utf-8") as f:
         out = csv.writer(f)
         out.writerow(header)
@@ -23,27 +30,52 @@ def _write(path: Path, header: list[str], columns: list[np.ndarray]) -> Path:
     return path
 
 
+def layout(results) -> dict[str, tuple[str, str] | None]:
+    """Relative CSV path -> (recorder, quantity), or None for the stage, step and response
+    tables; raises `ResultsFileError` if two would share a file name."""
+    plan: dict[str, tuple[str, str] | None] = {"stages.csv": None, "steps.csv": None}
+    if results.responses:
+        plan["responses.csv"] = None
+    for name, info in results.recorders.items():
+        for quantity in info.quantities:
+            for part in (name, quantity):
+                if not is_safe_name(part):
+                    raise ResultsFileError(f"{results.path}: recorder {name!r} quantity "
+                                           f"{quantity!r}: not a safe file name")
+            plan[f"recorders/{name}/{quantity}.csv"] = (name, quantity)
+    seen: dict[str, str] = {}
+    for rel in plan:
+        other = seen.setdefault(rel.casefold(), rel)
+        if other != rel:
+            raise ResultsFileError(f"{results.path}: CSV files {other} and {rel} would be the "
+                                   "same file on a case-insensitive file system")
+    return plan
+
+
 def export_csv(results, folder) -> list[Path]:
     """Write the CSV files of the module docstring for `results` into `folder`."""
+    plan = layout(results)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     steps = results.steps()
-    stages = folder / "stages.csv"
-    with stages.open("w", newline="", encoding="utf-8") as f:
-        out = csv.writer(f)
-        out.writerow(["stage", "name", "first_row", "rows"])
-        out.writerows([i, s.name, s.first_row, s.rows] for i, s in enumerate(results.stages))
-    written = [stages, _write(folder / "steps.csv",
-                      ["row", *steps], [np.arange(results.rows), *steps.values()])]
+    written = [_write(folder / "stages.csv", ["stage", "name", "first_row", "rows"],
+                      [np.arange(len(results.stages)), [s.name for s in results.stages],
+                       [s.first_row for s in results.stages], [s.rows for s in results.stages]]),
+               _write(folder / "steps.csv", ["row", *steps],
+                      [np.arange(results.rows), *steps.values()])]
     if results.responses:
         written.append(_write(folder / "responses.csv", ["time", *results.responses],
                               [results.time] + [results.response(n).values
                                                 for n in results.responses]))
-    for name, info in results.recorders.items():
+    for rel, source in plan.items():
+        if source is None:
+            continue
+        name, quantity = source
+        info = results.recorders[name]
         time = results.recorder_time(name)
-        for quantity, (tags, comps) in info.quantities.items():
-            data = results.get(name, quantity)
-            header = ["time"] + [f"{info.kind}{int(t)}_{c}" for t in tags for c in comps]
-            written.append(_write(folder / f"{name}_{quantity}.csv", header,
-                                  [time, *data.reshape(len(time), -1).T]))
+        tags, comps = info.quantities[quantity]
+        data = results.get(name, quantity)
+        header = ["time"] + [f"{info.kind}{int(t)}_{c}" for t in tags for c in comps]
+        columns = data.reshape(len(time), len(tags) * len(comps)).T
+        written.append(_write(folder / rel, header, [time, *columns]))
     return written

@@ -79,6 +79,9 @@ def test_peaks_json_parses_and_matches_the_file(portal):
     result = fem_cli("peaks", portal, "--json")
     assert result.exit_code == 0
     peaks = json.loads(result.stdout)
+    assert peaks.pop("@file") == {"path": str(portal), "status": "complete", "complete": True,
+                                  "truncated": False, "message": ""}
+    assert result.stderr == ""  # a complete file: no warning
     with fem.results.open(portal) as res:
         assert list(peaks) == list(res.responses)
         for name, p in peaks.items():
@@ -137,9 +140,9 @@ def test_export_csv(portal, tmp_path):
     result = fem_cli("export", portal, "--csv", folder)
     assert result.exit_code == 0
     assert result.stdout.strip() == f"wrote 6 CSV files to {folder}"
-    assert sorted(p.name for p in folder.iterdir()) == [
-        "frame_local_force.csv", "nodes_displacement.csv", "nodes_reaction.csv",
-        "responses.csv", "stages.csv", "steps.csv"]
+    assert sorted(str(p.relative_to(folder)) for p in folder.rglob("*.csv")) == [
+        "recorders/frame/local_force.csv", "recorders/nodes/displacement.csv",
+        "recorders/nodes/reaction.csv", "responses.csv", "stages.csv", "steps.csv"]
 
     def read(name):
         with (folder / name).open() as f:
@@ -152,12 +155,12 @@ def test_export_csv(portal, tmp_path):
         data = np.array(rows, dtype=float)
         np.testing.assert_array_equal(data[:, 0], res.time)  # exact: shortest repr
         np.testing.assert_array_equal(data[:, 1], res.response("roof_drift").values)
-        header, rows = read("nodes_displacement.csv")
+        header, rows = read("recorders/nodes/displacement.csv")
         assert header[:4] == ["time", "node1_ux", "node1_uy", "node1_rz"]
         col = header.index("node3_ux")
         np.testing.assert_array_equal(np.array(rows, float)[:, col],
                                       res.node(3, "displacement", "ux").values)
-        header, rows = read("frame_local_force.csv")
+        header, rows = read("recorders/frame/local_force.csv")
         assert len(rows) == 60 and header[1] == "element1_N_i"
         assert read("stages.csv")[1] == [["0", "gravity", "0", "10"],
                                          ["1", "pushover", "10", str(STEPS)]]
@@ -174,8 +177,8 @@ def test_every_file_command_refuses_bad_files(tmp_path, portal, command):
     foreign = tmp_path / "foreign.h5"
     with h5py.File(foreign, "w") as f:
         f["x"] = 1
-    truncated = tmp_path / "cut.h5"
-    truncated.write_bytes(portal.read_bytes()[: portal.stat().st_size // 2])
+    truncated = tmp_path / "cut.h5"  # its root group is beyond the cut
+    truncated.write_bytes(portal.read_bytes()[: portal.stat().st_size // 10])
     extra = ["--csv", tmp_path / "out"] if command == "export" else []
     for path, words in [(tmp_path / "missing.h5", "no such file"),
                         (text, "not an HDF5 file"), (foreign, "not a fem results file"),
