@@ -142,6 +142,8 @@ def _run_script(script, out, assignments, quiet: bool, debug: bool):
         traceback.print_exception(result.exception, file=sys.stderr)
     if result.saved:
         where = f"{result.rows} steps saved in {result.path}"
+        if result.path.suffix == ".part":
+            where += f" ({result.path.with_suffix('')} holds a complete run: left as it was)"
     else:
         where = "no results file written" + (f" ({result.path} left as it was)"
                                              if result.path.exists() else "")

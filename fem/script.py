@@ -28,7 +28,8 @@ killing the process.
 The results file is never replaced by a run that has nothing better (`fem.results.writer`): the
 run holds the lock ``<file>.lock`` from before the script runs, writes ``<file>.part`` and
 renames it onto ``<file>`` at the end; a run that is not complete and recorded no step leaves
-no file. Warnings logged by `fem` (or Python warnings) during a run are printed once and stored
+no file, and one that recorded steps leaves them in ``<file>.part`` if ``<file>`` holds a
+complete run. Warnings logged by `fem` (or Python warnings) during a run are printed once and stored
 in the file's ``warnings`` attribute.
 """
 
@@ -493,17 +494,17 @@ class Session:
         self.writer.close(status, message)
 
     @property
-    def saved(self) -> bool:
-        """Whether the run left its results file (see `finish`)."""
-        w = self.writer
-        return w is not None and not (w.rows_saved == 0 and w.status != "complete")
+    def saved_path(self) -> Path | None:
+        """Where the run left its results file (None: nowhere; see `finish`)."""
+        return self.writer.saved_path if self.writer is not None else None
 
 
 @dataclass
 class RunResult:
-    """How a run ended: results file, status, message, recorded steps, the exception (for a
-    failed run), whether the file was written (`saved`; not when the run recorded nothing and
-    did not complete: an earlier file at `path` is then left as it was) and the warnings."""
+    """How a run ended: results file `path`, status, message, recorded steps, the exception
+    (for a failed run), whether a file was written (`saved`; not when the run recorded nothing
+    and did not complete: an earlier file is then left as it was) and the warnings. `path` is
+    ``<out>.part`` when a run that did not complete kept its steps beside a complete ``<out>``."""
 
     path: Path
     status: str
@@ -560,5 +561,6 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
         if session.writer is not None:
             status, message = session.writer.status, session.writer.message or message
     rows = session.writer.rows_saved if session.writer is not None else 0
-    return RunResult(path, status, message, rows, error, session.saved,
+    saved = session.saved_path
+    return RunResult(saved or path, status, message, rows, error, saved is not None,
                      tuple(caught.messages))

@@ -17,7 +17,9 @@ Safe replacement: the writer holds the lock ``<file>.lock`` (`fem.results.lock`)
 life, writes the sibling ``<file>.part`` and, when it closes, renames that onto ``<file>``
 (atomically), so an existing file is never touched before the new run has something to put in
 its place; a run that ends not complete without a single recorded step removes its ``.part``
-and leaves ``<file>`` as it was. Running out of space: before every flush the writer reserves
+and leaves ``<file>`` as it was, and one that ends not complete with steps keeps them in
+``<file>.part`` when ``<file>`` holds a complete run (a complete run is never replaced by a
+lesser one). Running out of space: before every flush the writer reserves
 the file space that flush can need (`os.posix_fallocate`, with a margin for closing), so a full
 disk or a file-size limit stops it with `ResultsWriteError` while HDF5 can still close the file
 cleanly, as ``failed``, holding the steps of the last good flush.
@@ -216,6 +218,7 @@ class ResultsWriter:
         self._last_view = None
         self.last_time = math.nan
         self.status, self.message = "running", ""
+        self.saved_path: Path | None = None  # where the file is once closed (None: removed)
         self.warnings: list[str] = []
         self._warned: set[str] = set()
         self._write_error: str | None = None
@@ -460,7 +463,8 @@ class ResultsWriter:
             self._finish(status, message)
 
     def _finish(self, status: str, message: str) -> None:
-        """Final attributes, then the ``.part`` file onto the target (or removed), unlock."""
+        """Final attributes, then the ``.part`` file onto the target, kept beside a complete
+        target, or removed (module docstring); `saved_path` says where it is. Unlock."""
         try:
             if self.rows_saved == 0 and status != "complete":
                 self.temp_path.unlink(missing_ok=True)  # nothing better than what is there
@@ -468,7 +472,11 @@ class ResultsWriter:
             if self._write_error is None:  # no room for more: /status holds the outcome
                 self._final_attrs(status, message)
             _trim(self.temp_path)
+            if status != "complete" and _holds_a_complete_run(self.path):
+                self.saved_path = self.temp_path
+                return
             os.replace(self.temp_path, self.path)
+            self.saved_path = self.path
         finally:
             lock.release(self._lock)
 
@@ -500,6 +508,18 @@ class ResultsWriter:
             self.close("failed", str(exc))
         else:
             self.close("failed", f"{type(exc).__name__}: {exc}")
+        return False
+
+
+def _holds_a_complete_run(path: Path) -> bool:
+    from fem.results.reader import Results, ResultsFileError
+
+    if not path.is_file():
+        return False
+    try:
+        with Results(path) as res:
+            return res.complete
+    except (ResultsFileError, OSError):
         return False
 
 

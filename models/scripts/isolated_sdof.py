@@ -53,7 +53,8 @@ UNITS = "kN, mm, s"
 
 def build(friction, hysteresis):
     """The model, its gravity pattern, the assembly tags and the named responses."""
-    series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
+    real = paper_bearing(friction)
+    series = series_parameters(real, inner_capacity="unlimited")
     model = Model(ndm=2)
     share = add_bearing_share(model)
     bearing = add_triple_fp(model, share.ground, share.basemat, series, gaps=2,
@@ -65,7 +66,8 @@ def build(friction, hysteresis):
     fp3 = bearing.link_ends((4,))
     base, roof = share.basemat, share.roof
     model.response("isolator_displacement_x", lambda s: s.disp(base, "ux"), units="mm",
-                   description="bearing displacement (basemat relative to the ground)")
+                   description="bearing displacement (basemat relative to the ground)",
+                   limit=real.capacity)  # the series model is unlimited, the bearing is not
     model.response("isolator_force_ratio_x", lambda s: -s.reaction(share.ground, "ux") / series.W,
                    units="-", description="bearing horizontal force / the weight it carries")
     model.response("roof_acceleration_x", lambda s: s.accel(roof, "ux", absolute=True) / G,
