@@ -143,7 +143,8 @@ class _Table:
     flush triggered by time rather than by rows still writes a partial chunk.)
     """
 
-    def __init__(self, group, columns: dict, rows_per_flush: int):
+    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None):
+        self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
         row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
                         for s, t, _ in columns.values())
@@ -177,9 +178,11 @@ class _Table:
         if self.n == self.capacity:
             self.write_out()
 
-    def write_out(self) -> None:
+    def write_out(self, reserve: bool = True) -> None:
         if not self.n:
             return
+        if reserve and self.reserve is not None:
+            self.reserve(self.pending_bytes)
         end = self.written + self.n
         for name, ds in self.datasets.items():
             ds.resize(end, axis=0)
@@ -285,17 +288,17 @@ class ResultsWriter:
         self._stages = _Table(stages, {
             "name": ((), f"S{STAGE_NAME_BYTES}", None),
             "settings": ((), f"S{SETTINGS_BYTES}", None),
-            "first_row": ((), np.int64, None)}, 1)
+            "first_row": ((), np.int64, None)}, 1, self._make_room)
         columns = {
             "time": ((), np.float64, None), "step": ((), np.int64, None),
             "stage": ((), np.int32, None), "iterations": ((), np.int32, None),
             "dt": ((), np.float64, None), "substeps": ((), np.int32, None),
             "retries": ((), np.int32, None)}
-        self._main = _Table(f, columns, self.flush_every)
+        self._main = _Table(f, columns, self.flush_every, self._make_room)
         group = f.create_group("responses", track_order=True)
         self._response_table = _Table(group, {
             r.name: ((), np.float64, {"units": r.units, "description": r.description})
-            for r in self.responses}, self.flush_every)
+            for r in self.responses}, self.flush_every, self._make_room)
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -309,7 +312,8 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
-            self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every))
+            self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
+                                            self._make_room)
         if self.model is not None:
             write_model(f.create_group("model"), self.model)
         f.swmr_mode = True
@@ -323,9 +327,10 @@ class ResultsWriter:
 
     @property
     def rows_saved(self) -> int:
-        """Steps in the file as of its last flush (all of them once it is closed, unless a
-        write failed for lack of space)."""
-        return self._rows_at_flush
+        """Steps written into the file (all of them once it is closed, unless a write failed
+        for lack of space)."""
+        return min(self._main.written, self._response_table.written) if self.responses \
+            else self._main.written
 
     def begin_stage(self, name: str, settings: dict | None = None) -> None:
         """Start a new analysis stage (``/stages``); recorders count steps from zero again."""
@@ -391,11 +396,14 @@ class ResultsWriter:
             self.warnings.append(message)
             log.warning("%s", message)
 
-    def _make_room(self, tables) -> None:
-        """Reserve the space the next flush can take, or raise `ResultsWriteError`."""
+    def _make_room(self, data_bytes: int) -> None:
+        """Reserve the space of writing `data_bytes` more (and closing), or raise
+        `ResultsWriteError`."""
+        if self._write_error is not None:
+            raise ResultsWriteError(self._write_error)
         if not self._reserve:
             return
-        need = sum(t.pending_bytes for t in tables) + RESERVE_MARGIN
+        need = data_bytes + RESERVE_MARGIN
         try:
             fd = self._file.id.get_vfd_handle()
             os.posix_fallocate(fd, 0, self._file.id.get_filesize() + need)
@@ -408,7 +416,7 @@ class ResultsWriter:
             reason = {errno.EFBIG: "the file-size limit is reached"}.get(
                 exc.errno, "no space left on the device")
             self._write_error = (f"cannot write results file {self.path}: {reason} after "
-                                 f"{self._rows_at_flush} steps")
+                                 f"{self.rows_saved} steps")
             raise ResultsWriteError(self._write_error) from None
 
     def flush(self) -> None:
@@ -417,9 +425,9 @@ class ResultsWriter:
         if self._write_error is not None:
             raise ResultsWriteError(self._write_error)
         tables = (self._response_table, *self._tables.values(), self._main)
-        self._make_room(tables)
+        self._make_room(sum(t.pending_bytes for t in tables))
         for table in tables:
-            table.write_out()
+            table.write_out(reserve=False)
         self._file.flush()
         try:
             os.fsync(self._file.id.get_vfd_handle())
