@@ -292,6 +292,8 @@ class Results:
         responses = f["responses"] if "responses" in f else {}
         row_sets += [responses[n] for n in responses]
         self.rows = min(self._held_rows(d) for d in row_sets)
+        if isinstance(self.attrs.get("rows"), (int, np.integer)):  # written at close
+            self.rows = max(0, min(self.rows, int(self.attrs["rows"])))
         self._time = self._read("time", slice(0, self.rows)) if "time" in f else np.zeros(0)
         self._time.flags.writeable = False  # shared by every History of this file
         self.responses = {n: _text(responses[n].attrs.get("units", "")) for n in responses}
