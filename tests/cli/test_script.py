@@ -174,3 +174,49 @@ def test_sys_exit_in_a_script(tmp_path, code, status):
         return
     with fem.results.open(result.path) as res:  # complete without steps: a file says so
         assert res.status == status
+
+
+IMPLAUSIBLE = '''
+from fem.integrators.load_control import LoadControl
+from fem.models.bearings import SurfaceFriction, TripleFPBearing
+
+from fem import Linear, Model, StaticAnalysis
+
+
+def run(session):
+    friction = tuple(SurfaceFriction.single(m) for m in (0.02, 0.01, 0.01, 0.06))
+    for _ in range(2):  # the same warning twice: printed and stored once
+        TripleFPBearing((435, 53, 53, 435), friction, (64, 60, 19, 64), 50)
+    m = Model(ndm=2, ndf=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, 1.0, 0.0)
+    m.fix(1)
+    m.fix(2, "uy")
+    m.element("truss", 1, (1, 2), E=1.0, A=1.0)
+    m.pattern("p", series=Linear()).load(2, fx=1.0)
+    m.response("u", lambda s: s.disp(2, "ux"))
+    recorders = session.start(m)
+    analysis = StaticAnalysis(m, LoadControl(0.5), recorders=recorders)
+    with session.stage("push", analysis) as progress:
+        analysis.analyze(2, progress=progress)
+'''
+
+
+def test_warnings_of_a_run_are_printed_once_and_stored_in_the_file(tmp_path, capsys):
+    import json
+    import logging
+
+    printed = logging.StreamHandler()  # as the command line prints warnings
+    logging.getLogger("fem").addHandler(printed)
+    try:
+        script = write(tmp_path, IMPLAUSIBLE, "implausible.py")
+        result = run_script(script, tmp_path / "w.h5")
+    finally:
+        logging.getLogger("fem").removeHandler(printed)
+    assert result.status == "complete"
+    message = ("implausible triple FP bearing geometry: displacement capacity beyond the "
+               "effective radius (d2 = 60 mm > Reff2 = 53 mm)")
+    assert result.warnings == (message,)
+    assert capsys.readouterr().err.count(message) == 1
+    with fem.results.open(result.path) as res:
+        assert json.loads(res.attrs["warnings"]) == [message]
