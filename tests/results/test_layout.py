@@ -61,7 +61,7 @@ def test_root_attributes_are_the_documented_ones(portal):
     documented = set(re.findall(r"`([a-z0-9_]+)`", "\n".join(
         line.split("|")[1] for line in table.splitlines() if line.startswith("| `"))))
     with h5py.File(portal, "r") as f:
-        assert set(f.attrs) == documented
+        assert set(f.attrs) | {"warnings"} == documented  # warnings: only when there were any
         assert f.attrs["script_source"] == SCRIPT.read_text()
         assert json.loads(f.attrs["parameters"])["steps"] == 2000
 
