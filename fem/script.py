@@ -49,7 +49,7 @@ import sys
 import threading
 import traceback
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 
@@ -244,7 +244,7 @@ class Script:
     units: str
     title: str
     source: str
-    checks: dict
+    checks: dict = field(default_factory=dict)  # parameter name -> Check (``CHECKS``)
 
     def resolve(self, overrides: dict) -> dict:
         """The defaults with `overrides` applied, each checked by `check_value` against its

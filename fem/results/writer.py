@@ -19,10 +19,10 @@ life, writes the sibling ``<file>.part`` and, when it closes, renames that onto 
 its place; a run that ends not complete without a single recorded step removes its ``.part``
 and leaves ``<file>`` as it was, and one that ends not complete with steps keeps them in
 ``<file>.part`` when ``<file>`` holds a complete run (a complete run is never replaced by a
-lesser one). Running out of space: before every flush the writer reserves
-the file space that flush can need (`os.posix_fallocate`, with a margin for closing), so a full
-disk or a file-size limit stops it with `ResultsWriteError` while HDF5 can still close the file
-cleanly, as ``failed``, holding the steps of the last good flush.
+lesser one). Running out of space: before every write the writer reserves the file space it
+can need (`os.posix_fallocate`, with a margin for closing), so a full disk or a file-size limit
+stops it with `ResultsWriteError` while HDF5 can still close the file cleanly, as ``failed``,
+holding every step written before.
 """
 
 from __future__ import annotations
