@@ -140,17 +140,24 @@ def _open_without_retries(p: Path):
     return h5py.File(fid)
 
 
-def open(path) -> Results:  # shadows the builtin on purpose: fem.results.open, like h5py.File
-    """Open the results file `path` for reading."""
-    return Results(path)
+def open(path):  # shadows the builtin on purpose: fem.results.open, like h5py.File
+    """Open the results file `path` for reading: a `Results`, or a `StudyResults` for the file
+    of a study (`fem study`), which holds one run per variant."""
+    from fem.results.study import StudyResults, is_study_file
+
+    return StudyResults(path) if is_study_file(path) else Results(path)
 
 
 class Results:
-    """A fem results file, read-only. Use as a context manager or call `close`."""
+    """A fem results file, read-only. Use as a context manager or call `close`.
 
-    def __init__(self, path):
+    `group` names the HDF5 group that holds the run when it is not the file's root (a variant
+    of a study file, `/variants/<name>`)."""
+
+    def __init__(self, path, group: str | None = None):
         self.path = Path(path)
-        self._file = None
+        self.group = group
+        self._h5 = self._file = None  # the open h5py.File; the run's root group in it
         self.truncated = False
         self._open()
 
@@ -166,10 +173,12 @@ class Results:
             raise ResultsFileError(f"{p}: is a directory, not a results file")
         if not h5py.is_hdf5(p):
             raise ResultsFileError(f"{p}: not an HDF5 file")
-        f = self._open_hdf5(p)
-        self._file = f
+        self._h5 = self._open_hdf5(p)
         self._size = os.path.getsize(p)
         try:
+            if self.group is not None and not isinstance(self._h5.get(self.group), h5py.Group):
+                raise ResultsFileError(f"{p}: no group {self.group}")
+            self._file = f = self._h5[self.group] if self.group is not None else self._h5
             try:
                 if self.truncated and "format" not in f.attrs:
                     raise OSError("its root attributes lie beyond its end")
@@ -186,11 +195,11 @@ class Results:
                 if not self.truncated:
                     raise ResultsFileError(f"{p}: damaged file ({what})") from None
                 raise ResultsFileError(f"{p}: truncated file ({self._size} bytes of "
-                                       f"{f.id.get_filesize()}) and the part it holds cannot "
-                                       f"be read ({what})") from None
+                                       f"{self._h5.id.get_filesize()}) and the part it holds "
+                                       f"cannot be read ({what})") from None
         except BaseException:
-            f.close()
-            self._file = None
+            self._h5.close()
+            self._h5 = self._file = None
             raise
 
     def _open_hdf5(self, p: Path):
@@ -328,9 +337,9 @@ class Results:
         self._open()
 
     def close(self) -> None:
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        if self._h5 is not None:
+            self._h5.close()
+            self._h5 = self._file = None
 
     def __enter__(self) -> Results:
         return self
@@ -352,7 +361,7 @@ class Results:
     def incomplete_reason(self) -> str | None:
         """Why the file is not a complete run (None when it is), in a few words."""
         if self.truncated:
-            return (f"truncated ({self._size} bytes of {self._file.id.get_filesize()}; it "
+            return (f"truncated ({self._size} bytes of {self._h5.id.get_filesize()}; it "
                     f"holds {self.rows} steps, status {self.status!r})")
         if self.status != "complete":
             return f"status {self.status!r} ({self.rows} steps)"
@@ -537,7 +546,7 @@ class Results:
         lines.append(f"  status:     {state}")
         if self.truncated:
             lines.append(f"  incomplete: truncated, {self._size} bytes of "
-                         f"{self._file.id.get_filesize()} (disk full, file-size limit or a "
+                         f"{self._h5.id.get_filesize()} (disk full, file-size limit or a "
                          "partial copy); the steps below are those it holds")
         if self.message:
             lines.append(f"  message:    {self.message}")
