@@ -155,6 +155,21 @@ class Choice(Check):
         return any(type(value) is type(v) and value == v for v in self.values)
 
 
+class Either(Check):
+    """Any of the given checks (``either(one_of("circle"), at_least(2))``): the value passes
+    if it passes one of them, each with its own type rule (see `check_value`)."""
+
+    def __init__(self, *checks):
+        if not checks or not all(isinstance(c, Check) and not isinstance(c, Either)
+                                 for c in checks):
+            raise TypeError("either() takes one or more checks (not nested)")
+        self.checks = checks
+        self.text = " or ".join(c.text for c in checks)
+
+    def ok(self, value) -> bool:
+        return any(c.ok(value) for c in self.checks)
+
+
 def positive() -> Range:
     """``> 0``."""
     return Range(0, low_open=True)
@@ -185,6 +200,11 @@ def one_of(*values) -> Choice:
     return Choice(*values)
 
 
+def either(*checks) -> Either:
+    """Any value that passes one of `checks`."""
+    return Either(*checks)
+
+
 _KINDS = ((bool, "True or False"), (int, "an integer"), (float, "a number"), (str, "a string"),
           (list, "a list"), (tuple, "a list or tuple"), (dict, "a dict"))
 
@@ -199,6 +219,14 @@ def check_value(name: str, value, default, check: Check | None = None, *, prefix
         raise ScriptError(f"{prefix} {name}: expected {what} (default {default!r}), got "
                           f"{value!r}")
 
+    if isinstance(check, Either):
+        wanted = []
+        for one in check.checks:
+            try:
+                return check_value(name, value, default, one, prefix=prefix)
+            except ScriptError as exc:
+                wanted.append(str(exc).split(": expected ", 1)[1].rsplit(" (default ", 1)[0])
+        refuse(" or ".join(wanted))
     if isinstance(check, Choice):
         if isinstance(value, int) and not isinstance(value, bool) and check.ok(str(value)):
             value = str(value)

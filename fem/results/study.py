@@ -236,6 +236,19 @@ class StudyResults:
     def message(self) -> str:
         return self.attrs.get("message", "")
 
+    truncated = False  # (a study file is rewritten whole by each store)
+
+    @property
+    def complete(self) -> bool:
+        return self.incomplete_reason() is None
+
+    def incomplete_reason(self) -> str | None:
+        """Why the study is not complete (None when it is), as `Results.incomplete_reason`."""
+        if self.status == "complete":
+            return None
+        done = sum(r.status == "complete" for r in self.rows)
+        return f"status {self.status!r} ({done} of {len(self.rows)} variants complete)"
+
     @property
     def parameters(self) -> dict:
         """The parameters every variant shares (the ones not varied)."""

@@ -15,6 +15,7 @@ from fem.script import (
     at_least,
     between,
     check_value,
+    either,
     load_script,
     one_of,
     parse_value,
@@ -44,6 +45,10 @@ def test_nan_and_inf_are_numbers_not_words(text, value):
     ("gaps", 4.0, 2, one_of(2, 4, 8, "circle"),
      "--set gaps: expected one of 2, 4, 8, 'circle' (default 2), got 4.0"),
     ("flag", 1, False, None, "--set flag: expected True or False (default False), got 1"),
+    ("gaps", 2.5, 2, either(one_of("circle"), at_least(2)),
+     "--set gaps: expected one of 'circle' or an integer >= 2 (default 2), got 2.5"),
+    ("gaps", "square", 2, either(one_of("circle"), at_least(2)),
+     "--set gaps: expected one of 'circle' or an integer >= 2 (default 2), got 'square'"),
     ("name", [1], "x", None, "--set name: expected a string (default 'x'), got [1]"),
 ])
 def test_bad_values_name_parameter_expectation_and_default(name, value, default, check,
@@ -57,6 +62,8 @@ def test_good_values_take_the_default_type():
     assert check_value("Fy", 2, 1.0) == 2.0 and isinstance(check_value("Fy", 2, 1.0), float)
     assert check_value("steps", 4e3, 10, at_least(1)) == 4000
     assert check_value("gaps", "circle", 2, one_of(2, 4, 8, "circle")) == "circle"
+    assert check_value("gaps", "circle", 2, either(one_of("circle"), at_least(2))) == "circle"
+    assert check_value("gaps", 64.0, 2, either(one_of("circle"), at_least(2))) == 64
     assert check_value("component", 270, "180", one_of("180", "270")) == "270"
     assert check_value("plot", "/tmp/x.png", None) == "/tmp/x.png"
     assert check_value("alpha", -0.1, -0.05, between(-1 / 3, 0)) == -0.1

@@ -95,7 +95,9 @@ def test_a_failing_variant_is_reported_and_the_others_complete(tmp_path):
     assert info.exit_code == 0 and "2 complete, 1 failed" in info.output
     peaks = CliRunner().invoke(main, ["peaks", str(out), "--json"])
     assert peaks.exit_code == 0
-    assert json.loads(peaks.output)["0/tip"]["value"] == rows[0]["peaks"]["tip"]
+    assert peaks.stderr.startswith(f"warning: {out} is not a complete run: status 'failed' "
+                                   "(2 of 3 variants complete)")
+    assert json.loads(peaks.stdout)["0/tip"]["value"] == rows[0]["peaks"]["tip"]
 
 
 def test_resume_skips_complete_variants(tmp_path):

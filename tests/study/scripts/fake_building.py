@@ -15,9 +15,12 @@ from fem.integrators.load_control import LoadControl
 from fem.models.bearings import paper_bearing, series_parameters
 
 from fem import Linear, Model, ModelError, StaticAnalysis
+from fem.script import at_least, between, either, one_of, positive
 
 PARAMETERS = {"direction": "x", "scale": 2.15, "dt": 0.005, "duration": 40.0, "gaps": 2,
               "friction": "velocity", "bearing": "series", "alpha": -0.1}
+CHECKS = {"dt": positive(), "duration": positive(), "scale": at_least(0),
+          "gaps": either(one_of("circle"), at_least(2)), "alpha": between(-1 / 3, 0)}
 UNITS = "kN, mm, s"
 
 
