@@ -220,3 +220,10 @@ def test_warnings_of_a_run_are_printed_once_and_stored_in_the_file(tmp_path, cap
     assert capsys.readouterr().err.count(message) == 1
     with fem.results.open(result.path) as res:
         assert json.loads(res.attrs["warnings"]) == [message]
+
+
+def test_readme_and_script_docs_say_scripts_run_with_the_users_rights():
+    root = Path(__file__).resolve().parents[2]
+    for doc in (root / "README.md", root / "docs" / "scripts.md"):
+        text = " ".join(doc.read_text(encoding="utf-8").split())
+        assert "Python run with" in text and "rights, so run only scripts you trust" in text, doc
