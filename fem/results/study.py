@@ -24,8 +24,8 @@ import h5py
 import numpy as np
 
 from fem._version import __version__
+from fem.results.format import LIBVER
 from fem.results.reader import Peak, Results, ResultsFileError, _text
-from fem.results.writer import LIBVER
 
 STUDY_FORMAT = "fem-study"
 STUDY_FORMAT_VERSION = 1
@@ -235,6 +235,19 @@ class StudyResults:
     @property
     def message(self) -> str:
         return self.attrs.get("message", "")
+
+    truncated = False  # (a study file is rewritten whole by each store)
+
+    @property
+    def complete(self) -> bool:
+        return self.incomplete_reason() is None
+
+    def incomplete_reason(self) -> str | None:
+        """Why the study is not complete (None when it is), as `Results.incomplete_reason`."""
+        if self.status == "complete":
+            return None
+        done = sum(r.status == "complete" for r in self.rows)
+        return f"status {self.status!r} ({done} of {len(self.rows)} variants complete)"
 
     @property
     def parameters(self) -> dict:

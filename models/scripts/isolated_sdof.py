@@ -28,6 +28,7 @@ from fem.models.ground_motions import el_centro
 from fem import Constant, Model
 from fem.damping import Rayleigh
 from fem.energy import record_energy
+from fem.parameter_checks import at_least, between, one_of, positive
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, static_gravity
 
@@ -41,12 +42,22 @@ PARAMETERS = {
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "energy": True,  # record the energy balance (/responses/energy_*; fem.energy)
 }
+CHECKS = {
+    "dt": between(1e-5, 0.1),
+    "scale": at_least(0),
+    "duration": positive(),
+    "component": one_of("180", "270"),
+    "friction": one_of("velocity", "single"),
+    "hysteresis": one_of("bouc_wen", "plastic"),
+    "alpha": between(-1 / 3, 0),
+}
 UNITS = "kN, mm, s"
 
 
 def build(friction, hysteresis):
     """The model, its gravity pattern, the assembly tags and the named responses."""
-    series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
+    real = paper_bearing(friction)
+    series = series_parameters(real, inner_capacity="unlimited")
     model = Model(ndm=2)
     share = add_bearing_share(model)
     bearing = add_triple_fp(model, share.ground, share.basemat, series, gaps=2,
@@ -58,7 +69,8 @@ def build(friction, hysteresis):
     fp3 = bearing.link_ends((4,))
     base, roof = share.basemat, share.roof
     model.response("isolator_displacement_x", lambda s: s.disp(base, "ux"), units="mm",
-                   description="bearing displacement (basemat relative to the ground)")
+                   description="bearing displacement (basemat relative to the ground)",
+                   limit=real.capacity)  # the series model is unlimited, the bearing is not
     model.response("isolator_force_ratio_x", lambda s: -s.reaction(share.ground, "ux") / series.W,
                    units="-", description="bearing horizontal force / the weight it carries")
     model.response("roof_acceleration_x", lambda s: s.accel(roof, "ux", absolute=True) / G,
