@@ -1,0 +1,250 @@
+"""Triple friction pendulum bearing as one two-node element, from the real bearing's properties.
+
+A two-node link (3D: 6 DOFs per node; 2D: 3) in the basic system of `fem.elements.link` (local
+x from node i to node j: the bearing's vertical axis; basic shears = plan displacement of the
+top plate relative to the bottom plate; for a vertical 3D link along global X and Y). Its four
+sliding surfaces are solved inside the element in every update and condensed out
+(`fem.materials.triple_fp_surfaces`: exact in two directions, circular restrainers on every
+surface, friction and pendulum stiffness proportional to the axial compression, consistent
+tangent by the implicit function theorem). No internal nodes, no small masses.
+
+Vertical behaviour as in `fp_link`: N = kv max(-u_axial, 0) (compression only); during uplift
+the horizontal force and its tangent are zero and the friction state is reset. Rotations elastic
+with `k_rot`.
+
+Parameters (any consistent units; the project uses kN, mm, s). Per surface, 4 values in the
+order of the surfaces 1 (bottom concave plate) .. 4 (top concave plate):
+
+================ ====================================================================
+R_eff            effective radii Reff_i = R_i - h_i (length)
+mu_slow          friction coefficients at vanishing speed (spec eq. 12, fmin)
+mu_fast          at high speed (fmax); default mu_slow (constant friction)
+rate             rate parameters a_i (time/length); default 0
+d                displacement capacities d_i (length): restrainer of surface i touched at
+                 |u_i| = d_i (a circle in plan)
+inner_restrainer True (default): the inner slider's restrainers (surfaces 2, 3) act; False:
+                 d2, d3 unlimited, as the paper's series model
+k_stop           restrainer stiffness after contact (force/length); default 250 (kN/mm,
+                 the paper's gap stiffness)
+kv               vertical stiffness in compression (force/length)
+uy               Bouc-Wen yield displacement of every surface (length); default 0.01 (mm)
+A, gamma, beta   Bouc-Wen constants; defaults 1, 0.9, 0.1 (need gamma >= abs(beta))
+eta              Bouc-Wen exponent; default 2
+k_eff            first-guess horizontal stiffness, only while the axial deformation is exactly
+                 zero (as `fp_link`); default 0
+shear_location   distance of the shear deformation from node i; default L/2
+k_rot            rotational stiffness (force length/rad); default 0
+mass             total mass, half at each node; default 0
+vecxz            3D only: vector in the local x-z plane
+================ ====================================================================
+
+Responses: ``basic_force``, ``basic_deformation`` and ``axial_force`` as `fp_link`;
+``surface_displacement`` (plan displacement u_i on each surface, i = 1..4, in the basic shear
+axes; they add up to the total), ``Z`` (Bouc-Wen variable per surface), ``restrainer`` (1 where
+surface i presses its restrainer, |u_i| > d_i), ``sliding`` (1 where surface i slides: on its
+friction limit and moving in this step), ``regime`` (for motion along one axis, the Table 1
+regime whose pattern matches: 5 both outer restrainers touched, 4 one of them, 3 surfaces 1 and
+4 sliding, 2 one of them, 1 only the inner slider (2, 3) sliding, 0 nothing sliding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from fem.elements import transforms
+from fem.elements.base import Param, non_negative, positive
+from fem.elements.link import TwoNodeLink, frame_basic_matrix, link_axes
+from fem.materials.triple_fp_surfaces import TripleFPSurfaces
+
+from fem.errors import ElementError
+
+
+def _at_least_one(x) -> str | None:
+    return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
+
+
+class TripleFP(TwoNodeLink):
+    """Triple FP bearing element (see the module docstring)."""
+
+    params = {
+        "R_eff": Param(shape=(4,), check=positive, doc="effective radii of surfaces 1..4"),
+        "mu_slow": Param(shape=(4,), check=non_negative, doc="slow friction of surfaces 1..4"),
+        "mu_fast": Param(None, shape=(4,), check=non_negative,
+                         doc="fast friction of surfaces 1..4"),
+        "rate": Param((0.0, 0.0, 0.0, 0.0), shape=(4,), check=non_negative,
+                      doc="rate parameters a of surfaces 1..4 (time/length)"),
+        "d": Param(shape=(4,), check=positive, doc="displacement capacities of surfaces 1..4"),
+        "inner_restrainer": Param(True, kind=bool, doc="restrainers of surfaces 2, 3 act"),
+        "k_stop": Param(250.0, check=positive, doc="restrainer stiffness (force/length)"),
+        "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
+        "uy": Param(0.01, check=positive, doc="Bouc-Wen yield displacement (length)"),
+        "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
+        "gamma": Param(0.9, doc="Bouc-Wen gamma"),
+        "beta": Param(0.1, doc="Bouc-Wen beta"),
+        "eta": Param(2.0, check=_at_least_one, doc="Bouc-Wen exponent"),
+        "k_eff": Param(0.0, check=non_negative, doc="first-guess horizontal stiffness"),
+        "shear_location": Param(None, check=non_negative,
+                                doc="distance of the shear deformation from node i"),
+        "k_rot": Param(0.0, check=non_negative, doc="rotational stiffness (force length/rad)"),
+        "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
+        "vecxz": Param(None, shape=(3,), doc="3D: vector in the local x-z plane"),
+    }
+
+    @classmethod
+    def node_dofs(cls, ndm, ndf):
+        if (ndm, ndf) not in ((3, 6), (2, 3)):
+            raise ValueError("triple_fp needs a 3D model with 6 DOFs per node or a 2D model "
+                             "with 3")
+        return tuple(range(ndf))
+
+    @classmethod
+    def check_element(cls, params, ndm, ndf):
+        if params["gamma"] < abs(params["beta"]):
+            raise ValueError(f"Bouc-Wen parameters need gamma >= |beta| (got gamma="
+                             f"{params['gamma']!r}, beta={params['beta']!r})")
+        fast = params["mu_fast"]
+        if fast is not None and np.any(fast < params["mu_slow"]):
+            raise ValueError(f"parameter 'mu_fast' {fast.tolist()} must not be below 'mu_slow' "
+                             f"{params['mu_slow'].tolist()}")
+        if params["vecxz"] is not None and ndm != 3:
+            raise ValueError("parameter 'vecxz' applies to 3D models only")
+
+    @classmethod
+    def check_geometry(cls, coords, params):
+        length = float(np.linalg.norm(coords[1] - coords[0]))
+        s = params["shear_location"]
+        if s is not None and s > length:
+            raise ValueError(f"parameter 'shear_location' ({s!r}) exceeds the element length "
+                             f"{length:g}")
+        if params["vecxz"] is not None:
+            x = coords[1] - coords[0] if length > 0 else np.array([0.0, 0.0, 1.0])
+            transforms.check_vecxz(params["vecxz"], x)
+
+    @classmethod
+    def example(cls, ndm):
+        top = [0.0, 0.0, 100.0] if ndm == 3 else [0.0, 100.0]
+        coords = np.array([[0.0] * ndm, top])
+        # a small bearing, so that random states of size 0.05 reach restrainers and sliding
+        params = dict(R_eff=(4.35, 0.53, 0.53, 4.35), mu_slow=(0.02, 0.01, 0.01, 0.06),
+                      mu_fast=(0.04, 0.02, 0.02, 0.13), rate=(1.0, 1.0, 1.0, 1.0),
+                      d=(0.064, 0.019, 0.019, 0.064), kv=80.0, k_stop=50.0, uy=0.002,
+                      shear_location=40.0, k_rot=50.0, mass=5e-7)
+        return coords, params, 0.05
+
+    # ----------------------------------------------------------------------- construction
+    def __init__(self, tags, params, ndm, ndf):
+        super().__init__(tags, params, ndm, ndf)
+        p = self.p
+        self.m = 2 if ndm == 3 else 1
+        self.shear = np.arange(1, 1 + self.m)
+        self.rot = np.arange(1 + self.m, 6 if ndm == 3 else 3)
+        mu_slow = p["mu_slow"]
+        fast = p["mu_fast"]
+        if isinstance(fast, list):
+            fast = np.array([s if f is None else f for s, f in zip(mu_slow, fast, strict=True)],
+                            float)
+        d = p["d"].copy()
+        d[~p["inner_restrainer"].astype(bool), 1:3] = np.inf
+        self.surfaces = TripleFPSurfaces(p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"],
+                                         p["uy"], p["A"], p["gamma"], p["beta"], p["eta"],
+                                         ndim=self.m, tags=self.tags, owner=self.type_name)
+        self.rate_dependent = not self.surfaces.friction.constant
+        self.N = np.zeros(self.n)
+
+    def basic_matrix(self):
+        vecxz = self.p["vecxz"]
+        if isinstance(vecxz, list):  # some elements without: NaN rows mean "default"
+            vecxz = np.array([np.full(3, np.nan) if v is None else v for v in vecxz], float)
+        lam, length = link_axes(self.coords, vecxz if self.ndm == 3 else None)
+        self.shear_distance = self._filled("shear_location", 0.5 * length)
+        return frame_basic_matrix(lam, length, self.shear_distance)
+
+    # --------------------------------------------------------------------------- state
+    def basic_update(self):
+        ub, vb, p = self.ub, self.vb, self.p
+        if not (np.all(np.isfinite(ub)) and np.all(np.isfinite(vb))):
+            bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
+            raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
+                               f"in element(s) {self.tags[bad[:5]].tolist()}",
+                               element_type=self.type_name, tags=self.tags[bad])
+        n, s, r = self.n, self.shear, self.rot
+        kv = p["kv"]
+        axial = ub[:, 0]
+        N = kv * np.maximum(-axial, 0.0)
+        dN = np.where(axial <= 0.0, -kv, 0.0)  # dN / d(axial deformation)
+        sf = self.surfaces
+        F = sf.set_trial(ub[:, s], vb[:, s], N)
+        self.N = N
+
+        qb = np.zeros((n, self.nb))
+        qb[:, 0] = -N
+        qb[:, s] = F
+        qb[:, r] = p["k_rot"][:, None] * ub[:, r]
+        kb = np.zeros((n, self.nb, self.nb))
+        kb[:, 0, 0] = -dN
+        kb[:, s, 0] = dN[:, None] * sf.dF_dN
+        kb[:, s[:, None], s[None, :]] = (sf.dF_du + (p["k_eff"] * (axial == 0.0))[:, None, None]
+                                         * np.eye(self.m))
+        kb[:, r, r] = p["k_rot"][:, None]
+        self.qb, self.kb = qb, kb
+        self.cb = None
+        if self.rate_dependent:
+            cb = np.zeros((n, self.nb, self.nb))
+            cb[:, s[:, None], s[None, :]] = sf.dF_dv
+            self.cb = cb
+
+    def initial_basic_stiffness(self):
+        k = np.zeros((self.n, self.nb, self.nb))
+        k[:, 0, 0] = self.p["kv"]
+        k[:, self.shear, self.shear] = self.p["k_eff"][:, None]
+        k[:, self.rot, self.rot] = self.p["k_rot"][:, None]
+        return k
+
+    def commit_state(self):
+        self.surfaces.commit_state()
+
+    def revert_to_last_commit(self):
+        self.surfaces.revert_to_last_commit()
+
+    def revert_to_start(self):
+        self.surfaces.revert_to_start()
+
+    # ------------------------------------------------------------------------ responses
+    def regime(self) -> np.ndarray:
+        """Table 1 regime (0-5, see the module docstring) of the last update, shape (n,)."""
+        sf = self.surfaces
+        touched, sliding = sf.touched, sf.sliding
+        outer_touched = touched[:, 0].astype(int) + touched[:, 3]
+        outer_sliding = sliding[:, 0].astype(int) + sliding[:, 3]
+        return np.select([outer_touched == 2, outer_touched == 1, outer_sliding == 2,
+                          outer_sliding == 1, sliding[:, 1] | sliding[:, 2]],
+                         [5, 4, 3, 2, 1], 0)
+
+    def response_components(self):
+        if self.ndm == 3:
+            names = ("axial", "shear_y", "shear_z", "torsion", "moment_y", "moment_z")
+            comps = ("y", "z")
+        else:
+            names, comps = ("axial", "shear", "moment"), ("",)
+        per_surface = tuple(f"u{i}{c}" for i in range(1, 5) for c in comps)
+        return {"force": tuple(f"f{i}" for i in range(self.nedof)), "basic_force": names,
+                "basic_deformation": names, "axial_force": ("N",),
+                "surface_displacement": per_surface,
+                "Z": tuple(f"Z{i}{c}" for i in range(1, 5) for c in comps),
+                "restrainer": ("r1", "r2", "r3", "r4"), "sliding": ("s1", "s2", "s3", "s4"),
+                "regime": ("regime",)}
+
+    def get_response(self, name):
+        sf = self.surfaces
+        values = {
+            "basic_force": lambda: self.qb,
+            "basic_deformation": lambda: self.ub,
+            "axial_force": lambda: self.N[:, None],
+            "surface_displacement": lambda: sf.U.reshape(self.n, -1),
+            "Z": lambda: sf.Z.reshape(self.n, -1),
+            "restrainer": lambda: sf.touched.astype(float),
+            "sliding": lambda: sf.sliding.astype(float),
+            "regime": lambda: self.regime()[:, None].astype(float),
+        }
+        if name in values:
+            return np.array(values[name](), float)
+        return super().get_response(name)

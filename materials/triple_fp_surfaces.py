@@ -1,0 +1,255 @@
+"""The four sliding surfaces of triple FP bearings, solved for the bearing's total plan motion.
+
+Horizontal behaviour of `n` triple FP bearings (spec sections 1-2), vectorized. Surface i
+(1 bottom concave plate .. 4 top concave plate) has effective radius Reff_i, friction mu_i
+(spec eq. 12, its own rate) and capacity d_i. Its plan displacement u_i (``ndim`` = 1 or 2
+components; 1: slide plate on the bottom plate, 2: inner slider on the bottom slide plate,
+3: top slide plate on the slider, 4: top plate on the top slide plate) add up to the bearing's
+total u = u1 + u2 + u3 + u4. Every surface carries the same horizontal force F (the slide
+plates and slider are massless)::
+
+    F = N c_i + f_i + r_i                                                       (i = 1..4)
+    c_1 = u1/Reff1,  c_2 = u1/Reff1 + u2/Reff2,  c_3 = u3/Reff3 + u4/Reff4,  c_4 = u4/Reff4
+
+N c_i is the horizontal component of the normal force: the inner recesses 2 and 3 tilt with the
+slide plate they belong to (a slide plate moving u1 on surface 1 tilts by u1/Reff1), which is why
+surface 2 stops when surface 1 starts ("start-stop-start", spec section 1) and why the loading
+curve is the paper's Table 1 (each regime checked in the tests). f_i = mu_i(s_i) N Z_i is the
+friction, Z_i the coupled Bouc-Wen variable of u_i (`fem.materials.bouc_wen`, implicit exact
+step from the committed state, uy small: the rigid-plastic limit), r_i the circular restrainer,
+k_stop (|u_i| - d_i) u_i/|u_i| beyond d_i (d_i = inf: none).
+
+Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_i|: the surface
+increment along its friction direction times rho = (du . v)/|du|^2 (du = u - u_c, v the given
+total velocity; rho = 0 when du . v <= 0), so that for the backward-Euler velocity v = du/dt the
+surface speed is its increment over dt. As in the FP link, motion against the friction direction
+(the elastic transition after a reversal) has zero speed, which avoids negative damping.
+
+The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
+G_i - G_4 = 0 by a vectorized Newton iteration with backtracking, started from the committed
+state moved by the committed sensitivity; F = G_4. The tangents dF/du, dF/dv, dF/dN follow from
+the implicit function theorem: dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from fem.materials.bouc_wen import _step as bouc_wen_step
+from fem.materials.friction import VelocityDependent
+
+from fem.errors import ElementError
+
+# pendulum coupling c = P U (rows: surfaces, columns: u1..u4), multiplied by 1/Reff_j
+_TILT = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [0, 0, 0, 1]], float)
+
+
+class TripleFPSurfaces:
+    """Internal state of `n` triple FP bearings with trial/committed state.
+
+    Arrays ``(n, 4)``: `R_eff` (length), `mu_slow`, `mu_fast`, `rate` (time/length), `d`
+    (length; inf for no restrainer); ``(n,)``: `k_stop` (force/length), `uy` (length), Bouc-Wen
+    `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the bearings in error messages.
+
+    ``set_trial(u, v, N)`` with u, v ``(n, ndim)`` (total plan displacement and velocity) and N
+    ``(n,)`` (axial compression, force) returns F ``(n, ndim)`` and sets `dF_du`, `dF_dv`
+    ``(n, ndim, ndim)``, `dF_dN` ``(n, ndim)``. Where N <= 0 (uplift) F = 0, the surfaces keep
+    their committed displacements except surface 4, which takes the rest, and Z = 0.
+    """
+
+    max_iter = 60
+    tol = 1e-12  # residual, relative to N
+
+    def __init__(self, R_eff, mu_slow, mu_fast, rate, d, k_stop, uy, A, gamma, beta, eta,
+                 ndim=2, tags=None, owner="triple_fp"):
+        self.R = np.asarray(R_eff, float)
+        self.n, self.m = self.R.shape[0], int(ndim)
+        n4 = 4 * self.n
+        self.friction = VelocityDependent(mu_slow, mu_fast, rate)
+        self.d = np.asarray(d, float)
+        self.k_stop = np.asarray(k_stop, float)
+        self.bw = [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
+                   for x in (uy, A, gamma, beta, eta)]
+        self.bw_max_iter = 50
+        assert all(len(b) == n4 for b in self.bw)
+        self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
+        self.owner = owner
+        self.revert_to_start()
+
+    # ----------------------------------------------------------------------- state
+    def revert_to_start(self):
+        n, m = self.n, self.m
+        self.U_c = np.zeros((n, 4, m))
+        self.Z_c = np.zeros((n, 4, m))
+        self.u_c = np.zeros((n, m))
+        self.dx_du_c = np.zeros((n, 3 * m, m))
+        self.revert_to_last_commit()
+
+    def revert_to_last_commit(self):
+        self.U, self.Z = self.U_c.copy(), self.Z_c.copy()
+        self.dx_du = self.dx_du_c.copy()
+        self.sliding = np.zeros((self.n, 4), bool)
+        self.touched = np.linalg.norm(self.U, axis=2) > self.d
+
+    def commit_state(self):
+        self.U_c, self.Z_c = self.U.copy(), self.Z.copy()
+        self.u_c = self.U.sum(axis=1)
+        self.dx_du_c = self.dx_du.copy()
+
+    # ------------------------------------------------------------------- evaluation
+    def _evaluate(self, idx, x, u, rho, N, jacobian):
+        """Surface forces G ``(k, 4, m)`` of bearings `idx` at unknowns x ``(k, 3, m)``;
+        with `jacobian`, also the partial derivatives the Newton step and the tangent need."""
+        m = self.m
+        U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
+        w = U - self.U_c[idx]
+        k = len(idx)
+        sel = (idx[:, None] * 4 + np.arange(4)).ravel()
+        with np.errstate(over="ignore", invalid="ignore"):
+            Z, dZ, ok = bouc_wen_step(self.Z_c[idx].reshape(-1, m), w.reshape(-1, m),
+                                      *(b[sel] for b in self.bw), self.bw_max_iter, 1e-13)
+        Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
+        size = np.linalg.norm(Z, axis=2)
+        safe = np.where(size > 0, size, 1.0)
+        nz = Z / safe[:, :, None]
+        along = np.einsum("kim,kim->ki", w, nz)
+        active = (along > 0) & (rho > 0)[:, None]
+        speed = np.where(active, rho[:, None] * along, 0.0)
+        fr = self.friction
+        decay = np.exp(-fr.rate[idx] * speed)
+        span = fr.mu_fast[idx] - fr.mu_slow[idx]
+        mu = fr.mu_fast[idx] - span * decay
+        dmu = np.where(active, fr.rate[idx] * span * decay, 0.0)
+        Nc = N[:, None, None]
+        tilt = np.einsum("ij,kjm->kim", _TILT, U / self.R[idx][:, :, None])
+        f = (mu * N[:, None])[:, :, None] * Z
+        r_norm = np.linalg.norm(U, axis=2)
+        d = self.d[idx]
+        touched = r_norm > d
+        r_safe = np.where(r_norm > 0, r_norm, 1.0)
+        pen = np.where(touched, r_norm - d, 0.0)
+        ks = self.k_stop[idx][:, None]
+        stop = (ks * pen / r_safe)[:, :, None] * U
+        G = Nc * tilt + f + stop
+        out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched)
+        if not jacobian:
+            return out
+        eye = np.eye(m)
+        # friction: df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
+        proj_w = w - along[:, :, None] * nz
+        ds_dw = rho[:, None, None] * (nz + np.einsum("kiab,kia->kib", dZ, proj_w)
+                                      / safe[:, :, None])
+        K = Nc[..., None] * (mu[:, :, None, None] * dZ
+                             + (dmu[:, :, None, None] * Z[:, :, :, None]) * ds_dw[:, :, None, :])
+        ratio = np.where(touched, d / r_safe, 0.0)
+        nr = U / r_safe[:, :, None]
+        K += (ks[:, :, None, None]
+              * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * eye
+                 + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
+        # dG/dU (k, 4, m, 4, m): tilt coupling plus the diagonal blocks K
+        dG = (N[:, None, None] * _TILT[None] / self.R[idx][:, None, :])[:, :, None, :, None] \
+            * eye[None, None, :, None, :]
+        dG[:, np.arange(4), :, np.arange(4), :] += K.transpose(1, 0, 2, 3)
+        out.update(dG=dG, mu=mu, tilt=tilt,
+                   df_drho=(N[:, None] * dmu * np.maximum(along, 0.0))[:, :, None] * Z)
+        return out
+
+    @staticmethod
+    def _residual_jacobian(dG):
+        """dR/dx (k, 3m, 3m) from dG/dU, R_i = G_i - G_4, x = (u1, u2, u3), u4 = u - sum x."""
+        dGx = dG[:, :, :, :3, :] - dG[:, :, :, 3:4, :]
+        dRx = dGx[:, :3] - dGx[:, 3:4]
+        k, _, m, _, _ = dRx.shape
+        return dRx.reshape(k, 3 * m, 3 * m), dGx
+
+    def set_trial(self, u, v, N):
+        n, m = self.n, self.m
+        u, v, N = np.asarray(u, float), np.asarray(v, float), np.asarray(N, float)
+        F = np.zeros((n, m))
+        self.dF_du = np.zeros((n, m, m))
+        self.dF_dv = np.zeros((n, m, m))
+        self.dF_dN = np.zeros((n, m))
+        U = self.U_c.copy()
+        U[:, 3] = u - U[:, :3].sum(axis=1)
+        Z = np.zeros((n, 4, m))
+        dx_du = np.zeros((n, 3 * m, m))
+        touched = np.zeros((n, 4), bool)
+        idx = np.flatnonzero(N > 0)
+        if len(idx):
+            uk, vk, Nk = u[idx], v[idx], N[idx]
+            du = uk - self.u_c[idx]
+            dd = np.einsum("km,km->k", du, du)
+            dv = np.einsum("km,km->k", du, v[idx])
+            big = (dd > 1e-30 * (1.0 + np.einsum("km,km->k", uk, uk))) & (dv > 0)
+            dd_safe = np.where(big, dd, 1.0)
+            rho = np.where(big, dv / dd_safe, 0.0)
+            drho_dv = np.where(big[:, None], du / dd_safe[:, None], 0.0)
+            drho_du = np.where(big[:, None], vk / dd_safe[:, None]
+                               - (2 * dv / dd_safe**2)[:, None] * du, 0.0)
+            x = self.U_c[idx, :3] + (self.dx_du_c[idx] @ du[:, :, None]).reshape(-1, 3, m)
+            ev, x = self._solve(idx, x, uk, rho, Nk)
+            dRx, dGx = self._residual_jacobian(ev["dG"])
+            # dG/dp, p = (u, v, N): u enters through u4 and rho, v through rho
+            dGp = np.concatenate([
+                ev["dG"][:, :, :, 3, :] + ev["df_drho"][:, :, :, None] * drho_du[:, None, None],
+                ev["df_drho"][:, :, :, None] * drho_dv[:, None, None],
+                (ev["tilt"] + ev["mu"][:, :, None] * ev["Z"])[..., None]], axis=3)
+            dRp = (dGp[:, :3] - dGp[:, 3:4]).reshape(len(idx), 3 * m, 2 * m + 1)
+            dx_dp = -np.linalg.solve(dRx, dRp)
+            dF_dp = dGx[:, 3].reshape(len(idx), m, 3 * m) @ dx_dp + dGp[:, 3]
+            F[idx] = ev["G"][:, 3]
+            self.dF_du[idx] = dF_dp[:, :, :m]
+            self.dF_dv[idx] = dF_dp[:, :, m:2 * m]
+            self.dF_dN[idx] = dF_dp[:, :, 2 * m]
+            U[idx], Z[idx], touched[idx] = ev["U"], ev["Z"], ev["touched"]
+            dx_du[idx] = dx_dp[:, :, :m]
+        self.U, self.Z, self.dx_du, self.touched, self.F = U, Z, dx_du, touched, F
+        w = U - self.U_c
+        total = np.linalg.norm(u - self.u_c, axis=1)
+        bound = (self.bw[1] / (self.bw[2] + self.bw[3])) ** (1 / self.bw[4])
+        self.sliding = ((np.linalg.norm(Z, axis=2) >= 0.99 * bound.reshape(n, 4))
+                        & (np.einsum("nim,nim->ni", w, Z) > 0)
+                        & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
+        return F
+
+    def _solve(self, idx, x, u, rho, N):
+        """Newton with backtracking on R(x) = G_1..3 - G_4; returns the evaluation at the
+        solution (with Jacobians) and x. Raises ElementError if a bearing does not converge."""
+        m = self.m
+        tol = self.tol * N
+        ev = self._evaluate(idx, x, u, rho, N, True)
+        norm = np.abs(ev["G"][:, :3] - ev["G"][:, 3:4]).max(axis=(1, 2))
+        todo = np.flatnonzero(~(norm <= tol) | ~ev["ok"])
+        for _ in range(self.max_iter):
+            if not len(todo):
+                break
+            sub = idx[todo]
+            dRx, _ = self._residual_jacobian(ev["dG"][todo])
+            R = (ev["G"][todo, :3] - ev["G"][todo, 3:4]).reshape(len(todo), 3 * m)
+            with np.errstate(over="ignore", invalid="ignore"):
+                step = -np.linalg.solve(dRx, R[:, :, None]).reshape(len(todo), 3, m)
+            alpha = np.ones(len(todo))
+            for _ in range(12):  # backtracking: halve the step until the residual decreases
+                trial = x[todo] + alpha[:, None, None] * step
+                ev_t = self._evaluate(sub, trial, u[todo], rho[todo], N[todo], False)
+                new = np.abs(ev_t["G"][:, :3] - ev_t["G"][:, 3:4]).max(axis=(1, 2))
+                worse = ~(new < norm[todo]) & ~(new <= tol[todo])
+                if not worse.any():
+                    break
+                alpha[worse] *= 0.5
+            x[todo] = trial
+            ev_new = self._evaluate(sub, trial, u[todo], rho[todo], N[todo], True)
+            for key, val in ev_new.items():
+                ev[key][todo] = val
+            norm[todo] = np.abs(ev_new["G"][:, :3] - ev_new["G"][:, 3:4]).max(axis=(1, 2))
+            converged = (norm[todo] <= tol[todo]) & ev_new["ok"]
+            todo = todo[~converged]
+        if len(todo):
+            bad = todo[:5]
+            state = "; ".join(
+                f"{self.tags[idx[i]]}: u={u[i].tolist()}, N={N[i]:.6g}, "
+                f"committed surfaces={self.U_c[idx[i]].tolist()}, residual={norm[i]:.3g}"
+                for i in bad)
+            raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
+                               f"converge in {self.max_iter} iterations for element(s) {state}",
+                               element_type=self.owner, tags=self.tags[idx[todo]])
+        return ev, x
