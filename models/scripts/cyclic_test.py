@@ -9,7 +9,10 @@ for `cycles` cycles of `period` s (its rotations and Y displacement held, as a t
 holds them). `friction`: "single" (mu1 = 0.02, mu2 = mu3 = 0.01, mu4 = 0.06) or "velocity"
 (the slow-fast values, spec eq. 12; the nodes between the links then get the backward-Euler
 velocity of the test). `plot`: a PNG/PDF path for the loop drawn over the closed-form loop of
-`fem.models.oracle` (a Figure 5 look-alike).
+`fem.models.oracle` (a Figure 5 look-alike). `bearing`: "series" (the Figure 4 assembly) or
+"triple" (the native `triple_fp` element, `fem.models.native_bearing`, element tag 1, built from
+the real bearing; `inner_restrainer` switches its inner slider's restrainers, which the series
+model leaves out).
 
 Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 ``bearing_force_ratio`` (horizontal force / W).
@@ -18,6 +21,7 @@ Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 from fem.integrators.displacement_control import DisplacementControl
 from fem.models.assembly import add_triple_fp
 from fem.models.bearings import paper_bearing, series_parameters
+from fem.models.native_bearing import add_triple_fp_element
 
 from fem import Constant, Model, Sine
 from fem.recorders import ElementRecorder, NodeRecorder
@@ -28,18 +32,19 @@ PARAMETERS = {
     "amplitude": 140.0,  # mm
     "cycles": 2,
     "friction": "single",  # "single" or "velocity"
-    "bearing": "series",  # "series": the Figure 4 assembly
+    "bearing": "series",  # "series": the Figure 4 assembly; "triple": the triple_fp element
+    "inner_restrainer": True,  # bearing=triple: the inner slider's restrainers act
     "period": 10.0,  # s, of one cycle
     "steps_per_cycle": 400,
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "plot": None,  # path of a loop plot over the closed form (PNG or PDF), or None
 }
 UNITS = "kN, mm, s"
-BEARINGS = ("series",)
+BEARINGS = ("series", "triple")
 HEIGHT = 125.0  # mm, bottom to top of the assembly (spec section 5 link heights)
 
 
-def build(amplitude, friction, bearing, period, hysteresis):
+def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=True):
     """The test model: bearing between node 1 (fixed) and node 2 (loaded, driven)."""
     if bearing not in BEARINGS:
         raise ValueError(f"parameter 'bearing' must be one of {', '.join(BEARINGS)}, got "
@@ -49,7 +54,11 @@ def build(amplitude, friction, bearing, period, hysteresis):
     bottom, top = model.node(1, 0.0, 0.0, 0.0), model.node(2, 0.0, 0.0, HEIGHT)
     model.fix(bottom)
     model.fix(top, "uy", "rx", "ry", "rz")
-    assembly = add_triple_fp(model, bottom, top, series, gaps=2, hysteresis=hysteresis)
+    if bearing == "series":
+        assembly = add_triple_fp(model, bottom, top, series, gaps=2, hysteresis=hysteresis)
+    else:
+        assembly = add_triple_fp_element(model, 1, bottom, top, paper_bearing(friction),
+                                         inner_restrainer=inner_restrainer)
     model.pattern("weight", Constant()).load(top, fz=-series.W)
     model.pattern("drive", Sine(period, amplitude=amplitude)).impose(top, ux=1.0)
     model.response("bearing_displacement", lambda s: s.disp(top, "ux") - s.disp(bottom, "ux"),
@@ -59,16 +68,21 @@ def build(amplitude, friction, bearing, period, hysteresis):
     return model, series, assembly
 
 
-def run(session, amplitude, cycles, friction, bearing, period, steps_per_cycle, hysteresis,
-        plot):
-    model, series, assembly = build(amplitude, friction, bearing, period, hysteresis)
+def run(session, amplitude, cycles, friction, bearing, inner_restrainer, period,
+        steps_per_cycle, hysteresis, plot):
+    model, series, assembly = build(amplitude, friction, bearing, period, hysteresis,
+                                    inner_restrainer)
     loop = LoopRecorder(model)
+    if bearing == "series":
+        elements = [ElementRecorder("fp_links", type_name="fp_link",
+                                    responses=("basic_force", "basic_deformation", "Z")),
+                    ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed"))]
+    else:
+        elements = [ElementRecorder("triple_fp", type_name="triple_fp",
+                                    responses=("basic_force", "surface_displacement",
+                                               "restrainer", "sliding", "regime"))]
     recorders = session.start(model, [
-        NodeRecorder("top", ("displacement", "reaction"), nodes=[1, 2]),
-        ElementRecorder("fp_links", type_name="fp_link",
-                        responses=("basic_force", "basic_deformation", "Z")),
-        ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
-    ])
+        NodeRecorder("top", ("displacement", "reaction"), nodes=[1, 2]), *elements])
     with session.stage("weight") as progress:  # not recorded: the test starts after it
         apply_weight(model, progress)
     test = cycle_analysis(model, friction, [*recorders, loop])

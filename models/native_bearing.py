@@ -1,0 +1,36 @@
+"""The native `triple_fp` element built from a `TripleFPBearing` (units kN, mm, s).
+
+The element takes the real bearing's properties (effective radii, friction per surface with its
+rate, capacities) directly, with no series conversion. The defaults of the remaining link
+properties match the Figure 4 assembly of `fem.models.assembly` so that the two can be compared:
+vertical stiffness 1600 kN/mm and rotational stiffness 1e6 kN mm/rad (its three links, 4000,
+8000 and 4000 kN/mm and 3e6 kN mm/rad each, in series), restrainer stiffness 250 kN/mm (its
+gaps), Bouc-Wen uy = 0.01 mm. No mass: the element has no internal nodes.
+"""
+
+from __future__ import annotations
+
+from fem.models.bearings import TripleFPBearing
+
+KV = 1.0 / (1 / 4000.0 + 1 / 8000.0 + 1 / 4000.0)  # kN/mm, the assembly's links in series
+K_ROT = 3.0e6 / 3  # kN mm/rad
+K_EFF = 0.1  # kN/mm, first guess only (the assembly's links' k_eff in series)
+
+
+def triple_fp_params(bearing: TripleFPBearing, *, inner_restrainer: bool = True,
+                     kv: float = KV, k_stop: float = 250.0, uy: float = 0.01,
+                     k_rot: float = K_ROT, **extra) -> dict:
+    """Keyword parameters of a `triple_fp` element for `bearing`; `extra` is passed through
+    (e.g. shear_location, mass, vecxz)."""
+    f = bearing.friction
+    return dict(R_eff=bearing.R_eff, mu_slow=[s.mu_slow for s in f],
+                mu_fast=[s.mu_fast for s in f], rate=[s.rate for s in f], d=bearing.d,
+                inner_restrainer=inner_restrainer, kv=kv, k_stop=k_stop, uy=uy, k_eff=K_EFF,
+                k_rot=k_rot, **extra)
+
+
+def add_triple_fp_element(model, tag: int, bottom: int, top: int, bearing: TripleFPBearing,
+                          **options) -> int:
+    """Add a `triple_fp` element `tag` from node `bottom` to node `top` (which must be above
+    it); `options` as `triple_fp_params`. Returns the tag."""
+    return model.element("triple_fp", tag, (bottom, top), **triple_fp_params(bearing, **options))
