@@ -1,0 +1,193 @@
+"""The native triple FP element (`triple_fp`): consistent tangent, entry point, the exact
+monotonic curve of the paper's Table 1, the start-stop sequence of spec section 1, circular
+restrainers and bidirectional friction, uplift and loud failures."""
+
+from importlib.metadata import entry_points
+
+import numpy as np
+import pytest
+from fem.models.bearings import paper_bearing
+from fem.models.native_bearing import triple_fp_params
+from fem.models.oracle import LoadingCurve
+
+from fem import registry
+from fem.errors import ElementError
+
+W, HEIGHT = 50.0, 125.0
+COORDS = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, HEIGHT]])
+CURVE = LoadingCurve.from_bearing(paper_bearing("single"))
+
+
+def nodal(plan, N=W, kv=None):
+    """Element DOFs (n, 12): top node moved by `plan` (n, 2) and pressed down to carry N."""
+    plan = np.atleast_2d(plan)
+    u = np.zeros((len(plan), 12))
+    u[:, 6:8] = plan
+    u[:, 8] = -N / (kv or triple_fp_params(paper_bearing())["kv"])
+    return u
+
+
+def group_of(build, n, friction="single", **options):
+    params = triple_fp_params(paper_bearing(friction), **options)
+    return build("triple_fp", np.repeat(COORDS[None], n, axis=0), params, 3)
+
+
+def drive(group, plans, dt=0.01):
+    """Commit the top node through `plans` (steps, n, 2) with backward-Euler velocities."""
+    previous = np.zeros((group.n, 12))
+    for plan in plans:
+        u = nodal(plan)
+        group.update(u, (u - previous) / dt)
+        group.commit_state()
+        previous = u
+    return previous
+
+
+def ramp(start, end, steps):
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    return [start + (end - start) * s for s in np.linspace(0, 1, steps + 1)[1:]]
+
+
+def test_found_through_its_entry_point():
+    eps = {ep.name: ep.value for ep in entry_points(group=registry.ENTRY_POINT_GROUP)}
+    assert eps["triple_fp"] == "fem.elements.triple_fp:TripleFP"
+    assert registry.get("triple_fp").__module__ == "fem.elements.triple_fp"
+
+
+def test_tangent_matches_finite_differences(build, check_tangents):
+    """dF/du and dF/dv, velocity-dependent friction, four bearings in one group: sliding in
+    regime III; pressed on restrainer 1 (regime IV) in a skew direction; just after a reversal
+    (elastic) and further on (sliding back); both outer restrainers and bidirectional."""
+    g = group_of(build, 4, "velocity")
+    paths = [ramp((0, 0), (30, 0), 80),
+             ramp((0, 0), (100, 40), 80),
+             ramp((0, 0), (50, 0), 79) + ramp((50, 0), (49.9, 0), 1),
+             ramp((0, 0), (110, 90), 80)]
+    last = drive(g, np.stack(paths, axis=1))
+    trial = last + nodal([(0.3, 0.02), (0.4, 0.1), (-0.02, 0.01), (0.3, -0.5)], N=0) \
+        - nodal(np.zeros((4, 2)), N=0)
+    trial[:, 8] *= 1.1  # the axial force changes too
+    v = (trial - last) / 0.01
+    g.update(trial, v)
+    assert g.regime().tolist()[:2] == [3, 4]
+    assert g.surfaces.touched[1, 0] and g.surfaces.touched[3].tolist() == [1, 0, 0, 1]
+    check_tangents(g, trial, v, rtol=1e-5)
+    # after the reversal, sliding back
+    g.update(trial, v)
+    g.commit_state()
+    back = trial.copy()
+    back[2, 6] -= 5.0
+    v = (back - trial) / 0.01
+    check_tangents(g, back, v, rtol=1e-5)
+
+
+def test_monotonic_push_follows_table_1_and_the_start_stop_sequence(build):
+    """F/W against Table 1 (regimes I-V) and the surface displacements: 2 moves, stops when 1
+    starts and restarts at restrainer 1; 3 moves until 4 starts and restarts at restrainer 4;
+    they add up to the total."""
+    g = group_of(build, 1)
+    us = np.linspace(0.0, 150.0, 1501)[1:]
+    F, U, regime = [], [], []
+    previous = np.zeros((1, 12))
+    for u in us:
+        x = nodal([(u, 0.0)])
+        g.update(x, (x - previous) / 0.1)
+        g.commit_state()
+        previous = x
+        F.append(g.qb[0, 1] / W)
+        U.append(g.surfaces.U[0, :, 0].copy())
+        regime.append(g.regime()[0])
+    F, U, regime = np.array(F), np.array(U), np.array(regime)
+    exact = CURVE.force(us) / W
+    error = np.abs(F - exact)
+    # Bouc-Wen (uy = 0.01 mm per surface) rounds the corners, most at u* (2.2e-4 there);
+    # restrainer penetration (k_stop = 250 kN/mm) softens regimes IV-V (5.8e-4 at 150 mm)
+    assert np.max(error[us > 0.5]) < 1.5e-3
+    assert np.max(error[(us > 2.0) & (us < CURVE.u_dr1)]) < 1.5e-4  # 5.7e-5 achieved, at u**
+    np.testing.assert_allclose(U.sum(axis=1), us, rtol=0, atol=1e-9)
+    u_star, u_2star, u_dr1, u_dr4 = CURVE.u_star, CURVE.u_star2, CURVE.u_dr1, CURVE.u_dr4
+    R1, R2, R3, R4 = CURVE.R_eff
+    mu1, mu2, _, mu4 = CURVE.mu
+
+    def at(u):
+        return U[np.argmin(np.abs(us - u))]
+
+    # regime II/III: surface 2 stopped at (mu1 - mu2) Reff2, surface 3 until u** at
+    # (mu4 - mu3) Reff3 (closed form of Table 1), surface 1 and 4 at rest before u* / u**
+    u2_stop, u3_stop = (mu1 - mu2) * R2, (mu4 - mu2) * R3
+    for u in (u_star + 1, 0.5 * (u_2star + u_dr1), u_dr1 - 1):
+        assert at(u)[1] == pytest.approx(u2_stop, abs=0.005)
+    for u in (u_2star + 1, u_dr1 - 1, u_dr4 - 1):
+        assert at(u)[2] == pytest.approx(u3_stop, abs=0.005)
+    assert abs(at(u_star - 0.2)[0]) < 0.02 and abs(at(u_2star - 1)[3]) < 0.02
+    assert at(u_dr1 + 1)[0] == pytest.approx(64.0, abs=0.05)  # on restrainer 1
+    assert at(u_dr1 + 10)[1] > u2_stop + 4  # surface 2 restarts
+    assert at(u_dr4 + 1)[3] == pytest.approx(64.0, abs=0.05)
+    assert at(u_dr4 + 10)[2] > u3_stop + 4
+    # the regime response, away from the transitions
+    for u, expected in ((0.7, 1), (10, 2), (60, 3), (120, 4), (145, 5)):
+        assert regime[np.argmin(np.abs(us - u))] == expected, u
+
+
+def test_inner_restrainer_option(build):
+    """Past the end of regime V (u2 = d2 at F_end) the inner restrainer stiffens the bearing;
+    without it (the paper's series model) regime V goes on with stiffness W/(Reff2+Reff3)."""
+    on, off = group_of(build, 1), group_of(build, 1, inner_restrainer=False)
+    path = [np.array([[u, 0.0]]) for u in np.linspace(0, 170.0, 341)[1:]]
+    drive(on, path)
+    drive(off, path)
+    assert CURVE.u_end < 170
+    F_off = off.qb[0, 1] / W
+    assert F_off == pytest.approx(CURVE.regime_force(5, 170.0) / W, rel=0.003)
+    assert on.qb[0, 1] / W > F_off + 0.5
+    assert on.surfaces.touched[0].tolist() == [1, 1, 1, 1]
+    assert 19.0 < np.linalg.norm(on.surfaces.U[0, 1]) < 19.0 + (170.0 - 166.0) / 2
+
+
+def test_circular_orbit_gives_friction_of_constant_magnitude(build):
+    """A circular orbit at 40 mm (regime III in every direction, no restrainer) after a ramp:
+    |F| constant, pointing behind the radius by a constant angle."""
+    g = group_of(build, 1)
+    radius = 40.0
+    path = ramp((0, 0), (radius, 0), 80)
+    angles = np.linspace(0, 6 * np.pi, 2161)[1:]
+    path += [radius * np.array([np.cos(a), np.sin(a)]) for a in angles]
+    force = []
+    previous = np.zeros((1, 12))
+    for plan in path:
+        x = nodal(plan)
+        g.update(x, (x - previous) / 0.01)
+        g.commit_state()
+        previous = x
+        force.append(g.qb[0, 1:3].copy())
+    force = np.array(force)[-720:]  # the third revolution (steady: the second still drifts)
+    size = np.linalg.norm(force, axis=1)
+    radial = np.array(path[-720:]) / radius
+    tangential = radial @ np.array([[0, 1], [-1, 0]])
+    assert np.ptp(size) < 3e-6 * size.mean()  # 8.5e-7 achieved
+    friction = np.einsum("ij,ij->i", force, tangential)
+    assert np.ptp(friction) < 3e-6 * abs(friction.mean())
+    # friction opposes the motion and lies between the inner and the outer friction forces
+    assert 0.01 * W < friction.mean() < 0.06 * W
+
+
+def test_uplift_carries_nothing_and_recontact_restarts(build):
+    g = group_of(build, 1)
+    drive(g, ramp((0, 0), (30, 0), 10))
+    lifted = nodal([(31.0, 0.0)], N=0)
+    lifted[:, 8] = 0.5
+    g.update(lifted, np.zeros_like(lifted))
+    assert np.all(g.resisting_force() == 0) and np.all(g.tangent_stiffness()[:, :3, :3] == 0)
+    g.commit_state()
+    assert np.all(g.surfaces.Z == 0)
+    x = nodal([(31.0, 0.0)])
+    g.update(x, np.zeros_like(x))
+    assert np.isfinite(g.resisting_force()).all()
+
+
+def test_failed_local_solve_names_the_element(build):
+    g = group_of(build, 2)
+    g.tags = g.surfaces.tags = np.array([17, 18])
+    g.surfaces.max_iter = 1
+    with pytest.raises(ElementError, match=r"triple_fp: local solve .* element\(s\) 1[78]: u="):
+        g.update(nodal([(100.0, 30.0), (80.0, 0.0)]), np.zeros((2, 12)))
