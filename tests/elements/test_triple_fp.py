@@ -119,7 +119,8 @@ def test_monotonic_push_follows_table_1_and_the_start_stop_sequence(build):
         assert at(u)[1] == pytest.approx(u2_stop, abs=0.005)
     for u in (u_2star + 1, u_dr1 - 1, u_dr4 - 1):
         assert at(u)[2] == pytest.approx(u3_stop, abs=0.005)
-    assert abs(at(u_star - 0.2)[0]) < 0.02 and abs(at(u_2star - 1)[3]) < 0.02
+    # at rest but for the Bouc-Wen elastic deformation (a few uy)
+    assert abs(at(u_star - 0.2)[0]) < 0.05 and abs(at(u_2star - 1)[3]) < 0.05
     assert at(u_dr1 + 1)[0] == pytest.approx(64.0, abs=0.05)  # on restrainer 1
     assert at(u_dr1 + 10)[1] > u2_stop + 4  # surface 2 restarts
     assert at(u_dr4 + 1)[3] == pytest.approx(64.0, abs=0.05)
