@@ -122,9 +122,10 @@ def test_monotonic_push_follows_table_1_and_the_start_stop_sequence(build):
     # at rest but for the Bouc-Wen elastic deformation (a few uy)
     assert abs(at(u_star - 0.2)[0]) < 0.05 and abs(at(u_2star - 1)[3]) < 0.05
     assert at(u_dr1 + 1)[0] == pytest.approx(64.0, abs=0.05)  # on restrainer 1
-    assert at(u_dr1 + 10)[1] > u2_stop + 4  # surface 2 restarts
+    # surface 2 restarts, taking Reff2/(Reff2+Reff4) of the motion in regime IV
+    assert at(u_dr1 + 10)[1] == pytest.approx(u2_stop + 10 * R2 / (R2 + R4), abs=0.02)
     assert at(u_dr4 + 1)[3] == pytest.approx(64.0, abs=0.05)
-    assert at(u_dr4 + 10)[2] > u3_stop + 4
+    assert at(u_dr4 + 10)[2] == pytest.approx(u3_stop + 10 * R3 / (R2 + R3), abs=0.05)
     # the regime response, away from the transitions
     for u, expected in ((0.7, 1), (10, 2), (60, 3), (120, 4), (145, 5)):
         assert regime[np.argmin(np.abs(us - u))] == expected, u
