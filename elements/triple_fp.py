@@ -27,7 +27,8 @@ inner_restrainer True (default): the inner slider's restrainers (surfaces 2, 3) 
 k_stop           restrainer stiffness after contact (force/length); default 250 (kN/mm,
                  the paper's gap stiffness)
 kv               vertical stiffness in compression (force/length)
-uy               Bouc-Wen yield displacement of every surface (length); default 0.01 (mm)
+uy               Bouc-Wen yield displacements of the surfaces (length); default 0.01 (mm)
+                 each
 A, gamma, beta   Bouc-Wen constants; defaults 1, 0.9, 0.1 (need gamma >= abs(beta))
 eta              Bouc-Wen exponent; default 2
 k_eff            first-guess horizontal stiffness, only while the axial deformation is exactly
@@ -76,7 +77,8 @@ class TripleFP(TwoNodeLink):
         "inner_restrainer": Param(True, kind=bool, doc="restrainers of surfaces 2, 3 act"),
         "k_stop": Param(250.0, check=positive, doc="restrainer stiffness (force/length)"),
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
-        "uy": Param(0.01, check=positive, doc="Bouc-Wen yield displacement (length)"),
+        "uy": Param((0.01, 0.01, 0.01, 0.01), shape=(4,), check=positive,
+                    doc="Bouc-Wen yield displacements of surfaces 1..4 (length)"),
         "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
         "gamma": Param(0.9, doc="Bouc-Wen gamma"),
         "beta": Param(0.1, doc="Bouc-Wen beta"),
@@ -126,7 +128,8 @@ class TripleFP(TwoNodeLink):
         # a small bearing, so that random states of size 0.05 reach restrainers and sliding
         params = dict(R_eff=(4.35, 0.53, 0.53, 4.35), mu_slow=(0.02, 0.01, 0.01, 0.06),
                       mu_fast=(0.04, 0.02, 0.02, 0.13), rate=(1.0, 1.0, 1.0, 1.0),
-                      d=(0.064, 0.019, 0.019, 0.064), kv=80.0, k_stop=50.0, uy=0.002,
+                      d=(0.064, 0.019, 0.019, 0.064), kv=80.0, k_stop=50.0,
+                      uy=(0.002, 0.001, 0.001, 0.002),
                       shear_location=40.0, k_rot=50.0, mass=5e-7)
         return coords, params, 0.05
 

@@ -47,8 +47,9 @@ class TripleFPSurfaces:
     """Internal state of `n` triple FP bearings with trial/committed state.
 
     Arrays ``(n, 4)``: `R_eff` (length), `mu_slow`, `mu_fast`, `rate` (time/length), `d`
-    (length; inf for no restrainer); ``(n,)``: `k_stop` (force/length), `uy` (length), Bouc-Wen
-    `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the bearings in error messages.
+    (length; inf for no restrainer), `uy` (Bouc-Wen yield displacement, length); ``(n,)``:
+    `k_stop` (force/length), Bouc-Wen `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the
+    bearings in error messages.
 
     ``set_trial(u, v, N)`` with u, v ``(n, ndim)`` (total plan displacement and velocity) and N
     ``(n,)`` (axial compression, force) returns F ``(n, ndim)`` and sets `dF_du`, `dF_dv`
@@ -67,8 +68,9 @@ class TripleFPSurfaces:
         self.friction = VelocityDependent(mu_slow, mu_fast, rate)
         self.d = np.asarray(d, float)
         self.k_stop = np.asarray(k_stop, float)
-        self.bw = [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
-                   for x in (uy, A, gamma, beta, eta)]
+        self.bw = [np.broadcast_to(np.asarray(uy, float), (self.n, 4)).ravel()]
+        self.bw += [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
+                    for x in (A, gamma, beta, eta)]
         self.bw_max_iter = 50
         assert all(len(b) == n4 for b in self.bw)
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)

@@ -5,7 +5,10 @@ rate, capacities) directly, with no series conversion. The defaults of the remai
 properties match the Figure 4 assembly of `fem.models.assembly` so that the two can be compared:
 vertical stiffness 1600 kN/mm and rotational stiffness 1e6 kN mm/rad (its three links, 4000,
 8000 and 4000 kN/mm and 3e6 kN mm/rad each, in series), restrainer stiffness 250 kN/mm (its
-gaps), Bouc-Wen uy = 0.01 mm. No mass: the element has no internal nodes.
+gaps), Bouc-Wen uy = 0.01 mm on surfaces 1 and 4 and 0.005 mm on surfaces 2 and 3 (the series
+model's element 1 stands for surfaces 2 and 3 together with uy = 0.01 mm: halving it on each
+gives the inner slider the same elastic compliance after a reversal). No mass: the element has
+no internal nodes.
 """
 
 from __future__ import annotations
@@ -14,11 +17,12 @@ from fem.models.bearings import TripleFPBearing
 
 KV = 1.0 / (1 / 4000.0 + 1 / 8000.0 + 1 / 4000.0)  # kN/mm, the assembly's links in series
 K_ROT = 3.0e6 / 3  # kN mm/rad
+UY = (0.01, 0.005, 0.005, 0.01)  # mm, per surface
 K_EFF = 0.1  # kN/mm, first guess only (the assembly's links' k_eff in series)
 
 
 def triple_fp_params(bearing: TripleFPBearing, *, inner_restrainer: bool = True,
-                     kv: float = KV, k_stop: float = 250.0, uy: float = 0.01,
+                     kv: float = KV, k_stop: float = 250.0, uy=UY,
                      k_rot: float = K_ROT, **extra) -> dict:
     """Keyword parameters of a `triple_fp` element for `bearing`; `extra` is passed through
     (e.g. shear_location, mass, vecxz)."""
