@@ -27,8 +27,10 @@ surface speed is its increment over dt. As in the FP link, motion against the fr
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 G_i - G_4 = 0 by a vectorized Newton iteration with backtracking, started from the committed
-state moved by the committed sensitivity; F = G_4. The tangents dF/du, dF/dv, dF/dN follow from
-the implicit function theorem: dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N).
+state moved by its sensitivity to u and N and ended by a full step from within a residual of
+1e-8 N (quadratic convergence: the result is the solution to round-off); F = G_4. The tangents
+dF/du, dF/dv, dF/dN follow from the implicit function theorem: dx/dp = -(dR/dx)^-1 dR/dp,
+p = (u, v, N).
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ class TripleFPSurfaces:
     """
 
     max_iter = 60
-    tol = 1e-12  # residual, relative to N
+    tol = 1e-15  # residual (relative to N) at which a start is taken as the solution
+    basin = 1e-8  # a full Newton step from a residual below this (relative to N) ends the solve
 
     def __init__(self, R_eff, mu_slow, mu_fast, rate, d, k_stop, uy, A, gamma, beta, eta,
                  ndim=2, tags=None, owner="triple_fp"):
@@ -66,6 +69,7 @@ class TripleFPSurfaces:
         self.n, self.m = self.R.shape[0], int(ndim)
         n4 = 4 * self.n
         self.friction = VelocityDependent(mu_slow, mu_fast, rate)
+        self.rate_free = self.friction.constant
         self.d = np.asarray(d, float)
         self.k_stop = np.asarray(k_stop, float)
         self.bw = [np.broadcast_to(np.asarray(uy, float), (self.n, 4)).ravel()]
@@ -83,76 +87,92 @@ class TripleFPSurfaces:
         self.U_c = np.zeros((n, 4, m))
         self.Z_c = np.zeros((n, 4, m))
         self.u_c = np.zeros((n, m))
-        self.dx_du_c = np.zeros((n, 3 * m, m))
+        self.dx_dp_c = np.zeros((n, 3 * m, 2 * m + 1))
+        self.p_c = np.zeros((n, 2 * m + 1))
         self.revert_to_last_commit()
 
     def revert_to_last_commit(self):
         self.U, self.Z = self.U_c.copy(), self.Z_c.copy()
-        self.dx_du = self.dx_du_c.copy()
+        self.dx_dp, self.p = self.dx_dp_c.copy(), self.p_c.copy()
         self.sliding = np.zeros((self.n, 4), bool)
         self.touched = np.linalg.norm(self.U, axis=2) > self.d
 
     def commit_state(self):
         self.U_c, self.Z_c = self.U.copy(), self.Z.copy()
         self.u_c = self.U.sum(axis=1)
-        self.dx_du_c = self.dx_du.copy()
+        self.dx_dp_c, self.p_c = self.dx_dp.copy(), self.p.copy()
 
     # ------------------------------------------------------------------- evaluation
-    def _evaluate(self, idx, x, u, rho, N, jacobian):
-        """Surface forces G ``(k, 4, m)`` of bearings `idx` at unknowns x ``(k, 3, m)``;
-        with `jacobian`, also the partial derivatives the Newton step and the tangent need."""
+    def _batch(self, idx, N):
+        """Constants of the local solve of bearings `idx` at axial forces N (fixed during it)."""
         m = self.m
-        U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
-        w = U - self.U_c[idx]
-        k = len(idx)
         sel = (idx[:, None] * 4 + np.arange(4)).ravel()
+        tilt = _TILT[None] / self.R[idx][:, None, :]  # c = tilt @ U
+        eye = np.eye(m)
+        return _Batch(idx=idx, N=N, tilt=tilt, d=self.d[idx], ks=self.k_stop[idx][:, None],
+                      mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
+                      rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
+                      U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
+                      dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
+                      * eye[None, None, :, None, :])
+
+    def _evaluate(self, b, x, u, rho, jacobian):
+        """Surface forces G ``(k, 4, m)`` of the bearings of batch `b` at unknowns x
+        ``(k, 3, m)``; with `jacobian`, also the partial derivatives the Newton step and the
+        tangent need."""
+        m, N = self.m, b.N
+        U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
+        w = U - b.U_c
+        k = len(x)
         with np.errstate(over="ignore", invalid="ignore"):
-            Z, dZ, ok = bouc_wen_step(self.Z_c[idx].reshape(-1, m), w.reshape(-1, m),
-                                      *(b[sel] for b in self.bw), self.bw_max_iter, 1e-13)
+            Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter, 1e-13)
         Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
-        size = np.linalg.norm(Z, axis=2)
-        safe = np.where(size > 0, size, 1.0)
-        nz = Z / safe[:, :, None]
-        along = np.einsum("kim,kim->ki", w, nz)
-        active = (along > 0) & (rho > 0)[:, None]
-        speed = np.where(active, rho[:, None] * along, 0.0)
-        fr = self.friction
-        decay = np.exp(-fr.rate[idx] * speed)
-        span = fr.mu_fast[idx] - fr.mu_slow[idx]
-        mu = fr.mu_fast[idx] - span * decay
-        dmu = np.where(active, fr.rate[idx] * span * decay, 0.0)
-        Nc = N[:, None, None]
-        tilt = np.einsum("ij,kjm->kim", _TILT, U / self.R[idx][:, :, None])
-        f = (mu * N[:, None])[:, :, None] * Z
-        r_norm = np.linalg.norm(U, axis=2)
-        d = self.d[idx]
-        touched = r_norm > d
-        r_safe = np.where(r_norm > 0, r_norm, 1.0)
-        pen = np.where(touched, r_norm - d, 0.0)
-        ks = self.k_stop[idx][:, None]
-        stop = (ks * pen / r_safe)[:, :, None] * U
-        G = Nc * tilt + f + stop
+        tilt = b.tilt @ U
+        if self.rate_free:
+            mu, dmu = b.mu_slow, None
+        else:
+            size = np.sqrt(np.sum(Z * Z, axis=2))
+            safe = np.where(size > 0, size, 1.0)
+            nz = Z / safe[:, :, None]
+            along = np.sum(w * nz, axis=2)
+            active = (along > 0) & (rho > 0)[:, None]
+            speed = np.where(active, rho[:, None] * along, 0.0)
+            decay = np.exp(-b.rate * speed)
+            span = b.mu_fast - b.mu_slow
+            mu = b.mu_fast - span * decay
+            dmu = np.where(active, b.rate * span * decay, 0.0)
+        G = N[:, None, None] * tilt + (mu * N[:, None])[:, :, None] * Z
+        r_norm = np.sqrt(np.sum(U * U, axis=2))
+        touched = r_norm > b.d
+        any_touched = touched.any()
+        if any_touched:
+            r_safe = np.where(r_norm > 0, r_norm, 1.0)
+            pen = np.where(touched, r_norm - b.d, 0.0)
+            G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
         out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched)
         if not jacobian:
             return out
-        eye = np.eye(m)
-        # friction: df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
-        proj_w = w - along[:, :, None] * nz
-        ds_dw = rho[:, None, None] * (nz + np.einsum("kiab,kia->kib", dZ, proj_w)
-                                      / safe[:, :, None])
-        K = Nc[..., None] * (mu[:, :, None, None] * dZ
-                             + (dmu[:, :, None, None] * Z[:, :, :, None]) * ds_dw[:, :, None, :])
-        ratio = np.where(touched, d / r_safe, 0.0)
-        nr = U / r_safe[:, :, None]
-        K += (ks[:, :, None, None]
-              * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * eye
-                 + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
+        K = (N[:, None] * mu)[:, :, None, None] * dZ
+        if dmu is not None:
+            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
+            proj_w = w - along[:, :, None] * nz
+            ds_dw = rho[:, None, None] * (nz + np.einsum("kiab,kia->kib", dZ, proj_w)
+                                          / safe[:, :, None])
+            K += ((N[:, None] * dmu)[:, :, None, None] * Z[:, :, :, None]) * ds_dw[:, :, None, :]
+            out["df_drho"] = (N[:, None] * dmu * np.maximum(along, 0.0))[:, :, None] * Z
+        else:
+            out["df_drho"] = np.zeros((k, 4, m))
+        if any_touched:
+            ratio = np.where(touched, b.d / r_safe, 0.0)
+            nr = U / r_safe[:, :, None]
+            K += (b.ks[:, :, None, None]
+                  * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * np.eye(m)
+                     + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
         # dG/dU (k, 4, m, 4, m): tilt coupling plus the diagonal blocks K
-        dG = (N[:, None, None] * _TILT[None] / self.R[idx][:, None, :])[:, :, None, :, None] \
-            * eye[None, None, :, None, :]
-        dG[:, np.arange(4), :, np.arange(4), :] += K.transpose(1, 0, 2, 3)
-        out.update(dG=dG, mu=mu, tilt=tilt,
-                   df_drho=(N[:, None] * dmu * np.maximum(along, 0.0))[:, :, None] * Z)
+        dG = b.dG0.copy()
+        for i in range(4):
+            dG[:, i, :, i, :] += K[:, i]
+        out.update(dG=dG, mu=mu.copy() if dmu is None else mu, tilt=tilt)
         return out
 
     @staticmethod
@@ -173,7 +193,8 @@ class TripleFPSurfaces:
         U = self.U_c.copy()
         U[:, 3] = u - U[:, :3].sum(axis=1)
         Z = np.zeros((n, 4, m))
-        dx_du = np.zeros((n, 3 * m, m))
+        dx_dp = np.zeros((n, 3 * m, 2 * m + 1))
+        p = np.concatenate([u, v, N[:, None]], axis=1)  # the inputs, (u, v, N)
         touched = np.zeros((n, 4), bool)
         idx = np.flatnonzero(N > 0)
         if len(idx):
@@ -187,8 +208,13 @@ class TripleFPSurfaces:
             drho_dv = np.where(big[:, None], du / dd_safe[:, None], 0.0)
             drho_du = np.where(big[:, None], vk / dd_safe[:, None]
                                - (2 * dv / dd_safe**2)[:, None] * du, 0.0)
-            x = self.U_c[idx, :3] + (self.dx_du_c[idx] @ du[:, :, None]).reshape(-1, 3, m)
-            ev, x = self._solve(idx, x, uk, rho, Nk)
+            # start: the committed state moved by its sensitivity to u and N (not the last
+            # trial: the trial state is a function of the committed state and the input alone;
+            # not v, which then enters only through rho)
+            dp = p[idx] - self.p_c[idx]
+            dp[:, m:2 * m] = 0.0
+            x = self.U_c[idx, :3] + (self.dx_dp_c[idx] @ dp[:, :, None]).reshape(-1, 3, m)
+            ev, x = self._solve(self._batch(idx, Nk), x, uk, rho)
             dRx, dGx = self._residual_jacobian(ev["dG"])
             # dG/dp, p = (u, v, N): u enters through u4 and rho, v through rho
             dGp = np.concatenate([
@@ -196,15 +222,14 @@ class TripleFPSurfaces:
                 ev["df_drho"][:, :, :, None] * drho_dv[:, None, None],
                 (ev["tilt"] + ev["mu"][:, :, None] * ev["Z"])[..., None]], axis=3)
             dRp = (dGp[:, :3] - dGp[:, 3:4]).reshape(len(idx), 3 * m, 2 * m + 1)
-            dx_dp = -np.linalg.solve(dRx, dRp)
-            dF_dp = dGx[:, 3].reshape(len(idx), m, 3 * m) @ dx_dp + dGp[:, 3]
+            dx_dp[idx] = sens = -np.linalg.solve(dRx, dRp)
+            dF_dp = dGx[:, 3].reshape(len(idx), m, 3 * m) @ sens + dGp[:, 3]
             F[idx] = ev["G"][:, 3]
             self.dF_du[idx] = dF_dp[:, :, :m]
             self.dF_dv[idx] = dF_dp[:, :, m:2 * m]
             self.dF_dN[idx] = dF_dp[:, :, 2 * m]
             U[idx], Z[idx], touched[idx] = ev["U"], ev["Z"], ev["touched"]
-            dx_du[idx] = dx_dp[:, :, :m]
-        self.U, self.Z, self.dx_du, self.touched, self.F = U, Z, dx_du, touched, F
+        self.U, self.Z, self.dx_dp, self.p, self.touched, self.F = U, Z, dx_dp, p, touched, F
         w = U - self.U_c
         total = np.linalg.norm(u - self.u_c, axis=1)
         bound = (self.bw[1] / (self.bw[2] + self.bw[3])) ** (1 / self.bw[4])
@@ -213,45 +238,71 @@ class TripleFPSurfaces:
                         & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
         return F
 
-    def _solve(self, idx, x, u, rho, N):
-        """Newton with backtracking on R(x) = G_1..3 - G_4; returns the evaluation at the
-        solution (with Jacobians) and x. Raises ElementError if a bearing does not converge."""
-        m = self.m
+    def _solve(self, b, x, u, rho):
+        """Newton with backtracking on R(x) = G_1..3 - G_4 for batch `b`; returns the
+        evaluation at the solution (with Jacobians) and x. Raises ElementError if a bearing does
+        not converge."""
+        m, N = self.m, b.N
         tol = self.tol * N
-        ev = self._evaluate(idx, x, u, rho, N, True)
-        norm = np.abs(ev["G"][:, :3] - ev["G"][:, 3:4]).max(axis=(1, 2))
+
+        def residual(e):
+            return np.abs(e["G"][:, :3] - e["G"][:, 3:4]).max(axis=(1, 2))
+
+        ev = self._evaluate(b, x, u, rho, True)
+        norm = residual(ev)
         todo = np.flatnonzero(~(norm <= tol) | ~ev["ok"])
         for _ in range(self.max_iter):
             if not len(todo):
                 break
-            sub = idx[todo]
+            bt = b if len(todo) == len(x) else b.subset(todo)
             dRx, _ = self._residual_jacobian(ev["dG"][todo])
             R = (ev["G"][todo, :3] - ev["G"][todo, 3:4]).reshape(len(todo), 3 * m)
             with np.errstate(over="ignore", invalid="ignore"):
                 step = -np.linalg.solve(dRx, R[:, :, None]).reshape(len(todo), 3, m)
+            x0 = x[todo]
+            trial = x0 + step
+            ev_t = self._evaluate(bt, trial, u[todo], rho[todo], True)
+            new = residual(ev_t)
+            near = norm[todo] <= self.basin * N[todo]  # full steps there (round-off below)
             alpha = np.ones(len(todo))
             for _ in range(12):  # backtracking: halve the step until the residual decreases
-                trial = x[todo] + alpha[:, None, None] * step
-                ev_t = self._evaluate(sub, trial, u[todo], rho[todo], N[todo], False)
-                new = np.abs(ev_t["G"][:, :3] - ev_t["G"][:, 3:4]).max(axis=(1, 2))
-                worse = ~(new < norm[todo]) & ~(new <= tol[todo])
-                if not worse.any():
+                worse = np.flatnonzero(~(new < norm[todo]) & ~near)
+                if not len(worse):
                     break
                 alpha[worse] *= 0.5
+                trial[worse] = x0[worse] + alpha[worse, None, None] * step[worse]
+                w = todo[worse]
+                ev_w = self._evaluate(bt.subset(worse), trial[worse], u[w], rho[w], True)
+                for key, val in ev_w.items():
+                    ev_t[key][worse] = val
+                new[worse] = residual(ev_w)
             x[todo] = trial
-            ev_new = self._evaluate(sub, trial, u[todo], rho[todo], N[todo], True)
-            for key, val in ev_new.items():
+            for key, val in ev_t.items():
                 ev[key][todo] = val
-            norm[todo] = np.abs(ev_new["G"][:, :3] - ev_new["G"][:, 3:4]).max(axis=(1, 2))
-            converged = (norm[todo] <= tol[todo]) & ev_new["ok"]
-            todo = todo[~converged]
+            # quadratic convergence: a full step from near the solution lands on it to round-off
+            done = (new <= tol[todo]) | (near & (new <= np.maximum(1e-3 * norm[todo],
+                                                                   1e-11 * N[todo])))
+            norm[todo] = new
+            todo = todo[~(done & ev_t["ok"])]
         if len(todo):
             bad = todo[:5]
             state = "; ".join(
-                f"{self.tags[idx[i]]}: u={u[i].tolist()}, N={N[i]:.6g}, "
-                f"committed surfaces={self.U_c[idx[i]].tolist()}, residual={norm[i]:.3g}"
+                f"{self.tags[b.idx[i]]}: u={u[i].tolist()}, N={N[i]:.6g}, "
+                f"committed surfaces={self.U_c[b.idx[i]].tolist()}, residual={norm[i]:.3g}"
                 for i in bad)
             raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
                                f"converge in {self.max_iter} iterations for element(s) {state}",
-                               element_type=self.owner, tags=self.tags[idx[todo]])
+                               element_type=self.owner, tags=self.tags[b.idx[todo]])
         return ev, x
+
+
+class _Batch:
+    """Per-bearing constants of one local solve (arrays with the bearings first)."""
+
+    def __init__(self, **arrays):
+        self.__dict__.update(arrays)
+
+    def subset(self, rows):
+        rows4 = (rows[:, None] * 4 + np.arange(4)).ravel()
+        out = {key: val[rows] for key, val in self.__dict__.items() if key not in ("bw", "Z_c")}
+        return _Batch(bw=[b[rows4] for b in self.bw], Z_c=self.Z_c[rows4], **out)

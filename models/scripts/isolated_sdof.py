@@ -16,6 +16,11 @@ the nearly massless nodes between the links, which velocity-dependent friction w
 at dt = 0.005 s its damping of the 0.2 s superstructure mode is still small (peaks within
 1.5 % of dt = 0.001 s; -1/3 would cost 9 % of the drift there). Superstructure damping: 0.25 %
 stiffness-proportional on the column only (docs/damping.md).
+
+`bearing`: "series" (the Figure 4 assembly, above) or "triple" (the native `triple_fp` element
+from the real bearing, `fem.models.native_bearing`, element tag 2, inner restrainer per
+`inner_restrainer`); with "triple" the responses fp2/fp3_displacement_x are replaced by
+surface1/surface4_displacement_x, the plan displacement on surfaces 1 and 4.
 """
 
 from fem.integrators.hht import HHT
@@ -23,6 +28,7 @@ from fem.models.assembly import add_triple_fp
 from fem.models.bearings import paper_bearing, series_parameters
 from fem.models.buildings import G, add_bearing_share
 from fem.models.ground_motions import el_centro
+from fem.models.native_bearing import add_triple_fp_element
 
 from fem import Constant, Model
 from fem.damping import Rayleigh
@@ -37,22 +43,30 @@ PARAMETERS = {
     "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
+    "bearing": "series",  # "series" (Figure 4 assembly) or "triple" (the triple_fp element)
+    "inner_restrainer": True,  # bearing=triple: the inner slider's restrainers act
 }
+BEARINGS = ("series", "triple")
 UNITS = "kN, mm, s"
 
 
-def build(friction, hysteresis):
+def build(friction, hysteresis, bearing="series", inner_restrainer=True):
     """The model, its gravity pattern, the assembly tags and the named responses."""
+    if bearing not in BEARINGS:
+        raise ValueError(f"parameter 'bearing' must be one of {', '.join(BEARINGS)}, got "
+                         f"{bearing!r}")
     series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
     model = Model(ndm=2)
     share = add_bearing_share(model)
-    bearing = add_triple_fp(model, share.ground, share.basemat, series, gaps=2,
-                            hysteresis=hysteresis)
+    if bearing == "series":
+        tags = add_triple_fp(model, share.ground, share.basemat, series, gaps=2,
+                             hysteresis=hysteresis)
+    else:
+        tags = add_triple_fp_element(model, 2, share.ground, share.basemat,
+                                     paper_bearing(friction), inner_restrainer=inner_restrainer)
     gravity = model.pattern("gravity", Constant())
     gravity.load(share.basemat, fy=-series.W / 3).load(share.roof, fy=-2 * series.W / 3)
 
-    fp2 = bearing.link_ends((1,))
-    fp3 = bearing.link_ends((4,))
     base, roof = share.basemat, share.roof
     model.response("isolator_displacement_x", lambda s: s.disp(base, "ux"), units="mm",
                    description="bearing displacement (basemat relative to the ground)")
@@ -62,22 +76,38 @@ def build(friction, hysteresis):
                    units="g", description="absolute roof acceleration")
     model.response("drift_x", lambda s: s.disp(roof, "ux") - s.disp(base, "ux"), units="mm",
                    description="superstructure drift (roof relative to basemat)")
-    model.response("fp2_displacement_x", lambda s: s.disp(fp2[1], "ux") - s.disp(fp2[0], "ux"),
-                   units="mm", description="relative displacement of FP element 2 (surface 1)")
-    model.response("fp3_displacement_x", lambda s: s.disp(fp3[1], "ux") - s.disp(fp3[0], "ux"),
-                   units="mm", description="relative displacement of FP element 3 (surface 4)")
-    return model, share, bearing
+    if bearing == "series":
+        fp2 = tags.link_ends((1,))
+        fp3 = tags.link_ends((4,))
+        model.response("fp2_displacement_x",
+                       lambda s: s.disp(fp2[1], "ux") - s.disp(fp2[0], "ux"), units="mm",
+                       description="relative displacement of FP element 2 (surface 1)")
+        model.response("fp3_displacement_x",
+                       lambda s: s.disp(fp3[1], "ux") - s.disp(fp3[0], "ux"), units="mm",
+                       description="relative displacement of FP element 3 (surface 4)")
+    else:
+        for i in (1, 4):  # 2D: the basic shear of a vertical link is along -X
+            model.response(f"surface{i}_displacement_x",
+                           lambda s, i=i: -s.element(tags, "surface_displacement", f"u{i}"),
+                           units="mm", description=f"plan displacement on surface {i}")
+    return model, share, tags
 
 
-def run(session, dt, scale, duration, component, friction, hysteresis, alpha):
-    model, share, bearing = build(friction, hysteresis)
+def run(session, dt, scale, duration, component, friction, hysteresis, alpha, bearing,
+        inner_restrainer):
+    model, share, _ = build(friction, hysteresis, bearing, inner_restrainer)
+    if bearing == "series":
+        elements = [ElementRecorder("fp_links", type_name="fp_link",
+                                    responses=("basic_force", "basic_deformation", "Z",
+                                               "sliding")),
+                    ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed"))]
+    else:
+        elements = [ElementRecorder("triple_fp", type_name="triple_fp",
+                                    responses=("basic_force", "surface_displacement",
+                                               "restrainer", "sliding", "regime"))]
     recorders = session.start(model, [
         NodeRecorder("nodes", ("displacement", "absolute_acceleration"),
-                     nodes=[share.basemat, share.roof]),
-        ElementRecorder("fp_links", type_name="fp_link",
-                        responses=("basic_force", "basic_deformation", "Z", "sliding")),
-        ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed")),
-    ])
+                     nodes=[share.basemat, share.roof]), *elements])
     with session.stage("gravity") as progress:  # not recorded: t = 0 is the earthquake's
         static_gravity(model, steps=1, patterns=["gravity"], progress=progress)
     model.uniform_excitation("x", el_centro(component).scaled(scale), g=G)
