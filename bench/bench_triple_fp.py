@@ -1,13 +1,15 @@
 """Benchmark (run by hand): the paper's 3D four-bearing building (Figure 6) on the native
 `triple_fp` element against the Figure 4 series assembly (spec section 6).
 
-    .venv/bin/python bench/bench_triple_fp.py [duration_s] [direction]
+    .venv/bin/python bench/bench_triple_fp.py [duration_s] [direction] [gaps] [inner]
 
 Both models: the shear building of `fem.models.buildings` (rigid roof and basemat) on four
 bearings of the paper (velocity-dependent friction), gravity, then El Centro 180 x 2.15 along X
-(direction "x") or 180 in X and 270 in Y ("xy"; the series model then has 8 gaps per restrained
-surface), HHT alpha = -0.1, dt = 0.005 s, no recorders. Reports CPU seconds per step, global
-iterations per step, the peaks of both, and the speed ratio.
+(direction "x") or 180 in X and 270 in Y ("xy"), HHT alpha = -0.1, dt = 0.005 s, no recorders.
+`gaps`: the series model's restrainers (default 2 for "x", "circle" for "xy"; or 8, ...);
+`inner`: "off" (default, as the series model) or "on", the native element's inner restrainer.
+Reports CPU seconds per step, global iterations per step, the peaks of both, and the speed
+ratio.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from fem.transient import TransientAnalysis, static_gravity
 HEIGHT = 125.0  # mm, bearing height
 
 
-def building(bearing: str, direction: str):
+def building(bearing: str, direction: str, gaps=2, inner: bool = False):
     model = Model(ndm=3)
     tags = add_superstructure(model, z0=HEIGHT, fixed_base=False)
     real = paper_bearing("velocity", W=TOTAL_WEIGHT / 4)
@@ -41,24 +43,24 @@ def building(bearing: str, direction: str):
         ground = model.node(1 + i, x, y, 0.0)
         model.fix(ground)
         if bearing == "series":
-            add_triple_fp(model, ground, joint, series, gaps=2 if direction == "x" else 8,
+            add_triple_fp(model, ground, joint, series, gaps=gaps,
                           first_node=1000 + 100 * i, first_element=1000 + 100 * i)
         else:
-            add_triple_fp_element(model, 1000 + i, ground, joint, real)
+            add_triple_fp_element(model, 1000 + i, ground, joint, real, inner_restrainer=inner)
     for joint in tags.base_joints + tags.roof_joints:
         share = 1 / 3 if joint in tags.base_joints else 2 / 3
         gravity.load(joint, fz=-TOTAL_WEIGHT * share / 4)
     return model, tags
 
 
-def run(bearing: str, duration: float, direction: str):
-    model, tags = building(bearing, direction)
+def run(bearing: str, duration: float, direction: str, gaps=2, inner: bool = False):
+    model, tags = building(bearing, direction, gaps, inner)
     static_gravity(model, steps=1, patterns=["gravity"])
     model.uniform_excitation("x", el_centro("180").scaled(2.15), g=G)
     if direction == "xy":
         model.uniform_excitation("y", el_centro("270").scaled(2.15), g=G)
     damping = Rayleigh.stiffness_proportional(0.0025, 0.20, groups=("elastic_beam_3d",))
-    peaks = {"base_x": 0.0, "base_y": 0.0, "drift_x": 0.0}
+    peaks = {"base_x": 0.0, "base_y": 0.0, "drift_x": 0.0, "radial": 0.0}
     base, roof = tags.base_master, tags.roof_master
 
     class Peaks:
@@ -66,7 +68,8 @@ def run(bearing: str, duration: float, direction: str):
             from fem.responses import StateView
 
             s = StateView(domain)
-            for key, value in (("base_x", s.disp(base, "ux")), ("base_y", s.disp(base, "uy")),
+            bx, by = s.disp(base, "ux"), s.disp(base, "uy")
+            for key, value in (("base_x", bx), ("base_y", by), ("radial", np.hypot(bx, by)),
                                ("drift_x", s.disp(roof, "ux") - s.disp(base, "ux"))):
                 if abs(value) > abs(peaks[key]):
                     peaks[key] = value
@@ -95,9 +98,13 @@ def run(bearing: str, duration: float, direction: str):
 def main() -> None:
     duration = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
     direction = sys.argv[2] if len(sys.argv) > 2 else "x"
+    gaps = sys.argv[3] if len(sys.argv) > 3 else ("2" if direction == "x" else "circle")
+    gaps = gaps if gaps == "circle" else int(gaps)
+    inner = len(sys.argv) > 4 and sys.argv[4] == "on"
     out = {}
     for bearing in ("series", "triple"):
-        out[bearing] = per_step, iters, peaks, nodes, elements = run(bearing, duration, direction)
+        out[bearing] = per_step, iters, peaks, nodes, elements = run(bearing, duration, direction,
+                                                                     gaps, inner)
         print(f"{bearing:>7}: {nodes} nodes, {elements} elements, {1e3 * per_step:.2f} ms CPU "
               f"per step, {iters:.2f} iterations per step, peaks "
               + ", ".join(f"{k} {v:.3f}" for k, v in peaks.items()))
