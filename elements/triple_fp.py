@@ -42,10 +42,11 @@ vecxz            3D only: vector in the local x-z plane
 Responses: ``basic_force``, ``basic_deformation`` and ``axial_force`` as `fp_link`;
 ``surface_displacement`` (plan displacement u_i on each surface, i = 1..4, in the basic shear
 axes; they add up to the total), ``Z`` (Bouc-Wen variable per surface), ``restrainer`` (1 where
-surface i presses its restrainer, |u_i| > d_i), ``sliding`` (1 where surface i slides: on its
-friction limit and moving in this step), ``regime`` (for motion along one axis, the Table 1
-regime whose pattern matches: 5 both outer restrainers touched, 4 one of them, 3 surfaces 1 and
-4 sliding, 2 one of them, 1 only the inner slider (2, 3) sliding, 0 nothing sliding).
+surface i presses its restrainer, |u_i| > d_i), ``sliding`` (1 where surface i slid in the last
+committed step: on its friction limit and moving), ``regime`` (for motion along one axis, the
+Table 1 regime whose pattern matches: 5 both outer restrainers touched, 4 one of them, 3
+surfaces 1 and 4 sliding, 2 one of them, 1 only the inner slider (2, 3) sliding, 0 nothing
+sliding).
 """
 
 from __future__ import annotations

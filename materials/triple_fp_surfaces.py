@@ -87,6 +87,7 @@ class TripleFPSurfaces:
         self.U_c = np.zeros((n, 4, m))
         self.Z_c = np.zeros((n, 4, m))
         self.u_c = np.zeros((n, m))
+        self.sliding = np.zeros((n, 4), bool)
         self.dx_dp_c = np.zeros((n, 3 * m, 2 * m + 1))
         self.p_c = np.zeros((n, 2 * m + 1))
         self.revert_to_last_commit()
@@ -94,10 +95,10 @@ class TripleFPSurfaces:
     def revert_to_last_commit(self):
         self.U, self.Z = self.U_c.copy(), self.Z_c.copy()
         self.dx_dp, self.p = self.dx_dp_c.copy(), self.p_c.copy()
-        self.sliding = np.zeros((self.n, 4), bool)
         self.touched = np.linalg.norm(self.U, axis=2) > self.d
 
     def commit_state(self):
+        self.sliding = self._sliding()  # of the step just committed, for the responses
         self.U_c, self.Z_c = self.U.copy(), self.Z.copy()
         self.u_c = self.U.sum(axis=1)
         self.dx_dp_c, self.p_c = self.dx_dp.copy(), self.p.copy()
@@ -230,13 +231,17 @@ class TripleFPSurfaces:
             self.dF_dN[idx] = dF_dp[:, :, 2 * m]
             U[idx], Z[idx], touched[idx] = ev["U"], ev["Z"], ev["touched"]
         self.U, self.Z, self.dx_dp, self.p, self.touched, self.F = U, Z, dx_dp, p, touched, F
-        w = U - self.U_c
-        total = np.linalg.norm(u - self.u_c, axis=1)
-        bound = (self.bw[1] / (self.bw[2] + self.bw[3])) ** (1 / self.bw[4])
-        self.sliding = ((np.linalg.norm(Z, axis=2) >= 0.99 * bound.reshape(n, 4))
-                        & (np.einsum("nim,nim->ni", w, Z) > 0)
-                        & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
         return F
+
+    def _sliding(self) -> np.ndarray:
+        """(n, 4): surface i slides in the trial step - its friction on the yield surface
+        (|Z| >= 0.99 of its bound), moving along Z, by more than 1e-3 of the total motion."""
+        w = self.U - self.U_c
+        total = np.linalg.norm(self.U.sum(axis=1) - self.u_c, axis=1)
+        bound = (self.bw[1] / (self.bw[2] + self.bw[3])) ** (1 / self.bw[4])
+        return ((np.linalg.norm(self.Z, axis=2) >= 0.99 * bound.reshape(self.n, 4))
+                & (np.einsum("nim,nim->ni", w, self.Z) > 0)
+                & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
 
     def _solve(self, b, x, u, rho):
         """Newton with backtracking on R(x) = G_1..3 - G_4 for batch `b`; returns the
@@ -277,8 +282,11 @@ class TripleFPSurfaces:
                     ev_t[key][worse] = val
                 new[worse] = residual(ev_w)
             x[todo] = trial
-            for key, val in ev_t.items():
-                ev[key][todo] = val
+            if len(todo) == len(x):
+                ev = ev_t
+            else:
+                for key, val in ev_t.items():
+                    ev[key][todo] = val
             # quadratic convergence: a full step from near the solution lands on it to round-off
             done = (new <= tol[todo]) | (near & (new <= np.maximum(1e-3 * norm[todo],
                                                                    1e-11 * N[todo])))
