@@ -19,8 +19,9 @@ stiffness-proportional on the column only (docs/damping.md).
 
 `bearing`: "series" (the Figure 4 assembly, above) or "triple" (the native `triple_fp` element
 from the real bearing, `fem.models.native_bearing`, element tag 2, inner restrainer per
-`inner_restrainer`); with "triple" the responses fp2/fp3_displacement_x are replaced by
-surface1/surface4_displacement_x, the plan displacement on surfaces 1 and 4.
+`inner_restrainer`); with "triple" fp2/fp3_displacement_x are the series-model equivalents of
+the surface displacements (u1 (Reff1 - Reff2)/Reff1, u4 (Reff4 - Reff3)/Reff4, spec section 3)
+and surface1/surface4_displacement_x the plan displacements on surfaces 1 and 4 themselves.
 """
 
 from fem.integrators.hht import HHT
@@ -86,10 +87,17 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
                        lambda s: s.disp(fp3[1], "ux") - s.disp(fp3[0], "ux"), units="mm",
                        description="relative displacement of FP element 3 (surface 4)")
     else:
-        for i in (1, 4):  # 2D: the basic shear of a vertical link is along -X
+        R = paper_bearing(friction).R_eff
+        for i, name, scale in ((1, "fp2", (R[0] - R[1]) / R[0]), (4, "fp3", (R[3] - R[2]) / R[3])):
+            # 2D: the basic shear of a vertical link is along -X
             model.response(f"surface{i}_displacement_x",
                            lambda s, i=i: -s.element(tags, "surface_displacement", f"u{i}"),
                            units="mm", description=f"plan displacement on surface {i}")
+            model.response(f"{name}_displacement_x",
+                           lambda s, i=i, c=scale: -c * s.element(tags, "surface_displacement",
+                                                                   f"u{i}"),
+                           units="mm", description=f"the series model's element {name[-1]} "
+                           f"equivalent: u{i} Rbar/Reff{i} (spec section 3)")
     return model, share, tags
 
 

@@ -10,7 +10,8 @@ import fem.results
 from fem.script import run_script
 
 SCRIPT = Path(__file__).parents[2] / "models" / "scripts" / "isolated_sdof.py"
-NAMES = ("isolator_displacement_x", "roof_acceleration_x", "drift_x")
+NAMES = ("isolator_displacement_x", "roof_acceleration_x", "drift_x", "fp2_displacement_x",
+         "fp3_displacement_x")
 
 
 @pytest.fixture(scope="module")
