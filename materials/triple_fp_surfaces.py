@@ -67,7 +67,6 @@ class TripleFPSurfaces:
                  ndim=2, tags=None, owner="triple_fp"):
         self.R = np.asarray(R_eff, float)
         self.n, self.m = self.R.shape[0], int(ndim)
-        n4 = 4 * self.n
         self.friction = VelocityDependent(mu_slow, mu_fast, rate)
         self.rate_free = self.friction.constant
         self.d = np.asarray(d, float)
@@ -76,7 +75,6 @@ class TripleFPSurfaces:
         self.bw += [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
                     for x in (A, gamma, beta, eta)]
         self.bw_max_iter = 50
-        assert all(len(b) == n4 for b in self.bw)
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
         self.revert_to_start()
@@ -117,10 +115,9 @@ class TripleFPSurfaces:
                       dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
                       * eye[None, None, :, None, :])
 
-    def _evaluate(self, b, x, u, rho, jacobian):
+    def _evaluate(self, b, x, u, rho):
         """Surface forces G ``(k, 4, m)`` of the bearings of batch `b` at unknowns x
-        ``(k, 3, m)``; with `jacobian`, also the partial derivatives the Newton step and the
-        tangent need."""
+        ``(k, 3, m)``, and the partial derivatives the Newton step and the tangent need."""
         m, N = self.m, b.N
         U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
         w = U - b.U_c
@@ -151,8 +148,6 @@ class TripleFPSurfaces:
             pen = np.where(touched, r_norm - b.d, 0.0)
             G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
         out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched)
-        if not jacobian:
-            return out
         K = (N[:, None] * mu)[:, :, None, None] * dZ
         if dmu is not None:
             # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
@@ -253,7 +248,7 @@ class TripleFPSurfaces:
         def residual(e):
             return np.abs(e["G"][:, :3] - e["G"][:, 3:4]).max(axis=(1, 2))
 
-        ev = self._evaluate(b, x, u, rho, True)
+        ev = self._evaluate(b, x, u, rho)
         norm = residual(ev)
         todo = np.flatnonzero(~(norm <= tol) | ~ev["ok"])
         for _ in range(self.max_iter):
@@ -266,7 +261,7 @@ class TripleFPSurfaces:
                 step = -np.linalg.solve(dRx, R[:, :, None]).reshape(len(todo), 3, m)
             x0 = x[todo]
             trial = x0 + step
-            ev_t = self._evaluate(bt, trial, u[todo], rho[todo], True)
+            ev_t = self._evaluate(bt, trial, u[todo], rho[todo])
             new = residual(ev_t)
             near = norm[todo] <= self.basin * N[todo]  # full steps there (round-off below)
             alpha = np.ones(len(todo))
@@ -277,7 +272,7 @@ class TripleFPSurfaces:
                 alpha[worse] *= 0.5
                 trial[worse] = x0[worse] + alpha[worse, None, None] * step[worse]
                 w = todo[worse]
-                ev_w = self._evaluate(bt.subset(worse), trial[worse], u[w], rho[w], True)
+                ev_w = self._evaluate(bt.subset(worse), trial[worse], u[w], rho[w])
                 for key, val in ev_w.items():
                     ev_t[key][worse] = val
                 new[worse] = residual(ev_w)
