@@ -176,7 +176,8 @@ class TripleFP(TwoNodeLink):
         N = kv * np.maximum(-axial, 0.0)
         dN = np.where(axial <= 0.0, -kv, 0.0)  # dN / d(axial deformation)
         sf = self.surfaces
-        F = sf.set_trial(ub[:, s], vb[:, s], N)
+        # a step of size zero (the committed time): keep the committed sliding speeds
+        F = sf.set_trial(ub[:, s], vb[:, s], N, hold=self.context.dt == 0.0)
         self.N = N
 
         qb = np.zeros((n, self.nb))

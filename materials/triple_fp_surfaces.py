@@ -23,7 +23,9 @@ Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_
 increment along its friction direction times rho = (du . v)/|du|^2 (du = u - u_c, v the given
 total velocity; rho = 0 when du . v <= 0), so that for the backward-Euler velocity v = du/dt the
 surface speed is its increment over dt. As in the FP link, motion against the friction direction
-(the elastic transition after a reversal) has zero speed, which avoids negative damping.
+(the elastic transition after a reversal) has zero speed, which avoids negative damping. When
+the state is evaluated at the committed time (`set_trial(..., hold=True)`: a step of size 0)
+the committed speeds are kept, so that the committed force is returned.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 G_i - G_4 = 0 by a vectorized Newton iteration with backtracking, started from the committed
@@ -53,8 +55,9 @@ class TripleFPSurfaces:
     `k_stop` (force/length), Bouc-Wen `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the
     bearings in error messages.
 
-    ``set_trial(u, v, N)`` with u, v ``(n, ndim)`` (total plan displacement and velocity) and N
-    ``(n,)`` (axial compression, force) returns F ``(n, ndim)`` and sets `dF_du`, `dF_dv`
+    ``set_trial(u, v, N, hold)`` with u, v ``(n, ndim)`` (total plan displacement and velocity),
+    N ``(n,)`` (axial compression, force) and `hold` (True at the committed time: keep the
+    committed sliding speeds) returns F ``(n, ndim)`` and sets `dF_du`, `dF_dv`
     ``(n, ndim, ndim)``, `dF_dN` ``(n, ndim)``. Where N <= 0 (uplift) F = 0, the surfaces keep
     their committed displacements except surface 4, which takes the rest, and Z = 0.
     """
@@ -86,6 +89,7 @@ class TripleFPSurfaces:
         self.Z_c = np.zeros((n, 4, m))
         self.u_c = np.zeros((n, m))
         self.sliding = np.zeros((n, 4), bool)
+        self.speed_c = np.zeros((n, 4))
         self.dx_dp_c = np.zeros((n, 3 * m, 2 * m + 1))
         self.p_c = np.zeros((n, 2 * m + 1))
         self.revert_to_last_commit()
@@ -93,6 +97,7 @@ class TripleFPSurfaces:
     def revert_to_last_commit(self):
         self.U, self.Z = self.U_c.copy(), self.Z_c.copy()
         self.dx_dp, self.p = self.dx_dp_c.copy(), self.p_c.copy()
+        self.speed = self.speed_c.copy()
         self.touched = np.linalg.norm(self.U, axis=2) > self.d
 
     def commit_state(self):
@@ -100,9 +105,10 @@ class TripleFPSurfaces:
         self.U_c, self.Z_c = self.U.copy(), self.Z.copy()
         self.u_c = self.U.sum(axis=1)
         self.dx_dp_c, self.p_c = self.dx_dp.copy(), self.p.copy()
+        self.speed_c = self.speed.copy()
 
     # ------------------------------------------------------------------- evaluation
-    def _batch(self, idx, N):
+    def _batch(self, idx, N, hold):
         """Constants of the local solve of bearings `idx` at axial forces N (fixed during it)."""
         m = self.m
         sel = (idx[:, None] * 4 + np.arange(4)).ravel()
@@ -112,6 +118,7 @@ class TripleFPSurfaces:
                       mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
                       rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
                       U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
+                      hold=hold, speed_c=self.speed_c[idx],
                       dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
                       * eye[None, None, :, None, :])
 
@@ -135,6 +142,8 @@ class TripleFPSurfaces:
             along = np.sum(w * nz, axis=2)
             active = (along > 0) & (rho > 0)[:, None]
             speed = np.where(active, rho[:, None] * along, 0.0)
+            if b.hold:
+                speed, active = b.speed_c, np.zeros_like(active)
             decay = np.exp(-b.rate * speed)
             span = b.mu_fast - b.mu_slow
             mu = b.mu_fast - span * decay
@@ -147,7 +156,8 @@ class TripleFPSurfaces:
             r_safe = np.where(r_norm > 0, r_norm, 1.0)
             pen = np.where(touched, r_norm - b.d, 0.0)
             G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
-        out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched)
+        out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched,
+                   speed=np.zeros((k, 4)) if self.rate_free else speed)
         K = (N[:, None] * mu)[:, :, None, None] * dZ
         if dmu is not None:
             # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
@@ -179,7 +189,7 @@ class TripleFPSurfaces:
         k, _, m, _, _ = dRx.shape
         return dRx.reshape(k, 3 * m, 3 * m), dGx
 
-    def set_trial(self, u, v, N):
+    def set_trial(self, u, v, N, hold=False):
         n, m = self.n, self.m
         u, v, N = np.asarray(u, float), np.asarray(v, float), np.asarray(N, float)
         F = np.zeros((n, m))
@@ -192,13 +202,14 @@ class TripleFPSurfaces:
         dx_dp = np.zeros((n, 3 * m, 2 * m + 1))
         p = np.concatenate([u, v, N[:, None]], axis=1)  # the inputs, (u, v, N)
         touched = np.zeros((n, 4), bool)
+        speed = np.zeros((n, 4))
         idx = np.flatnonzero(N > 0)
         if len(idx):
             uk, vk, Nk = u[idx], v[idx], N[idx]
             du = uk - self.u_c[idx]
             dd = np.einsum("km,km->k", du, du)
             dv = np.einsum("km,km->k", du, v[idx])
-            big = (dd > 1e-30 * (1.0 + np.einsum("km,km->k", uk, uk))) & (dv > 0)
+            big = (dd > 1e-30 * (1.0 + np.einsum("km,km->k", uk, uk))) & (dv > 0) & ~hold
             dd_safe = np.where(big, dd, 1.0)
             rho = np.where(big, dv / dd_safe, 0.0)
             drho_dv = np.where(big[:, None], du / dd_safe[:, None], 0.0)
@@ -210,7 +221,7 @@ class TripleFPSurfaces:
             dp = p[idx] - self.p_c[idx]
             dp[:, m:2 * m] = 0.0
             x = self.U_c[idx, :3] + (self.dx_dp_c[idx] @ dp[:, :, None]).reshape(-1, 3, m)
-            ev, x = self._solve(self._batch(idx, Nk), x, uk, rho)
+            ev, x = self._solve(self._batch(idx, Nk, hold), x, uk, rho)
             dRx, dGx = self._residual_jacobian(ev["dG"])
             # dG/dp, p = (u, v, N): u enters through u4 and rho, v through rho
             dGp = np.concatenate([
@@ -225,7 +236,9 @@ class TripleFPSurfaces:
             self.dF_dv[idx] = dF_dp[:, :, m:2 * m]
             self.dF_dN[idx] = dF_dp[:, :, 2 * m]
             U[idx], Z[idx], touched[idx] = ev["U"], ev["Z"], ev["touched"]
+            speed[idx] = ev["speed"]
         self.U, self.Z, self.dx_dp, self.p, self.touched, self.F = U, Z, dx_dp, p, touched, F
+        self.speed = speed
         return F
 
     def _sliding(self) -> np.ndarray:
@@ -307,5 +320,6 @@ class _Batch:
 
     def subset(self, rows):
         rows4 = (rows[:, None] * 4 + np.arange(4)).ravel()
-        out = {key: val[rows] for key, val in self.__dict__.items() if key not in ("bw", "Z_c")}
+        out = {key: val if key == "hold" else val[rows] for key, val in self.__dict__.items()
+               if key not in ("bw", "Z_c")}
         return _Batch(bw=[b[rows4] for b in self.bw], Z_c=self.Z_c[rows4], **out)

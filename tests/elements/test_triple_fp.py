@@ -11,6 +11,7 @@ from fem.models.native_bearing import triple_fp_params
 from fem.models.oracle import LoadingCurve
 
 from fem import registry
+from fem.context import StepContext
 from fem.errors import ElementError
 
 W, HEIGHT = 50.0, 125.0
@@ -29,7 +30,9 @@ def nodal(plan, N=W, kv=None):
 
 def group_of(build, n, friction="single", **options):
     params = triple_fp_params(paper_bearing(friction), **options)
-    return build("triple_fp", np.repeat(COORDS[None], n, axis=0), params, 3)
+    group = build("triple_fp", np.repeat(COORDS[None], n, axis=0), params, 3)
+    group.begin_step(StepContext(time=0.01, dt=0.01))  # a step (its size is not used)
+    return group
 
 
 def drive(group, plans, dt=0.01):
