@@ -1,75 +1,98 @@
-"""Static displacement control: imposed displacement histories at one or more DOFs.
+"""Displacement control (OpenSees ``DisplacementControl``): one DOF is driven, the load factor
+is solved for, so a pushover follows the load past a peak (softening, a limit point).
 
-The histories are the model's imposed displacements (``model.pattern(name, series).impose(
-node, ux=1.0)``: value x series(t)); the pseudo-time t advances by `increment` per step (or by
-the step size a `fem.transient.TransientAnalysis` gives) and is the time in seconds of a slow
-cyclic test. Imposed DOFs get their series' derivative as velocity (from the domain). The free
-DOFs are in static equilibrium; their velocity is
+The load factor lambda is the pseudo-time of the static analysis: the loads are the patterns'
+reference values x series(lambda) (with `fem.loads.Linear`, lambda itself; patterns held with
+`fem.transient.hold_loads` stay constant), and the reference load is their derivative q_ref =
+dP/dlambda (`Domain.external_force_rate`). Each step the controlled DOF c moves by `increment`:
 
-* ``velocity="none"``: the committed one (zero in a purely static analysis);
-* ``velocity="backward_euler"``: (q - q_n) / dt, so that rate-dependent elements (velocity-
-  dependent friction) between free nodes see the rate of the test; the tangent then includes
-  the elements' dF/dv / dt, consistently.
+* predictor: K du_f = q_ref, dlambda = increment / du_f[c], du = dlambda du_f;
+* every iteration, with the algorithm's du_r = K^-1 (P(lambda) - F(q)) and the same factorized
+  K (the two-solve update): K du_f = q_ref, dlambda = -du_r[c] / du_f[c], du = du_r +
+  dlambda du_f, so u_c stays at its target while lambda and the other DOFs converge.
 
-In both cases the predictor extrapolates the rate of the last step, q_n + dt (q_n - q_{n-1}) /
-dt_{n-1}: in a cyclic test the free DOFs keep moving as they did, whereas q_n would put the
-whole imposed increment into the elements next to the driven node (with stiff sticking links
-beside soft sliding ones, Newton then takes ~2x the iterations).
+The drivers hand it their linear solver (`set_solver`), so the second solve reuses the
+algorithm's factorization. Use it in a `fem.analysis.StaticAnalysis`; its step is the
+displacement increment, not a time step.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from fem.integrators.load_control import LoadControl
+from fem.integrators.base import StaticIntegrator
 
-from fem.errors import ModelError
+from fem.errors import ConvergenceError, ModelError
+from fem.linsolve import LinearSolver
 
-VELOCITIES = ("none", "backward_euler")
 
+class DisplacementControl(StaticIntegrator):
+    """Drive DOF `dof` (a name, e.g. ``"ux"``) of node `node` by `increment` per step (model
+    length units, signed), solving for the load factor."""
 
-class DisplacementControl(LoadControl):
-    def __init__(self, increment: float = 0.01, velocity: str = "none"):
-        super().__init__(increment)
-        if velocity not in VELOCITIES:
-            raise ModelError(f"DisplacementControl: velocity must be one of "
-                             f"{', '.join(VELOCITIES)}, got {velocity!r}")
-        self.velocity = velocity
+    dynamic = False
+
+    def __init__(self, node: int, dof: str, increment: float):
+        increment = float(increment)
+        if not (math.isfinite(increment) and increment != 0.0):
+            raise ModelError(f"DisplacementControl: increment must be finite and non-zero, got "
+                             f"{increment!r}")
+        self.node, self.dof, self.increment = int(node), str(dof), increment
+        self.solver = None
 
     def attach(self, domain) -> None:
-        if not domain.imposed:
-            raise ModelError("DisplacementControl: the model imposes no displacement; declare "
-                             "one with model.pattern(name, series).impose(node, ux=...)")
-        super().attach(domain)
-        self._rate = np.zeros(domain.nfree)  # (q_n - q_{n-1}) / dt_{n-1} of the free DOFs
+        model = domain.model
+        comp = model._dof_index(self.dof, f"DisplacementControl node {self.node}")
+        if self.node not in domain.node_index:
+            raise ModelError(f"DisplacementControl: node {self.node} does not exist")
+        full = domain.node_index[self.node] * domain.ndf + comp
+        where = np.flatnonzero(domain.dofmap.free == full)
+        if not len(where):
+            raise ModelError(f"DisplacementControl: node {self.node} DOF {self.dof} is not a "
+                             "free DOF (fixed, imposed, a constraint's slave or unconnected)")
+        self.domain, self.c = domain, int(where[0])
+        if self.solver is None:
+            self.solver = LinearSolver(domain.label)
 
-    def new_step(self, dt: float | None = None) -> None:
+    def set_solver(self, solver) -> None:
+        self.solver = solver
+
+    @property
+    def load_factor(self) -> float:
+        """The load factor (pseudo-time) of the trial state."""
+        return float(self.domain.trial.time)
+
+    def _reference_solution(self) -> np.ndarray:
+        d = self.domain
+        q_ref = d.external_force_rate(d.trial.time)
+        if not np.any(q_ref):
+            raise ModelError("DisplacementControl: no load grows with the load factor (every "
+                             "pattern is held or empty)")
+        du_f = self.solver.solve(self._k, q_ref)
+        if not abs(du_f[self.c]) > 1e-300:
+            raise ConvergenceError(f"DisplacementControl: the reference load does not move "
+                                   f"node {self.node} DOF {self.dof}")
+        return du_f
+
+    def new_step(self, dt=None) -> None:
+        if dt is not None:
+            raise ModelError("DisplacementControl runs in a StaticAnalysis: its step is the "
+                             "displacement increment, not a time step")
         d = self.domain
         c = d.committed
-        self.dt = self.increment if dt is None else float(dt)
-        if not self.dt > 0:
-            raise ModelError(f"DisplacementControl: step must be positive, got {self.dt!r}")
-        qd = self._rate if self.velocity == "backward_euler" else c.qd
-        c_v = 1.0 / self.dt if self.velocity == "backward_euler" else 0.0
-        d.set_trial(c.q + self.dt * self._rate, qd, time=c.time + self.dt, c_v=c_v)
-
-    def update(self, dq) -> None:
-        d = self.domain
-        q = d.trial.q + dq
-        if self.velocity == "backward_euler":
-            d.set_trial(q, (q - d.committed.q) / self.dt)
-        else:
-            d.set_trial(q)
-
-    def commit(self) -> None:
-        d = self.domain
-        self._rate = (d.trial.q - d.committed.q) / self.dt
-        super().commit()
+        d.set_trial(c.q, time=c.time)
+        self._k = self.form_tangent()
+        du_f = self._reference_solution()
+        dlam = self.increment / du_f[self.c]
+        d.set_trial(c.q + dlam * du_f, time=c.time + dlam)
 
     def form_tangent(self, kind: str = "tangent"):
+        self._k = super().form_tangent(kind)
+        return self._k
+
+    def update(self, dq: np.ndarray) -> None:
         d = self.domain
-        data = d.stiffness_data(kind)
-        if self.velocity == "backward_euler" and kind == "tangent":
-            c = d.element_damping_data()
-            if c is not None:
-                data = data + c / self.dt
-        return d.matrix(data)
+        du_f = self._reference_solution()
+        dlam = -dq[self.c] / du_f[self.c]
+        d.set_trial(d.trial.q + dq + dlam * du_f, time=d.trial.time + dlam)

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import fem.results
+from fem.cli_errors import one_line
 from fem.script import run_script
 
 
@@ -43,7 +44,7 @@ def run_variant(task: dict) -> dict:
         try:
             result = run_script(script, path, task["parameters"])
         except Exception as exc:  # the run could not start (bad parameters, broken script)
-            out["message"] = _one_line(exc)
+            out["message"] = one_line(exc)
         else:
             out.update(status=result.status, message=" ".join(result.message.split()),
                        rows=result.rows)
@@ -54,12 +55,5 @@ def run_variant(task: dict) -> dict:
                     out["peaks"] = {n: p.value for n, p in res.peaks().items()}
                 out["data"] = path.read_bytes()
             except Exception as exc:
-                out.update(status="failed", message=f"reading its results: {_one_line(exc)}")
+                out.update(status="failed", message=f"reading its results: {one_line(exc)}")
     return out
-
-
-def _one_line(exc: BaseException) -> str:
-    from fem.errors import FEMError
-
-    text = " ".join(str(exc).split())
-    return text if isinstance(exc, (FEMError, OSError)) else f"{type(exc).__name__}: {text}"

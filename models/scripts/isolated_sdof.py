@@ -15,7 +15,8 @@ numerical damping of high frequencies (spectral radius (1 + alpha)/(1 - alpha) =
 the nearly massless nodes between the links, which velocity-dependent friction would feel;
 at dt = 0.005 s its damping of the 0.2 s superstructure mode is still small (peaks within
 1.5 % of dt = 0.001 s; -1/3 would cost 9 % of the drift there). Superstructure damping: 0.25 %
-stiffness-proportional on the column only (docs/damping.md).
+stiffness-proportional on the column only (docs/damping.md). `energy`: the energy balance terms
+(`fem.energy`) as named responses ``energy_*`` (kN mm).
 
 `bearing`: "series" (the Figure 4 assembly, above) or "triple" (the native `triple_fp` element
 from the real bearing, `fem.models.native_bearing`, element tag 2, inner restrainer per
@@ -33,6 +34,7 @@ from fem.models.native_bearing import add_triple_fp_element
 
 from fem import Constant, Model
 from fem.damping import Rayleigh
+from fem.energy import record_energy
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, static_gravity
 
@@ -46,6 +48,7 @@ PARAMETERS = {
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "bearing": "series",  # "series" (Figure 4 assembly) or "triple" (the triple_fp element)
     "inner_restrainer": True,  # bearing=triple: the inner slider's restrainers act
+    "energy": True,  # record the energy balance (/responses/energy_*; fem.energy)
 }
 BEARINGS = ("series", "triple")
 UNITS = "kN, mm, s"
@@ -101,9 +104,11 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
     return model, share, tags
 
 
-def run(session, dt, scale, duration, component, friction, hysteresis, alpha, bearing,
-        inner_restrainer):
+def run(session, dt, scale, duration, component, friction, hysteresis, alpha, energy,
+        bearing, inner_restrainer):
     model, share, _ = build(friction, hysteresis, bearing, inner_restrainer)
+    if energy:
+        record_energy(model, units="kN mm")
     if bearing == "series":
         elements = [ElementRecorder("fp_links", type_name="fp_link",
                                     responses=("basic_force", "basic_deformation", "Z",
