@@ -129,7 +129,7 @@ class TripleFPSurfaces:
         U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
         w = U - b.U_c
         k = len(x)
-        with np.errstate(over="ignore", invalid="ignore"):
+        with np.errstate(over="ignore", invalid="ignore"):  # spec eq. 17, coupled, implicit
             Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter, 1e-13)
         Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
         tilt = b.tilt @ U
@@ -146,7 +146,7 @@ class TripleFPSurfaces:
                 speed, active = b.speed_c, np.zeros_like(active)
             decay = np.exp(-b.rate * speed)
             span = b.mu_fast - b.mu_slow
-            mu = b.mu_fast - span * decay
+            mu = b.mu_fast - span * decay  # spec eq. 12
             dmu = np.where(active, b.rate * span * decay, 0.0)
         G = N[:, None, None] * tilt + (mu * N[:, None])[:, :, None] * Z
         r_norm = np.sqrt(np.sum(U * U, axis=2))
