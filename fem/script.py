@@ -4,6 +4,9 @@ An input script is a Python file that defines
 
 * ``PARAMETERS`` (optional): a dict of parameter names and their defaults (Python literals);
   ``fem run --set name=value`` overrides them;
+* ``CHECKS`` (optional): a dict of parameter names to a declared range or choice set
+  (`positive`, `at_least`, `greater_than`, `at_most`, `between`, `one_of` below), e.g.
+  ``{"dt": between(1e-5, 0.1), "gaps": one_of(2, 4, 8, "circle")}``;
 * ``UNITS`` (optional): the model's units, e.g. ``"kN, mm, s"``;
 * ``run(session, **parameters)``: builds the model, declares its named responses, starts
   recording with ``recorders = session.start(model, [NodeRecorder(...), ...])`` and runs its
@@ -14,10 +17,20 @@ An input script is a Python file that defines
 `RunResult` whatever happened (complete, failed, interrupted), and raises `ScriptError` only when
 the script cannot be run at all (missing file, bad parameters). ``--set`` values are read with
 `ast.literal_eval` (a bare word such as ``velocity`` is taken as a string); nothing given on the
-command line is ever evaluated as code.
+command line is ever evaluated as code. Every value is checked (`check_value`) against the type
+of its default and the script's ``CHECKS`` before anything is built or written.
 
 SIGINT (Ctrl-C) and SIGTERM stop a run cleanly: the first one stops it after the step in progress
-(so that step is recorded), a second one at once; the file then says ``interrupted``.
+(so that step is recorded), a second one at once; the file then says ``interrupted``. SIGXFSZ
+is ignored during a run, so that a file-size limit fails a write (status ``failed``) instead of
+killing the process.
+
+The results file is never replaced by a run that has nothing better (`fem.results.writer`): the
+run holds the lock ``<file>.lock`` from before the script runs, writes ``<file>.part`` and
+renames it onto ``<file>`` at the end; a run that is not complete and recorded no step leaves
+no file, and one that recorded steps leaves them in ``<file>.part`` if ``<file>`` holds a
+complete run. Warnings logged by `fem` (or Python warnings) during a run are printed once and stored
+in the file's ``warnings`` attribute.
 """
 
 from __future__ import annotations
@@ -29,17 +42,33 @@ import importlib.util
 import inspect
 import itertools
 import logging
+import math
 import re
 import signal
 import sys
 import threading
 import traceback
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 
 from fem.errors import AnalysisError, FEMError, ModelError
-from fem.results.writer import ResultsWriter, describe, to_json
+from fem.parameter_checks import (  # noqa: F401  (re-exported: the scripts' vocabulary)
+    Check,
+    Choice,
+    Either,
+    Range,
+    at_least,
+    at_most,
+    between,
+    either,
+    greater_than,
+    one_of,
+    positive,
+)
+from fem.results import lock
+from fem.results.writer import ResultsWriteError, ResultsWriter, describe, to_json
 
 log = logging.getLogger(__name__)
 
@@ -52,11 +81,17 @@ class ScriptError(FEMError):
 
 
 # ---------------------------------------------------------------------- parameters
+_NON_FINITE = {"nan": math.nan, "inf": math.inf, "+inf": math.inf, "-inf": -math.inf,
+               "infinity": math.inf, "+infinity": math.inf, "-infinity": -math.inf}
+
+
 def parse_value(text: str):
-    """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...), or a
-    bare word (letters, digits, ``_ . + - / : ~``, starting with a letter, ``_``, ``.``, ``/``
-    or ``~``, so that file paths work) taken as a string.
-    Never evaluated as code."""
+    """A ``--set`` value: a Python literal (number, string, bool, None, list, dict ...),
+    ``nan`` / ``inf`` / ``-inf`` (numbers, so that checks refuse them as non-finite), or a bare
+    word (letters, digits, ``_ . + - / : ~``, starting with a letter, ``_``, ``.``, ``/`` or
+    ``~``, so that file paths work) taken as a string. Never evaluated as code."""
+    if text.strip().lower() in _NON_FINITE:
+        return _NON_FINITE[text.strip().lower()]
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
@@ -81,6 +116,62 @@ def parse_assignments(items) -> dict:
     return out
 
 
+_KINDS = ((bool, "True or False"), (int, "an integer"), (float, "a number"), (str, "a string"),
+          (list, "a list"), (tuple, "a list or tuple"), (dict, "a dict"))
+
+
+def check_value(name: str, value, default, check: Check | None = None, *, prefix="--set"):
+    """`value` for the parameter `name` whose default is `default`, made to the default's type
+    (an int for a float default becomes a float, an integral float for an int default an int,
+    an int for a str default its text) and checked against `check`; raises `ScriptError`
+    ``--set name: expected ... (default ...), got ...`` otherwise. Numbers must be finite. With
+    a `Choice` the choices alone decide; with a None default any type passes the type check."""
+    def refuse(what: str):
+        raise ScriptError(f"{prefix} {name}: expected {what} (default {default!r}), got "
+                          f"{value!r}")
+
+    if isinstance(check, Either):
+        wanted = []
+        for one in check.checks:
+            try:
+                return check_value(name, value, default, one, prefix=prefix)
+            except ScriptError as exc:
+                wanted.append(str(exc).split(": expected ", 1)[1].rsplit(" (default ", 1)[0])
+        refuse(" or ".join(wanted))
+    if isinstance(check, Choice):
+        if isinstance(value, int) and not isinstance(value, bool) and check.ok(str(value)):
+            value = str(value)
+        if not check.ok(value):
+            refuse(check.text)
+        return value
+    kind, what = next(((k, w) for k, w in _KINDS if isinstance(default, k)), (None, "a value"))
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is float or kind is int:
+        if not numeric:
+            refuse(f"{what} {check.text}" if check else what)
+        if not math.isfinite(value):
+            refuse(f"a finite number {check.text}" if check else "a finite number")
+        if kind is float:
+            value = float(value)
+        elif isinstance(value, float):
+            if not value.is_integer():
+                refuse(f"{what} {check.text}" if check else what)
+            value = int(value)
+    elif kind is str and isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    elif kind in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            refuse(what)
+        value = kind(value)
+    elif kind is not None and not isinstance(value, kind):
+        refuse(what)
+    elif kind is None and numeric and not math.isfinite(value):
+        refuse("a finite number")
+    if check is not None and value is not None and not check.ok(value):
+        refuse(f"{what if kind is not None else 'a value'} {check.text}")
+    return value
+
+
 # ---------------------------------------------------------------------- loading
 @dataclass
 class Script:
@@ -92,10 +183,12 @@ class Script:
     units: str
     title: str
     source: str
+    checks: dict = field(default_factory=dict)  # parameter name -> Check (``CHECKS``)
 
     def resolve(self, overrides: dict) -> dict:
-        """The defaults with `overrides` applied; an int given for a float default becomes a
-        float. Unknown names are an error that lists the valid ones."""
+        """The defaults with `overrides` applied, each checked by `check_value` against its
+        default's type and the script's ``CHECKS``. Unknown names are an error that lists the
+        valid ones."""
         unknown = sorted(set(overrides) - set(self.parameters))
         if unknown:
             valid = ", ".join(self.parameters) or "none: this script has no parameters"
@@ -103,11 +196,7 @@ class Script:
                               f"(valid: {valid})")
         out = dict(self.parameters)
         for name, value in overrides.items():
-            default = self.parameters[name]
-            if (isinstance(default, float) and isinstance(value, int)
-                    and not isinstance(value, bool)):
-                value = float(value)
-            out[name] = value
+            out[name] = check_value(name, value, self.parameters[name], self.checks.get(name))
         return out
 
 
@@ -157,8 +246,19 @@ def load_script(path) -> Script:
     except TypeError as exc:
         raise ScriptError(f"script {path}: run() must take the session and the parameters "
                           f"{', '.join(parameters) or '(none)'} as keywords ({exc})") from None
+    checks = getattr(module, "CHECKS", {})
+    if not isinstance(checks, dict) or not all(
+            k in parameters and isinstance(c, Check) for k, c in checks.items()):
+        raise ScriptError(f"script {path}: CHECKS must be a dict of parameter names (of "
+                          "PARAMETERS) to checks of fem.script (positive(), between(a, b), "
+                          "one_of(...) ...)")
+    for name, check in checks.items():
+        try:
+            check_value(name, parameters[name], parameters[name], check, prefix="default of")
+        except ScriptError as exc:
+            raise ScriptError(f"script {path}: {exc}") from None
     title = (module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else ""
-    return Script(path, module, dict(parameters), units, title, source)
+    return Script(path, module, dict(parameters), units, title, source, dict(checks))
 
 
 @contextlib.contextmanager
@@ -190,6 +290,8 @@ class _Signals:
         if self.enabled:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old[sig] = signal.signal(sig, self._handle)
+            if hasattr(signal, "SIGXFSZ"):
+                self._old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         return self
 
     def __exit__(self, *exc):
@@ -209,6 +311,36 @@ class _Signals:
             raise Interrupted(f"interrupted by {self.pending}")
 
 
+# ---------------------------------------------------------------------- warnings
+class _Warnings(logging.Handler):
+    """Collect the warnings of a run: `fem` log records of level WARNING and up, and Python
+    warnings (logged through this module's logger, so printed once as ``warning: ...``)."""
+
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+        self._catch = warnings.catch_warnings()
+
+    def emit(self, record) -> None:
+        text = " ".join(record.getMessage().split())
+        if text not in self.messages:
+            self.messages.append(text)
+
+    def _show(self, message, category, filename, lineno, file=None, line=None) -> None:
+        log.warning("%s", message)
+
+    def __enter__(self):
+        logging.getLogger("fem").addHandler(self)
+        self._catch.__enter__()
+        warnings.simplefilter("default")  # each distinct warning once
+        warnings.showwarning = self._show
+        return self
+
+    def __exit__(self, *exc):
+        self._catch.__exit__(*exc)
+        logging.getLogger("fem").removeHandler(self)
+
+
 # ---------------------------------------------------------------------- the session
 class Session:
     """What an input script's ``run`` receives: parameters, recording and analysis stages.
@@ -226,6 +358,7 @@ class Session:
         self._progress = progress
         self._signals = signals or _Signals(False)
         self._stage = None
+        self.warnings: list[str] = []  # filled by run_script while the script runs
 
     def start(self, model, recorders=(), *, flush_every: int = 100,
               flush_seconds: float = 5.0) -> list:
@@ -286,26 +419,39 @@ class Session:
         return f"at time {self.writer.last_time:g}{stage}, after {self.writer.rows} steps"
 
     def finish(self, status: str, message: str) -> None:
-        """Close the results file with `status` (a file is written even if the script failed
-        before `start`)."""
+        """Close the results file with `status` and the run's warnings. A script that ends
+        before `start` leaves no file unless it completed (then a file without steps)."""
         if self.writer is None:
-            if status == "complete":
-                log.warning("script %s never called session.start: nothing was recorded",
-                            self.script.path.name)
+            if status != "complete":
+                return
+            log.warning("script %s never called session.start: nothing was recorded",
+                        self.script.path.name)
             self.writer = ResultsWriter(self.path, None, units=self.units, attrs=self._attrs())
+        for text in self.warnings:
+            if text not in self.writer.warnings:
+                self.writer.warnings.append(text)
         self.writer.close(status, message)
+
+    @property
+    def saved_path(self) -> Path | None:
+        """Where the run left its results file (None: nowhere; see `finish`)."""
+        return self.writer.saved_path if self.writer is not None else None
 
 
 @dataclass
 class RunResult:
-    """How a run ended: results file, status, message, recorded steps, and the exception
-    (for a failed run)."""
+    """How a run ended: results file `path`, status, message, recorded steps, the exception
+    (for a failed run), whether a file was written (`saved`; not when the run recorded nothing
+    and did not complete: an earlier file is then left as it was) and the warnings. `path` is
+    ``<out>.part`` when a run that did not complete kept its steps beside a complete ``<out>``."""
 
     path: Path
     status: str
     message: str
     rows: int
     exception: BaseException | None = None
+    saved: bool = True
+    warnings: tuple[str, ...] = ()
 
 
 def run_script(script, out=None, params: dict | None = None, *, progress=None,
@@ -313,7 +459,8 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
     """Run the input script `script` (a path or a `Script`) with parameter overrides `params`
     (Python values), writing the results file `out` (default: the script's name with .h5, in
     the current folder). `handle_signals` (default: in the main thread) installs the SIGINT /
-    SIGTERM handling of the module docstring for the duration of the run."""
+    SIGTERM handling of the module docstring for the duration of the run. Raises
+    `fem.results.lock.ResultsFileLocked` at once if another process writes `out`."""
     s = script if isinstance(script, Script) else load_script(script)
     values = s.resolve(params or {})
     path = Path(out) if out is not None else Path.cwd() / f"{s.path.stem}.h5"
@@ -321,8 +468,9 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
         raise ScriptError(f"results file {path}: folder {path.parent} does not exist")
     if handle_signals is None:
         handle_signals = threading.current_thread() is threading.main_thread()
-    with _Signals(handle_signals) as signals:
+    with lock.held(path), _Signals(handle_signals) as signals, _Warnings() as caught:
         session = Session(s, values, path, progress, signals)
+        session.warnings = caught.messages
         status, message, error = "complete", "", None
         try:
             with _script_dir_on_path(s.path):
@@ -332,7 +480,7 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             signals.closing = True
             status = "interrupted"
             message = f"{str(exc) or 'interrupted (KeyboardInterrupt)'} {session.where()}"
-        except AnalysisError as exc:
+        except (AnalysisError, ResultsWriteError) as exc:
             signals.closing = True
             status, message, error = "failed", str(exc), exc
         except SystemExit as exc:  # sys.exit() in the script
@@ -349,4 +497,9 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             session.finish(status, message)
         except OSError as exc:
             raise ScriptError(str(exc)) from exc
-    return RunResult(path, status, message, session.writer.rows, error)
+        if session.writer is not None:
+            status, message = session.writer.status, session.writer.message or message
+    rows = session.writer.rows_saved if session.writer is not None else 0
+    saved = session.saved_path
+    return RunResult(saved or path, status, message, rows, error, saved is not None,
+                     tuple(caught.messages))

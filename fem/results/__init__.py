@@ -10,6 +10,7 @@ The layout is documented in docs/results.md and readable with plain h5py::
         print(res.peaks())                        # {name: Peak(value, time, units)}
 """
 
+from fem.results.format import FORMAT, FORMAT_VERSION, STATUSES
 from fem.results.reader import (
     History,
     Peak,
@@ -20,7 +21,7 @@ from fem.results.reader import (
     peak,
 )
 from fem.results.study import StudyResults, is_study_file
-from fem.results.writer import FORMAT, FORMAT_VERSION, STATUSES, ResultsWriter
+from fem.results.writer import ResultsWriter
 
 
 def open(path):  # shadows the builtin on purpose: fem.results.open, like h5py.File

@@ -136,19 +136,26 @@ def test_an_exception_inside_the_script_says_failed_with_its_line(tmp_path):
     line = script.read_text().splitlines().index("        {}['boom']") + 1
     assert result.status == "failed" and result.rows == 0
     assert result.message == f"KeyError: 'boom' (boom.py, line {line})"
-    with fem.results.open(result.path) as res:
-        assert (res.status, res.message) == ("failed", result.message)
-        assert "recorders" in res._file and res.recorder("spring").rows == 0
+    assert not result.saved and not result.path.exists()  # nothing recorded: no file
+    assert not list(tmp_path.glob("b.h5*"))  # nor its .part or .lock
 
 
-def test_a_script_that_fails_before_start_still_leaves_a_failed_file(tmp_path):
+def test_a_script_that_fails_before_its_first_step_leaves_an_earlier_file_intact(tmp_path):
+    out = tmp_path / "e.h5"
+    assert run_script(SPRING, out, {"steps": 5}).status == "complete"
+    before = out.read_bytes()
     script = write(tmp_path, "from fem import Model\n\ndef run(session):\n"
                              "    Model(ndm=2).fix(4)\n", "early.py")
-    result = run_script(script, tmp_path / "e.h5")
-    assert result.status == "failed"
+    result = run_script(script, out)
+    assert result.status == "failed" and not result.saved and result.rows == 0
     assert result.message == "ModelError: fix: node 4 does not exist (early.py, line 4)"
-    with fem.results.open(result.path) as res:
-        assert (res.status, res.rows, res.recorders, res.responses) == ("failed", 0, {}, {})
+    assert out.read_bytes() == before
+    bad = run_script(SPRING, out, {"steps": 5, "load": 50.0})  # fails at the first step
+    assert (bad.status, bad.rows, bad.saved) == ("failed", 0, False)
+    assert out.read_bytes() == before
+    with fem.results.open(out) as res:
+        assert (res.status, res.rows) == ("complete", 5)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["e.h5", "early.py"]
 
 
 def test_output_folder_must_exist(tmp_path):
@@ -163,5 +170,60 @@ def test_sys_exit_in_a_script(tmp_path, code, status):
     assert result.status == status
     if code:
         assert result.message == "the script exited with sys.exit(3) (ex.py, line 4)"
-    with fem.results.open(result.path) as res:
+        assert not result.path.exists()  # failed before any step: no file
+        return
+    with fem.results.open(result.path) as res:  # complete without steps: a file says so
         assert res.status == status
+
+
+IMPLAUSIBLE = '''
+from fem.integrators.load_control import LoadControl
+from fem.models.bearings import SurfaceFriction, TripleFPBearing
+
+from fem import Linear, Model, StaticAnalysis
+
+
+def run(session):
+    friction = tuple(SurfaceFriction.single(m) for m in (0.02, 0.01, 0.01, 0.06))
+    for _ in range(2):  # the same warning twice: printed and stored once
+        TripleFPBearing((435, 53, 53, 435), friction, (64, 60, 19, 64), 50)
+    m = Model(ndm=2, ndf=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, 1.0, 0.0)
+    m.fix(1)
+    m.fix(2, "uy")
+    m.element("truss", 1, (1, 2), E=1.0, A=1.0)
+    m.pattern("p", series=Linear()).load(2, fx=1.0)
+    m.response("u", lambda s: s.disp(2, "ux"))
+    recorders = session.start(m)
+    analysis = StaticAnalysis(m, LoadControl(0.5), recorders=recorders)
+    with session.stage("push", analysis) as progress:
+        analysis.analyze(2, progress=progress)
+'''
+
+
+def test_warnings_of_a_run_are_printed_once_and_stored_in_the_file(tmp_path, capsys):
+    import json
+    import logging
+
+    printed = logging.StreamHandler()  # as the command line prints warnings
+    logging.getLogger("fem").addHandler(printed)
+    try:
+        script = write(tmp_path, IMPLAUSIBLE, "implausible.py")
+        result = run_script(script, tmp_path / "w.h5")
+    finally:
+        logging.getLogger("fem").removeHandler(printed)
+    assert result.status == "complete"
+    message = ("implausible triple FP bearing geometry: displacement capacity beyond the "
+               "effective radius (d2 = 60 mm > Reff2 = 53 mm)")
+    assert result.warnings == (message,)
+    assert capsys.readouterr().err.count(message) == 1
+    with fem.results.open(result.path) as res:
+        assert json.loads(res.attrs["warnings"]) == [message]
+
+
+def test_readme_and_script_docs_say_scripts_run_with_the_users_rights():
+    root = Path(__file__).resolve().parents[2]
+    for doc in (root / "README.md", root / "docs" / "scripts.md"):
+        text = " ".join(doc.read_text(encoding="utf-8").split())
+        assert "Python run with" in text and "rights, so run only scripts you trust" in text, doc
