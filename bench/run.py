@@ -5,6 +5,7 @@
 Cases (a case whose script or element type is missing on this branch is skipped and listed):
 
 * ``sdof``: models/scripts/isolated_sdof.py (one bearing, El Centro 180 x 2.15, dt 0.005 s);
+  ``sdof-triple``: the same on the native ``triple_fp`` element;
 * ``building-x``, ``building-xy-8``, ``building-xy-64``, ``building-xy-circle``:
   models/scripts/shear_building.py (four series bearings) along X, and along X and Y with 8 or
   64 restrainer gaps or the circular gap;
@@ -43,6 +44,7 @@ ALONG_X = ("isolator_displacement_x", "roof_acceleration_x", "drift_x")
 PLAN = ("isolator_displacement", "roof_acceleration", "drift")
 CASES = {
     "sdof": ("isolated_sdof.py", {}, ALONG_X, None),
+    "sdof-triple": ("isolated_sdof.py", {"bearing": "triple"}, ALONG_X, "triple_fp"),
     "building-x": ("shear_building.py", {"direction": "x"}, ALONG_X, None),
     "building-x-triple": ("shear_building.py", {"direction": "x", "bearing": "triple"},
                           ALONG_X, "triple_fp"),
