@@ -188,6 +188,8 @@ class FPLink(TwoNodeLink):
         mu_fast = self._filled("mu_fast", p["mu_slow"])
         self.friction = VelocityDependent(p["mu_slow"], mu_fast, p["rate"])
         self.rate_dependent = not self.friction.constant
+        # the coefficient where it does not depend on the speed (mu_slow where rate = 0)
+        self._mu_constant = self.friction.coefficient(np.zeros(self.n))[0]
         kind = np.array(p["hysteresis"])
         self.bw = np.flatnonzero(kind == "bouc_wen")
         self.pl = np.flatnonzero(kind == "plastic")
@@ -255,7 +257,7 @@ class FPLink(TwoNodeLink):
             mu, dmu = self.friction.coefficient(np.maximum(along, 0.0))
             dmu = dmu * active
         else:
-            mu = self.friction.mu_fast
+            mu = self._mu_constant
         qy = mu * N
 
         # (Z, f, df/du, df/dqy, sliding) of each model's elements

@@ -105,6 +105,20 @@ def test_friction_at_given_sliding_speeds_matches_eq12(build):
     assert np.all(group.get_response("sliding") == 1.0)
 
 
+def test_rate_zero_slides_at_mu_slow_beside_a_rate_dependent_link(build):
+    """rate = 0 makes eq. 12 constant at mu_slow (mu_fast then plays no part), also in a group
+    of constant friction only; beside a rate-dependent link it takes the general path."""
+    for rates in ([0.0, 0.0], [0.0, 0.112]):
+        params = [dict(FP2, rate=rate) for rate in rates]
+        group = build("fp_link", vertical(3, 2), params, 3)
+        for frac in np.linspace(0, 1, 101)[1:]:
+            group.update(top_motion(3, frac * 20.0 * np.ones(2)),
+                         top_motion(3, np.full(2, 50.0), 0, 0))
+            group.commit_state()
+        friction = horizontal_force(group)[:, 0] / W - 20.0 / R
+        assert friction[0] == pytest.approx(0.02, rel=1e-9)
+
+
 @pytest.mark.parametrize("ndm,hysteresis", [(2, "bouc_wen"), (3, "bouc_wen"), (3, "plastic")])
 def test_no_negative_damping_at_a_reversal(build, ndm, hysteresis):
     """Slide +X fast, then reverse: while the friction still points +X the link sticks, the
