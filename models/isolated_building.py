@@ -1,0 +1,168 @@
+"""The paper's isolated shear building in 3D: the frame of spec section 7 on four triple FP
+bearings, one under each column (Fenz & Constantinou 2008, Figure 6). Units kN, mm, s; Z up.
+
+`build_isolated_building` adds, to a new 3D model: four fixed ground nodes; one bearing from each
+ground node up to the basemat joint above it (`bearing_height` mm); the superstructure of
+`fem.models.buildings.add_superstructure(fixed_base=False)` (rigid roof and basemat as exact
+rigid-body constraints, 1/3 of the weight at the basemat joints, 2/3 at the roof joints); a
+gravity pattern ("gravity", the joint weights along -Z) and the named responses of the issue
+(`declare_responses`).
+
+Which bearing model stands under each column is chosen in one place, `BEARING_BUILDERS`:
+``"series"`` is the Figure 4 assembly of three `fp_link` elements with restrainer gaps
+(`fem.models.assembly.add_triple_fp`). A builder returns a `Bearing`, which says how to read the
+relative displacements of FP elements 2 and 3 (surfaces 1 and 4) from the state; another
+bearing model (the native ``triple`` element) is one more entry there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from fem.models.assembly import add_triple_fp
+from fem.models.bearings import paper_bearing, series_parameters
+from fem.models.buildings import BAY, TOTAL_WEIGHT, BuildingTags, G, add_superstructure
+
+from fem import Constant, Model
+from fem.errors import ModelError
+
+BEARING_HEIGHT = 125.0  # mm, the Figure 4 link heights 50 + 25 + 50 (spec section 5)
+PLAN = [(0.0, 0.0), (BAY, 0.0), (BAY, BAY), (0.0, BAY)]  # columns 1-4, as add_superstructure
+
+
+@dataclass
+class Bearing:
+    """One bearing between a ground node and a basemat joint, as the building sees it.
+
+    `fp2(state)`, `fp3(state)`: relative displacement (x, y) in mm across FP element 2
+    (surface 1) and FP element 3 (surface 4); `dbar`: their displacement capacity (mm);
+    `handle`: what the builder created (e.g. the `TripleFPAssembly`).
+    """
+
+    ground: int
+    basemat: int
+    W: float
+    dbar: float
+    fp2: Callable
+    fp3: Callable
+    handle: object = None
+
+
+def _relative(lower: int, upper: int) -> Callable:
+    def across(s):
+        return s.disp(upper)[:2] - s.disp(lower)[:2]
+    return across
+
+
+def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float,
+                   hysteresis: str = "bouc_wen") -> Bearing:
+    """The Figure 4 assembly of the paper's bearing (spec sections 4-6; inner element
+    unlimited, as Table 3) between `ground` and `basemat`."""
+    series = series_parameters(paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN)),
+                               inner_capacity="unlimited")
+    assembly = add_triple_fp(model, ground, basemat, series, gaps=gaps, axis=axis,
+                             hysteresis=hysteresis)
+    dbar = {e.surfaces: e.d for e in series.elements}
+    if not math.isclose(dbar[(1,)], dbar[(4,)]):
+        raise ModelError("isolated building: FP elements 2 and 3 need the same capacity")
+    return Bearing(ground, basemat, series.W, dbar[(1,)], _relative(*assembly.link_ends((1,))),
+                   _relative(*assembly.link_ends((4,))), assembly)
+
+
+# The one place where a bearing model is chosen: name -> builder(model, ground, basemat,
+# friction=, gaps=, axis=) returning a `Bearing`.
+BEARING_BUILDERS: dict[str, Callable[..., Bearing]] = {"series": series_bearing}
+
+
+@dataclass
+class IsolatedBuilding:
+    """What `build_isolated_building` created."""
+
+    model: Model
+    frame: BuildingTags
+    bearings: list[Bearing] = field(default_factory=list)
+    ground: list[int] = field(default_factory=list)
+
+    @property
+    def W(self) -> float:
+        return sum(b.W for b in self.bearings)
+
+
+def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float = 0.0,
+                            bearing: str = "series", period: float = 0.20) -> IsolatedBuilding:
+    """The 3D building on four bearings, its gravity pattern and named responses.
+
+    `gaps`: restrainers per FP element 2 and 3 (2 along `axis` degrees from X, N >= 4 at
+    360/N-degree steps from `axis`, or "circle"); `bearing`: a key of `BEARING_BUILDERS`.
+    """
+    if bearing not in BEARING_BUILDERS:
+        raise ModelError(f"isolated building: bearing must be one of "
+                         f"{', '.join(BEARING_BUILDERS)}, got {bearing!r}")
+    model = Model(ndm=3)
+    ground = [model.node(i + 1, x, y, 0.0) for i, (x, y) in enumerate(PLAN)]
+    for tag in ground:
+        model.fix(tag)
+    frame = add_superstructure(model, z0=BEARING_HEIGHT, period=period, fixed_base=False)
+    out = IsolatedBuilding(model, frame, ground=ground)
+    for g, b in zip(ground, frame.base_joints, strict=True):
+        out.bearings.append(BEARING_BUILDERS[bearing](model, g, b, friction=friction,
+                                                      gaps=gaps, axis=axis))
+    gravity = model.pattern("gravity", Constant())
+    n = len(PLAN)
+    for joint in frame.base_joints:
+        gravity.load(joint, fz=-TOTAL_WEIGHT / 3 / n)
+    for joint in frame.roof_joints:
+        gravity.load(joint, fz=-TOTAL_WEIGHT * 2 / 3 / n)
+    declare_responses(out)
+    return out
+
+
+def _plan(name_x, name_y, fx, fy, units, what):
+    """(name, function, units, description) of a plan pair and its resultant."""
+    return [(name_x, fx, units, what + ", X"), (name_y, fy, units, what + ", Y"),
+            (name_x[:-2], lambda s: math.hypot(fx(s), fy(s)), units, what + ", plan resultant")]
+
+
+def declare_responses(building: IsolatedBuilding) -> None:
+    """The named responses of `shear_building.py` (interfaces.md), on `building.model`."""
+    m, frame, W = building.model, building.frame, building.W
+    base, roof, ground = frame.base_master, frame.roof_master, building.ground
+    b1 = building.bearings[0]
+    items = []
+    items += _plan("isolator_displacement_x", "isolator_displacement_y",
+                   lambda s: s.disp(base, "ux"), lambda s: s.disp(base, "uy"), "mm",
+                   "isolation-system displacement (basemat relative to the ground)")
+    items += _plan("isolator_force_ratio_x", "isolator_force_ratio_y",
+                   lambda s: -s.reaction(ground, "ux").sum() / W,
+                   lambda s: -s.reaction(ground, "uy").sum() / W, "-",
+                   "total bearing shear / total weight")
+    items[-1] = ("base_shear_ratio", items[-1][1], "-",
+                 "resultant total bearing shear / total weight")
+    items += _plan("roof_acceleration_x", "roof_acceleration_y",
+                   lambda s: s.accel(roof, "ux", absolute=True) / G,
+                   lambda s: s.accel(roof, "uy", absolute=True) / G, "g",
+                   "absolute roof acceleration")
+    items += _plan("drift_x", "drift_y", lambda s: s.disp(roof, "ux") - s.disp(base, "ux"),
+                   lambda s: s.disp(roof, "uy") - s.disp(base, "uy"), "mm",
+                   "superstructure drift (roof relative to basemat)")
+    for k, across in ((2, b1.fp2), (3, b1.fp3)):
+        items += _plan(f"fp{k}_displacement_x", f"fp{k}_displacement_y",
+                       lambda s, a=across: a(s)[0], lambda s, a=across: a(s)[1], "mm",
+                       f"relative displacement across FP element {k} of bearing 1")
+    for i, g in enumerate(ground, 1):
+        items.append((f"bearing_axial_force_{i}", lambda s, g=g: s.reaction(g, "uz"), "kN",
+                      f"axial force of bearing {i} (compression positive)"))
+    for name, function, units, description in items:
+        m.response(name, function, units=units, description=description)
+
+
+def ngon_radius(angle, gaps: int, dbar: float, axis: float = 0.0) -> np.ndarray:
+    """Distance (mm) from the centre to the boundary of the N-gon of `gaps` restrainers (its
+    inscribed circle of radius `dbar`, a gap closes at normal `axis` + 360 k / N degrees) along
+    the plan directions `angle` (radians)."""
+    step = 2 * np.pi / gaps
+    rel = np.mod(np.asarray(angle, float) - np.radians(axis) + step / 2, step) - step / 2
+    return dbar / np.cos(rel)
