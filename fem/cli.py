@@ -53,37 +53,67 @@ def clean_errors(command):
 @click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
               default=Path("demo.h5"), show_default=True, help="Results file.")
 @click.option("--check", is_flag=True,
-              help="Exit with status 1 unless every peak is within its tolerance of the "
+              help="Also run the independent ODE integration (shear_building_ode.py, results "
+                   "in OUT with _ode) and print its column; exit with status 1 unless every "
+                   "peak is within 3 % of it and (along one axis) within its tolerance of the "
                    "paper's direct integration (3 % displacement, 5 % acceleration and drift).")
 @click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
-              help="Override a parameter of models/scripts/isolated_sdof.py (e.g. dt=0.002).")
+              help="Override a parameter of models/scripts/shear_building.py (e.g. "
+                   "direction=xy, dt=0.002); those the ODE script has pass on to it.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
 @clean_errors
 def demo(out, check, assignments, quiet, debug):
     """The paper's isolated shear building under El Centro 180 x 2.15; peaks beside the paper's.
 
-    Runs models/scripts/isolated_sdof.py: for motion along one principal axis the symmetric
-    four-bearing building is exactly four copies of one bearing (the Figure 4 assembly) with its
-    quarter of the building on it.
+    Runs models/scripts/shear_building.py: the 3D frame on four triple FP bearings (Figure 4
+    assemblies), along X by default (--set direction=xy: 180 along X and 270 along Y, octagon
+    of gaps). models/scripts/isolated_sdof.py is the fast 2D reduction for one axis.
     """
     from fem.models import scripts
-    from fem.models.paper import comparison
+    from fem.models.paper import comparison, resultant_comparison
+    from fem.script import load_script
 
-    script = Path(scripts.__file__).parent / "isolated_sdof.py"
-    result = _run_script(script, out, assignments, quiet, debug)
-    with _open(result.path) as res:
-        peaks = {name: p.value for name, p in res.peaks().items()}
-        params = res.parameters
-    lines, ok = comparison(peaks)
-    click.echo("Fenz & Constantinou (2008) shear building on triple FP bearings, El Centro "
-               f"{params.get('component', '180')} x {params.get('scale', 2.15):g} "
-               f"(dt = {params.get('dt'):g} s; results in {result.path})")
+    folder = Path(scripts.__file__).parent
+    result = _run_script(folder / "shear_building.py", out, assignments, quiet, debug)
+    peaks, params = _peaks(result.path)
+    ode = None
+    if check:
+        ode_script = folder / "shear_building_ode.py"
+        accepted = load_script(ode_script).parameters
+        passed = [a for a in assignments if a.partition("=")[0].strip() in accepted]
+        ode_out = Path(out).with_name(Path(out).stem + "_ode.h5")
+        ode, _ = _peaks(_run_script(ode_script, ode_out, passed, quiet, debug).path)
+    direction = params.get("direction", "x")
+    click.echo("Fenz & Constantinou (2008) shear building on four triple FP bearings, El Centro "
+               f"{'180 (X) and 270 (Y)' if direction == 'xy' else '180 along ' + direction.upper()}"
+               f" x {params.get('scale', 2.15):g} (dt = {params.get('dt'):g} s; results in "
+               f"{result.path})")
+    axis = "x" if direction == "xy" else direction
+    lines, ok = comparison(_along(peaks, axis), ode and _along(ode, axis), paper=direction != "xy")
+    if direction == "xy":
+        click.echo("X components (the paper's peaks are for X alone):")
     for line in lines:
         click.echo(line)
+    if direction == "xy":
+        more, ok_resultants = resultant_comparison(peaks, ode)
+        ok = ok_resultants
+        for line in more:
+            click.echo(line)
     if check and not ok:
         click.echo("error: --check: a peak is outside its tolerance of the paper's direct "
-                   "integration", err=True)
+                   "integration or of the ODE integration", err=True)
         sys.exit(1)
+
+
+def _peaks(path):
+    with _open(path) as res:
+        return {name: p.value for name, p in res.peaks().items()}, res.parameters
+
+
+def _along(peaks: dict, axis: str) -> dict:
+    """`peaks` with the components along `axis` under the _x names the paper's table uses."""
+    return {name[:-2] + "_x" if name.endswith("_" + axis) else name: value
+            for name, value in peaks.items() if not name.endswith("_x") or axis == "x"}
 
 
 class _ProgressBar:

@@ -49,6 +49,13 @@ BEARING_HEIGHT = 125.0  # mm
 UY, A_BW, GAMMA, BETA = 0.01, 1.0, 0.9, 0.1
 
 
+def sliding_speed(de, Z):
+    """s = max(de . Z / |Z|, 0): the deformation rate along the friction direction (de, Z of
+    shape (2, ...)); |de| while sliding, 0 while the friction is still reversing."""
+    z = np.hypot(Z[0], Z[1])
+    return np.maximum((de[0] * Z[0] + de[1] * Z[1]) / np.where(z > 0, z, 1.0), 0.0) * (z > 0)
+
+
 @dataclass(frozen=True)
 class Element:
     """One series element: k = W / Rbar (kN/mm), friction mu(v) (spec eq. 12), capacity."""
@@ -126,7 +133,7 @@ class BuildingODE:
         de = np.stack([v[1], v[2] - v[1], v[0] - v[2]])
         F = np.empty_like(e)
         for i, el in enumerate(self.elements):
-            speed = np.hypot(de[i, 0], de[i, 1])
+            speed = sliding_speed(de[i], Z[i])
             mu = el.mu_fast - (el.mu_fast - el.mu_slow) * np.exp(-el.rate * speed)  # eq. 12
             F[i] = el.k * e[i] + mu * self.W * Z[i] + self._restrainer(e[i], el.dbar)  # eq. 16
         return F, e, de, Z
@@ -148,6 +155,70 @@ class BuildingODE:
         dZ = (A_BW * de - Z * s[:, None]) / UY  # spec eq. 17, coupled
         out = np.concatenate([y[8:16], acc.reshape(8, -1), dZ.reshape(6, -1)])
         return out[:, 0] if flat else out
+
+    def jacobian(self, t, y):
+        """d(rhs)/dy (22, 22) at one state y (22,): the analytic tangent of the equations."""
+        y = np.asarray(y, float).reshape(22, 1)
+        _, e, de, Z = self.element_forces(y)
+        e, de, Z = e[..., 0], de[..., 0], Z[..., 0]
+        B = self._incidence
+        Kd, Cd, Zd = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 6))
+        Gd, Hd = np.zeros((6, 6)), np.zeros((6, 6))
+        eye = np.eye(2)
+        for i, el in enumerate(self.elements):
+            b = slice(2 * i, 2 * i + 2)
+            z_norm = math.hypot(*Z[i])
+            speed = float(sliding_speed(de[i], Z[i]))
+            decay = math.exp(-el.rate * speed)
+            mu = el.mu_fast - (el.mu_fast - el.mu_slow) * decay
+            Kd[b, b] = el.k * eye + self._restrainer_tangent(e[i], el.dbar)
+            Zd[b, b] = mu * self.W * eye
+            if speed > 0:  # s = de . n, n = Z / |Z|
+                dmu = (el.mu_fast - el.mu_slow) * el.rate * decay
+                n = Z[i] / z_norm
+                Cd[b, b] = self.W * dmu * np.outer(Z[i], n)
+                Zd[b, b] += self.W * dmu * np.outer(Z[i], (de[i] - n * speed) / z_norm)
+            sg = GAMMA * np.sign(Z[i] * de[i])
+            s_rate = GAMMA * np.abs(Z[i] * de[i]).sum() + BETA * Z[i] @ de[i]
+            Gd[b, b] = (A_BW * eye - np.outer(Z[i], (sg + BETA) * Z[i])) / UY
+            Hd[b, b] = -(s_rate * eye + np.outer(Z[i], (sg + BETA) * de[i])) / UY
+        minv = np.repeat(1.0 / self.masses, 2)[:, None]
+        story = np.zeros((8, 8))
+        for c in range(2):  # forces on basemat (node 0) and roof (node 3) from the column
+            story[c, [c, 6 + c]] = [-1.0, 1.0]
+            story[6 + c, [c, 6 + c]] = [1.0, -1.0]
+        J = np.zeros((22, 22))
+        J[0:8, 8:16] = np.eye(8)
+        J[8:16, 0:8] = minv * (-B.T @ Kd @ B + self.k_story * story)
+        J[8:16, 8:16] = minv * (-B.T @ Cd @ B + self.c_story * story)
+        J[8:16, 16:22] = minv * (-B.T @ Zd)
+        J[16:22, 8:16] = Gd @ B
+        J[16:22, 16:22] = Hd
+        return J
+
+    @property
+    def _incidence(self) -> np.ndarray:
+        """B (6, 8): element deformations e (elements 2, 1, 3; x, y) from node displacements
+        (basemat, a, c, roof; x, y)."""
+        B = np.zeros((6, 8))
+        for i, (top, bottom) in enumerate(((1, None), (2, 1), (0, 2))):
+            for c in range(2):
+                B[2 * i + c, 2 * top + c] = 1.0
+                if bottom is not None:
+                    B[2 * i + c, 2 * bottom + c] = -1.0
+        return B
+
+    def _restrainer_tangent(self, e, dbar) -> np.ndarray:
+        if not math.isfinite(dbar):
+            return np.zeros((2, 2))
+        if self.normals is None:
+            r = math.hypot(*e)
+            if r <= dbar:
+                return np.zeros((2, 2))
+            n = e / r
+            return KR * ((1 - dbar / r) * (np.eye(2) - np.outer(n, n)) + np.outer(n, n))
+        active = self.normals[:, self.normals.T @ e > dbar]
+        return KR * active @ active.T
 
     # ------------------------------------------------------------------ responses
     def responses(self, t, y) -> dict[str, np.ndarray]:
@@ -199,9 +270,8 @@ class BuildingODE:
                     progress(min(t / duration, 1.0))
                     marks["next"] = t + duration / 200
                 return self.rhs(t, y)
-        kwargs = {} if method == "LSODA" else {"vectorized": True}
         sol = solve_ivp(fun, (0.0, t_eval[-1]), np.zeros(22), method=method, t_eval=t_eval,
-                        rtol=rtol, atol=atol * scale, **kwargs)
+                        rtol=rtol, atol=atol * scale, jac=self.jacobian)
         if not sol.success:
             raise ModelError(f"building ODE: the {method} solver failed at t = "
                              f"{sol.t[-1] if sol.t.size else 0.0:g} s: {sol.message}")

@@ -227,22 +227,29 @@ def test_run_failures_print_one_line_and_keep_the_file(tmp_path):
                    "0 steps saved")
 
 
-def test_demo_prints_peaks_beside_the_paper_and_checks_them(tmp_path):
-    """The first 8 s of the record hold the peaks (t = 6.1 s): the check against the paper's
-    direct integration passes; at scale 1 it must fail."""
+def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path):
+    """The 3D building; the first 8 s of the record hold the peaks (t = 6.1 s): the check
+    against the paper's direct integration and the ODE integration passes; at scale 1 the
+    paper check must fail."""
     out = tmp_path / "demo.h5"
     result = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0")
     assert result.exit_code == 0, result.output + result.stderr
-    rows = {line.split("(")[0].strip(): line.split() for line in result.output.splitlines()
-            if line.startswith("peak")}
+    rows = {line.split("(")[0].strip(): line.split(")")[1].split() for line in
+            result.output.splitlines() if line.startswith("peak")}
     assert set(rows) == {"peak isolation-system displacement", "peak roof absolute acceleration",
                          "peak superstructure drift"}
-    displacement = rows["peak isolation-system displacement"]
-    assert float(displacement[-4]) == pytest.approx(163.6, rel=0.03)
-    assert displacement[-3:-1] == ["160.5", "163.6"]
-    weak = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0", "--set",
-                   "scale=1.0")
-    assert weak.exit_code == 1 and "--check" in weak.stderr
+    fem, sap, direct, _, ode, _ = rows["peak isolation-system displacement"]
+    assert float(fem) == pytest.approx(163.6, rel=0.03)
+    assert float(fem) == pytest.approx(float(ode), rel=0.03)
+    assert [sap, direct] == ["160.5", "163.6"]
+    assert (tmp_path / "demo_ode.h5").is_file()
+    weak = fem_cli("demo", "-q", "--out", out, "--set", "duration=8.0", "--set", "scale=1.0")
+    assert weak.exit_code == 0
+    fem_weak = float(weak.output.split("displacement (mm)")[1].split()[0])
+    assert abs(fem_weak / 163.6 - 1) > 0.05  # so --check would fail: test the exit code cheaply
+    failing = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=3.0", "--set",
+                      "scale=1.0")
+    assert failing.exit_code == 1 and "--check" in failing.stderr
 
 
 def test_progress_bar_shows_each_stage(monkeypatch):
