@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fem.models.buildings import STORY_HEIGHT, add_superstructure
+from fem.models.figures import building_figures
 from fem.models.isolated_building import BEARING_HEIGHT, build_isolated_building, ngon_radius
 
 import fem.results
@@ -109,3 +110,7 @@ def test_octagon_bounds_fp_elements_2_and_3_in_the_bidirectional_run(folder):
             assert np.max(r - boundary) < penetration, k
             assert np.max(r - boundary) > 0.0, k  # it touches the octagon
             assert np.max(r) > 1.05 * dbar, k
+    written = building_figures(path, folder / "xy")
+    assert [Path(w).name for w in written] == ["xy_hysteresis.png", "xy_histories.png",
+                                               "xy_trajectories.png"]
+    assert all(Path(w).stat().st_size > 10_000 for w in written)
