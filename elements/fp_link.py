@@ -155,6 +155,19 @@ class FPLink(TwoNodeLink):
                       shear_location=10.0, k_rot=50.0, mass=5e-7)
         return coords, params, 0.02
 
+    @classmethod
+    def example_states(cls, ndm):
+        """Trial states just in contact and just lifted off (the kink at zero axial
+        deformation), sliding with a velocity, for the checker."""
+        scale, ndf = cls.example(ndm)[2], (6 if ndm == 3 else 3)
+        axial, shear = (ndf + 2, [ndf, ndf + 1]) if ndm == 3 else (ndf + 1, [ndf])
+        out = []
+        for e in (-0.1 * scale, 0.1 * scale):
+            u, v = np.zeros(2 * ndf), np.zeros(2 * ndf)
+            u[axial], u[shear], v[shear] = e, 0.7 * scale, 2.0 * scale
+            out.append((u, v))
+        return out
+
     # ----------------------------------------------------------------------- construction
     def __init__(self, tags, params, ndm, ndf):
         super().__init__(tags, params, ndm, ndf)
@@ -284,6 +297,13 @@ class FPLink(TwoNodeLink):
         if len(self.pl):
             energy[self.pl] += 0.5 * f2[self.pl] / self.plastic.k
         return energy
+
+    state_flag_names = ("stick/slip", "uplift")
+
+    def state_flags(self) -> np.ndarray:
+        """Discrete state of the trial (n, 2): sliding, and uplift (no axial contact force)
+        (failure diagnosis, `fem.algorithms`)."""
+        return np.stack([self.sliding, self.N <= 0.0], axis=1)
 
     def commit_state(self):
         self.bouc_wen.commit_state()
