@@ -14,9 +14,14 @@ Table 4 at nodes a and c (5e-7 kN s^2/mm each, half of each link beside them). E
     F_i = (W / Rbar_i) e_i + mu_i(|de_i|) W Z_i + restrainer_i(e_i)
     uy dZ_i/dt = A de_i - Z_i [gamma (|Z_ix de_ix| + |Z_iy de_iy|) + beta Z_i . de_i]
 
-mu of spec eq. 12 at the element's deformation speed |de_i|, the coupled Bouc-Wen law (spec eq.
-17 in the biaxial form of Park, Wen and Ang 1986, as 3D-BASIS), A = 1, gamma = 0.9, beta = 0.1,
-uy = 0.01 mm. Restrainers of elements 2 and 3: ``gaps=N`` uniaxial gaps of stiffness kr at
+mu of spec eq. 12 at the sliding speed s_i = max(de_i . Z_i / |Z_i|, 0) (= |de_i| while the
+element slides, 0 while its friction is still reversing), the coupled Bouc-Wen law (spec eq. 17
+in the biaxial form of Park, Wen and Ang 1986, as 3D-BASIS), A = 1, gamma = 0.9, beta = 0.1,
+uy = 0.01 mm. With |de_i| in place of s_i (spec eq. 12 read literally) the friction grows with
+speed during a reversal while still pointing the old way, a negative damping on the tiny
+internal masses: LSODA then needed ten times as many steps, and the peaks of the first 8 s of
+El Centro moved by 0.1 % (displacement 0.006 %, acceleration 0.1 %, drift 0.1 %).
+Restrainers of elements 2 and 3: ``gaps=N`` uniaxial gaps of stiffness kr at
 normals axis + 360 k / N degrees, kr max(e . n_k - dbar, 0) n_k summed (an N-gon; N = 2 is one
 pair along `axis`), or ``"circle"``, kr max(|e| - dbar, 0) e / |e|. Equations of motion
 (relative to the ground, ag the ground acceleration)::
