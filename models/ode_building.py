@@ -19,7 +19,7 @@ element slides, 0 while its friction is still reversing), the coupled Bouc-Wen l
 in the biaxial form of Park, Wen and Ang 1986, as 3D-BASIS), A = 1, gamma = 0.9, beta = 0.1,
 uy = 0.01 mm. With |de_i| in place of s_i (spec eq. 12 read literally) the friction grows with
 speed during a reversal while still pointing the old way, a negative damping on the tiny
-internal masses: LSODA then needed ten times as many steps, and the peaks of the first 8 s of
+internal masses: LSODA then took about 25 times the CPU time, and the peaks of the first 8 s of
 El Centro moved by 0.1 % (displacement 0.006 %, acceleration 0.1 %, drift 0.1 %).
 Restrainers of elements 2 and 3: ``gaps=N`` uniaxial gaps of stiffness kr at
 normals axis + 360 k / N degrees, kr max(e . n_k - dbar, 0) n_k summed (an N-gon; N = 2 is one
