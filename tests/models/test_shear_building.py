@@ -114,3 +114,17 @@ def test_octagon_bounds_fp_elements_2_and_3_in_the_bidirectional_run(folder):
     assert [Path(w).name for w in written] == ["xy_hysteresis.png", "xy_histories.png",
                                                "xy_trajectories.png"]
     assert all(Path(w).stat().st_size > 10_000 for w in written)
+
+
+def test_the_papers_10_s_gravity_ramp_also_leaves_50_kN_on_each_bearing():
+    """gravity="ramp": the weights over 10 s in a transient analysis (spec section 7), then
+    held; the slow rise excites no vertical vibration to speak of."""
+    from fem.models.scripts.shear_building import apply_gravity
+
+    building = build_isolated_building()
+    apply_gravity(building, "ramp", dt=0.02, alpha=-0.1)
+    model = building.model
+    assert model.domain().committed.time == 0.0
+    reactions = [model.node_reaction(g, "uz") for g in building.ground]
+    assert reactions == pytest.approx([50.0] * 4, rel=0.01)
+    assert sum(reactions) == pytest.approx(200.0, rel=1e-3)
