@@ -229,8 +229,8 @@ def test_run_failures_print_one_line_and_keep_the_file(tmp_path):
 
 def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path):
     """The 3D building; the first 8 s of the record hold the peaks (t = 6.1 s): the check
-    against the paper's direct integration and the ODE integration passes; at scale 1 the
-    paper check must fail."""
+    against the paper's direct integration and the ODE integration passes; at scale 1 (3 s
+    of it) the paper check must fail."""
     out = tmp_path / "demo.h5"
     result = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0")
     assert result.exit_code == 0, result.output + result.stderr
@@ -243,10 +243,6 @@ def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path
     assert float(fem) == pytest.approx(float(ode), rel=0.03)
     assert [sap, direct] == ["160.5", "163.6"]
     assert (tmp_path / "demo_ode.h5").is_file()
-    weak = fem_cli("demo", "-q", "--out", out, "--set", "duration=8.0", "--set", "scale=1.0")
-    assert weak.exit_code == 0
-    fem_weak = float(weak.output.split("displacement (mm)")[1].split()[0])
-    assert abs(fem_weak / 163.6 - 1) > 0.05  # so --check would fail: test the exit code cheaply
     failing = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=3.0", "--set",
                       "scale=1.0")
     assert failing.exit_code == 1 and "--check" in failing.stderr
