@@ -12,10 +12,22 @@ The live status is the scalar dataset ``/status`` (with ``/message``), updated i
 the writer closes, it reopens the file outside SWMR mode and also writes them as the root
 attributes ``status`` and ``message`` (if another process holds the file open then, the
 datasets alone carry them, and a warning is logged).
+
+Safe replacement: the writer holds the lock ``<file>.lock`` (`fem.results.lock`) for its whole
+life, writes the sibling ``<file>.part`` and, when it closes, renames that onto ``<file>``
+(atomically), so an existing file is never touched before the new run has something to put in
+its place; a run that ends not complete without a single recorded step removes its ``.part``
+and leaves ``<file>`` as it was, and one that ends not complete with steps keeps them in
+``<file>.part`` when ``<file>`` holds a complete run (a complete run is never replaced by a
+lesser one). Running out of space: before every write the writer reserves the file space it
+can need (`os.posix_fallocate`, with a margin for closing), so a full disk or a file-size limit
+stops it with `ResultsWriteError` while HDF5 can still close the file cleanly, as ``failed``,
+holding every step written before.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import math
@@ -30,19 +42,30 @@ import numpy as np
 
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
-from fem.errors import AnalysisError, ModelError
+from fem.errors import AnalysisError, FEMError, ModelError
 from fem.recorders import Recorder
-from fem.responses import StateView
+from fem.responses import StateView, check_name
+from fem.results import lock
+from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES
+from fem.results.reader import Results, ResultsFileError
 
 log = logging.getLogger(__name__)
 
-FORMAT = "fem-results"
-FORMAT_VERSION = 1
-STATUSES = ("running", "complete", "failed", "interrupted")
-LIBVER = ("v110", "v110")  # SWMR needs at least the 1.10 format; readable by HDF5 >= 1.10
 STATUS_BYTES, MESSAGE_BYTES = 16, 4096
 STAGE_NAME_BYTES, SETTINGS_BYTES = 64, 16384
 BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
+RESERVE_MARGIN = 32 << 10  # file space kept free beyond each flush, for closing cleanly
+_NO_SPACE = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+class ResultsWriteError(FEMError):
+    """The results file cannot grow (disk full, file-size limit): the run must stop."""
+
+
+def temporary_path(path) -> Path:
+    """The sibling file a run writes before it is renamed onto `path`."""
+    path = Path(path)
+    return path.with_name(path.name + ".part")
 
 
 def to_json(value) -> str:
@@ -118,7 +141,8 @@ class _Table:
     flush triggered by time rather than by rows still writes a partial chunk.)
     """
 
-    def __init__(self, group, columns: dict, rows_per_flush: int):
+    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None):
+        self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
         row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
                         for s, t, _ in columns.values())
@@ -140,6 +164,11 @@ class _Table:
     def rows(self) -> int:
         return self.written + self.n
 
+    @property
+    def pending_bytes(self) -> int:
+        """Uncompressed bytes of the buffered rows (a bound on what `write_out` writes)."""
+        return sum(b[: self.n].nbytes for b in self.buffers.values())
+
     def append(self, values: dict) -> None:
         for name, buf in self.buffers.items():
             buf[self.n] = values[name]
@@ -147,9 +176,11 @@ class _Table:
         if self.n == self.capacity:
             self.write_out()
 
-    def write_out(self) -> None:
+    def write_out(self, reserve: bool = True) -> None:
         if not self.n:
             return
+        if reserve and self.reserve is not None:
+            self.reserve(self.pending_bytes)
         end = self.written + self.n
         for name, ds in self.datasets.items():
             ds.resize(end, axis=0)
@@ -175,6 +206,7 @@ class ResultsWriter:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
         self.path = Path(path)
+        self.temp_path = temporary_path(self.path)
         self.model = model
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
@@ -186,8 +218,18 @@ class ResultsWriter:
         self._stage = -1
         self._last_view = None
         self.last_time = math.nan
-        self.status = "running"
-        self._open(units, attrs or {})
+        self.status, self.message = "running", ""
+        self.saved_path: Path | None = None  # where the file is once closed (None: removed)
+        self.warnings: list[str] = []
+        self._warned: set[str] = set()
+        self._write_error: str | None = None
+        self._reserve = True
+        self._lock = lock.acquire(self.path)
+        try:
+            self._open(units, attrs or {})
+        except BaseException:
+            lock.release(self._lock)
+            raise
 
     # ------------------------------------------------------------------ creation
     def _check(self, model) -> None:
@@ -195,6 +237,7 @@ class ResultsWriter:
         for r in self.recorders:
             if not isinstance(r, Recorder):
                 raise ModelError(f"recorders must be fem.recorders objects, got {r!r}")
+            check_name(r.name, "recorder")
             if names.count(r.name) > 1:
                 raise ModelError(f"two recorders are named {r.name!r}")
         if model is None:
@@ -206,20 +249,23 @@ class ResultsWriter:
             r.layouts(domain)
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
+            check_name(response.name, "response")
             response.evaluate(view)
 
     def _open(self, units: str, attrs: dict) -> None:
         try:
             # no chunk cache: chunks are written whole, once; a cache (1 MB per dataset by
             # default) would only keep copies of written rows, memory growing with the run
-            f = h5py.File(self.path, "w", libver=LIBVER, track_order=True, rdcc_nbytes=0)
+            f = h5py.File(self.temp_path, "w", libver=LIBVER, track_order=True,
+                          rdcc_nbytes=0)
         except OSError as exc:
-            raise OSError(f"cannot create results file {self.path}: {exc}") from None
+            raise OSError(f"cannot create results file {self.temp_path}: {exc}") from None
         self._file = f
         try:
             self._create(f, units, attrs)
         except BaseException:
             f.close()
+            self.temp_path.unlink(missing_ok=True)
             raise
 
     def _create(self, f, units: str, attrs: dict) -> None:
@@ -240,17 +286,17 @@ class ResultsWriter:
         self._stages = _Table(stages, {
             "name": ((), f"S{STAGE_NAME_BYTES}", None),
             "settings": ((), f"S{SETTINGS_BYTES}", None),
-            "first_row": ((), np.int64, None)}, 1)
+            "first_row": ((), np.int64, None)}, 1, self._make_room)
         columns = {
             "time": ((), np.float64, None), "step": ((), np.int64, None),
             "stage": ((), np.int32, None), "iterations": ((), np.int32, None),
             "dt": ((), np.float64, None), "substeps": ((), np.int32, None),
             "retries": ((), np.int32, None)}
-        self._main = _Table(f, columns, self.flush_every)
+        self._main = _Table(f, columns, self.flush_every, self._make_room)
         group = f.create_group("responses", track_order=True)
         self._response_table = _Table(group, {
             r.name: ((), np.float64, {"units": r.units, "description": r.description})
-            for r in self.responses}, self.flush_every)
+            for r in self.responses}, self.flush_every, self._make_room)
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -264,7 +310,8 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
-            self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every))
+            self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
+                                            self._make_room)
         if self.model is not None:
             write_model(f.create_group("model"), self.model)
         f.swmr_mode = True
@@ -275,6 +322,13 @@ class ResultsWriter:
     def rows(self) -> int:
         """Committed steps recorded so far."""
         return self._main.rows
+
+    @property
+    def rows_saved(self) -> int:
+        """Steps written into the file (all of them once it is closed, unless a write failed
+        for lack of space)."""
+        return min(self._main.written, self._response_table.written) if self.responses \
+            else self._main.written
 
     def begin_stage(self, name: str, settings: dict | None = None) -> None:
         """Start a new analysis stage (``/stages``); recorders count steps from zero again."""
@@ -309,6 +363,15 @@ class ResultsWriter:
         view = StateView(domain)
         info = view.step_info
         values = {r.name: r.evaluate(view) for r in self.responses}
+        for r in self.responses:
+            if r.limit is not None and abs(values[r.name]) > r.limit \
+                    and r.name not in self._warned:
+                self._warned.add(r.name)
+                units = f" {r.units}" if r.units else ""
+                self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
+                          f"{view.time:g} passes its limit {r.limit:g}{units}"
+                          f"{f' ({r.description})' if r.description else ''}: the results "
+                          "beyond it are physically meaningless")
         samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
         row = self.rows
         dt, step = info.get("dt"), info.get("step")
@@ -325,11 +388,44 @@ class ResultsWriter:
                 or now - self._last_flush >= self.flush_seconds):
             self.flush()
 
+    def warn(self, message: str) -> None:
+        """Log the warning `message` (once) and keep it for the file's ``warnings``."""
+        if message not in self.warnings:
+            self.warnings.append(message)
+            log.warning("%s", message)
+
+    def _make_room(self, data_bytes: int) -> None:
+        """Reserve the space of writing `data_bytes` more (and closing), or raise
+        `ResultsWriteError`."""
+        if self._write_error is not None:
+            raise ResultsWriteError(self._write_error)
+        if not self._reserve:
+            return
+        need = data_bytes + RESERVE_MARGIN
+        try:
+            fd = self._file.id.get_vfd_handle()
+            os.posix_fallocate(fd, 0, self._file.id.get_filesize() + need)
+        except (AttributeError, ValueError, TypeError):  # no descriptor, no fallocate
+            self._reserve = False
+        except OSError as exc:
+            if exc.errno not in _NO_SPACE:
+                self._reserve = False
+                return
+            reason = {errno.EFBIG: "the file-size limit is reached"}.get(
+                exc.errno, "no space left on the device")
+            self._write_error = (f"cannot write results file {self.path}: {reason} after "
+                                 f"{self.rows_saved} steps")
+            raise ResultsWriteError(self._write_error) from None
+
     def flush(self) -> None:
         """Write out every buffered row and flush the file to disk."""
         self._require_open()
-        for table in (self._response_table, *self._tables.values(), self._main):
-            table.write_out()
+        if self._write_error is not None:
+            raise ResultsWriteError(self._write_error)
+        tables = (self._response_table, *self._tables.values(), self._main)
+        self._make_room(sum(t.pending_bytes for t in tables))
+        for table in tables:
+            table.write_out(reserve=False)
         self._file.flush()
         try:
             os.fsync(self._file.id.get_vfd_handle())
@@ -343,29 +439,61 @@ class ResultsWriter:
         self._file["message"][()] = fixed_bytes(message, MESSAGE_BYTES)
 
     def _require_open(self) -> None:
-        if self.status != "running":
+        if self.status != "running" or self._file is None:
             raise ModelError(f"results file {self.path} is already closed ({self.status})")
 
     # ------------------------------------------------------------------ closing
     def close(self, status: str = "complete", message: str = "") -> None:
-        """Flush, set the final `status` (complete, failed, interrupted) and `message`."""
+        """Flush, set the final `status` (complete, failed, interrupted) and `message`, and
+        put the file in place (see the module docstring); a write that fails for lack of
+        space makes the status ``failed`` with a message saying so."""
         if self.status != "running":
             return
         if status not in STATUSES[1:]:
             raise ValueError(f"final status must be one of {', '.join(STATUSES[1:])}, got "
                              f"{status!r}")
         try:
-            self.flush()
+            try:
+                self.flush()
+            except ResultsWriteError:
+                pass
+            if self._write_error is not None:
+                status = "failed"
+                message = self._write_error if not message or self._write_error in message \
+                    else f"{self._write_error} ({message})"
             self._set_status(status, message)
             self._file.flush()
         finally:
             self._file.close()
-            self.status = status
-        final = {"status": status, "message": message, "rows": self.rows,
+            self.status, self.message = status, message
+            self._finish(status, message)
+
+    def _finish(self, status: str, message: str) -> None:
+        """Final attributes, then the ``.part`` file onto the target, kept beside a complete
+        target, or removed (module docstring); `saved_path` says where it is. Unlock."""
+        try:
+            if self.rows_saved == 0 and status != "complete":
+                self.temp_path.unlink(missing_ok=True)  # nothing better than what is there
+                return
+            if self._write_error is None:  # no room for more: /status holds the outcome
+                self._final_attrs(status, message)
+            _trim(self.temp_path)
+            if status != "complete" and _holds_a_complete_run(self.path):
+                self.saved_path = self.temp_path
+                return
+            os.replace(self.temp_path, self.path)
+            self.saved_path = self.path
+        finally:
+            lock.release(self._lock)
+
+    def _final_attrs(self, status: str, message: str) -> None:
+        final = {"status": status, "message": message, "rows": self.rows_saved,
                  "end_time": datetime.now(UTC).isoformat(timespec="seconds"),
                  "elapsed_seconds": round(_time.monotonic() - self._t0, 3)}
+        if self.warnings:
+            final["warnings"] = to_json(self.warnings)
         try:
-            with h5py.File(self.path, "r+", libver=LIBVER) as f:
+            with h5py.File(self.temp_path, "r+", libver=LIBVER) as f:
                 for key, value in final.items():
                     f.attrs[key] = value
                 if self.model is not None:  # excitations may be declared after the start
@@ -387,6 +515,27 @@ class ResultsWriter:
         else:
             self.close("failed", f"{type(exc).__name__}: {exc}")
         return False
+
+
+def _holds_a_complete_run(path: Path) -> bool:
+    if not path.is_file():
+        return False
+    try:
+        with Results(path) as res:
+            return res.complete
+    except (ResultsFileError, OSError):
+        return False
+
+
+def _trim(path: Path) -> None:
+    """Give back the space reserved beyond the end of the HDF5 file at `path`."""
+    try:
+        with h5py.File(path, "r") as f:
+            end = f.id.get_filesize()
+        if os.path.getsize(path) > end:
+            os.truncate(path, end)
+    except OSError:  # a reader holds it, or it cannot be opened plainly: leave it
+        pass
 
 
 def _params_dataset(group, name: str, values: list) -> None:
