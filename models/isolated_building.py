@@ -72,9 +72,34 @@ def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
                    _relative(*assembly.link_ends((4,))), assembly)
 
 
+def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float
+                   ) -> Bearing:
+    """The native `triple_fp` element of the paper's bearing (`fem.models.native_bearing`)
+    between `ground` and `basemat`. Its restrainers are exact circles on each surface, so
+    `gaps` and `axis` do not apply. FP elements 2 and 3 are read as their series-model
+    equivalents, u1 (Reff1 - Reff2)/Reff1 and u4 (Reff4 - Reff3)/Reff4 (spec section 3)."""
+    from fem.models.native_bearing import add_triple_fp_element
+
+    real = paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN))
+    tag = max(model.elements, default=0) + 1
+    add_triple_fp_element(model, tag, ground, basemat, real)
+    R = real.R_eff
+
+    def surface(i, scale):
+        def across(s):  # basic shears y, z of a vertical link act along global X, Y
+            return scale * np.array([s.element(tag, "surface_displacement", f"u{i}{c}")
+                                     for c in "yz"])
+        return across
+
+    scale2, scale3 = (R[0] - R[1]) / R[0], (R[3] - R[2]) / R[3]
+    return Bearing(ground, basemat, real.W, real.d[0] * scale2, surface(1, scale2),
+                   surface(4, scale3), tag)
+
+
 # The one place where a bearing model is chosen: name -> builder(model, ground, basemat,
 # friction=, gaps=, axis=) returning a `Bearing`.
-BEARING_BUILDERS: dict[str, Callable[..., Bearing]] = {"series": series_bearing}
+BEARING_BUILDERS: dict[str, Callable[..., Bearing]] = {"series": series_bearing,
+                                                       "triple": triple_bearing}
 
 
 @dataclass

@@ -5,7 +5,8 @@ Run it with ``fem run models/scripts/shear_building.py [--set direction=xy ...]`
 spec section 7 (`fem.models.isolated_building`): rigid roof and basemat as exact rigid-body
 constraints, 200 kN lumped at the joints (1/3 basemat, 2/3 roof), fixed-base period 0.20 s, on
 four bearings of spec sections 4-6 (`bearing="series"`: the Figure 4 assembly, three `fp_link`
-elements in series with restrainer gaps on rigid beams).
+elements in series with restrainer gaps on rigid beams; `bearing="triple"`: the native
+`triple_fp` element, whose restrainers are exact circles, so `gaps` does not apply to it).
 
 Stage "gravity": the joint weights, static (50 kN per bearing); or, with ``gravity="ramp"``, the
 paper's 10 s ramp in a transient analysis (not recorded). Stage "earthquake": El Centro 1940
@@ -41,7 +42,7 @@ PARAMETERS = {
     "duration": 40.0,  # s of the record
     "gaps": None,  # 2, 4, 8, ... or "circle"; None: 2 along one axis, 8 with xy
     "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
-    "bearing": "series",  # a key of fem.models.isolated_building.BEARING_BUILDERS
+    "bearing": "series",  # "series" or "triple" (fem.models.isolated_building.BEARING_BUILDERS)
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "gravity": "static",  # "static" or "ramp" (the paper's 10 s ramp, dynamic)
 }
@@ -98,7 +99,10 @@ def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha,
     recorders = session.start(building.model, [
         NodeRecorder("nodes", ("displacement", "absolute_acceleration"), nodes=nodes),
         ElementRecorder("fp_links", type_name="fp_link",
-                        responses=("basic_force", "basic_deformation", "Z", "sliding")),
+                        responses=("basic_force", "basic_deformation", "Z", "sliding"))
+        if bearing == "series" else
+        ElementRecorder("triple_fp", type_name="triple_fp",
+                        responses=("basic_force", "surface_displacement", "Z", "sliding")),
     ])
     with session.stage("gravity", kind=gravity) as progress:  # not recorded
         apply_gravity(building, gravity, dt, alpha, progress)

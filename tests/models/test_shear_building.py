@@ -128,3 +128,15 @@ def test_the_papers_10_s_gravity_ramp_also_leaves_50_kN_on_each_bearing():
     reactions = [model.node_reaction(g, "uz") for g in building.ground]
     assert reactions == pytest.approx([50.0] * 4, rel=0.01)
     assert sum(reactions) == pytest.approx(200.0, rel=1e-3)
+
+
+def test_native_triple_fp_bearings_hold_fp_elements_2_and_3_on_their_circle(folder):
+    """bearing="triple": the native element under each column (its restrainers are exact
+    circles); over the first 3 s bidirectional, FP elements 2 and 3 (read as series-model
+    equivalents) reach their capacity dbar and stay on the circle up to the penetration."""
+    path = run("shear_building.py", folder, direction="xy", bearing="triple", duration=3.0)
+    dbar = build_isolated_building(bearing="triple").bearings[0].dbar
+    with fem.results.open(path) as res:
+        for k in (2, 3):
+            r = np.abs(res.series(f"fp{k}_displacement").values)
+            assert 0.99 * dbar < r.max() < 1.005 * dbar, k
