@@ -72,7 +72,7 @@ def demo(out, check, assignments, quiet, debug):
         click.echo(line)
     if direction == "xy":
         more, ok_resultants = resultant_comparison(peaks, ode)
-        ok = ok_resultants
+        ok &= ok_resultants
         for line in more:
             click.echo(line)
     if check and not ok:
