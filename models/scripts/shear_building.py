@@ -32,6 +32,7 @@ from fem.models.isolated_building import build_isolated_building
 from fem.damping import Rayleigh
 from fem.errors import ModelError
 from fem.loads import Ramp
+from fem.parameter_checks import at_least, between, either, one_of, positive
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, hold_loads, static_gravity
 
@@ -45,6 +46,17 @@ PARAMETERS = {
     "bearing": "series",  # "series" or "triple" (fem.models.isolated_building.BEARING_BUILDERS)
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "gravity": "static",  # "static" or "ramp" (the paper's 10 s ramp, dynamic)
+}
+CHECKS = {
+    "direction": one_of("x", "y", "xy"),
+    "scale": at_least(0),
+    "dt": between(1e-5, 0.1),
+    "duration": positive(),
+    "gaps": either(one_of(None, "circle"), at_least(2)),
+    "friction": one_of("velocity", "single"),
+    "bearing": one_of("series", "triple"),
+    "alpha": between(-1 / 3, 0),
+    "gravity": one_of("static", "ramp"),
 }
 UNITS = "kN, mm, s"
 RECORDS = {"x": (("x", "180"),), "y": (("y", "180"),), "xy": (("x", "180"), ("y", "270"))}

@@ -19,6 +19,7 @@ from fem.models.ode_building import BuildingODE
 from fem.models.scripts.shear_building import RECORDS, resolve_gaps
 
 from fem import Model
+from fem.parameter_checks import at_least, between, either, one_of, positive
 
 PARAMETERS = {
     "direction": "x",  # "x", "y" or "xy"
@@ -29,6 +30,16 @@ PARAMETERS = {
     "friction": "velocity",
     "rtol": 1e-6,
     "atol": 1e-7,
+}
+CHECKS = {
+    "direction": one_of("x", "y", "xy"),
+    "scale": at_least(0),
+    "dt": between(1e-5, 0.1),
+    "duration": positive(),
+    "gaps": either(one_of(None, "circle"), at_least(2)),
+    "friction": one_of("velocity", "single"),
+    "rtol": between(1e-12, 1e-2),
+    "atol": positive(),
 }
 UNITS = "kN, mm, s"
 
