@@ -95,6 +95,19 @@ class TwoNodeLink(ElementGroup):
 
     nodes_per_element = 2
 
+    @classmethod
+    def check_geometry(cls, coords, params):
+        """`shear_location` within the element and `vecxz` not along it, for the types that
+        declare them."""
+        length = float(np.linalg.norm(coords[1] - coords[0]))
+        s = params.get("shear_location")
+        if s is not None and s > length:
+            raise ValueError(f"parameter 'shear_location' ({s!r}) exceeds the element length "
+                             f"{length:g}")
+        if params.get("vecxz") is not None:
+            x = coords[1] - coords[0] if length > 0 else np.array([0.0, 0.0, 1.0])
+            transforms.check_vecxz(params["vecxz"], x)
+
     def basic_matrix(self) -> np.ndarray:
         raise NotImplementedError
 

@@ -52,7 +52,6 @@ sliding).
 from __future__ import annotations
 
 import numpy as np
-from fem.elements import transforms
 from fem.elements.base import Param, non_negative, positive
 from fem.elements.link import TwoNodeLink, frame_basic_matrix, link_axes
 from fem.materials.triple_fp_surfaces import TripleFPSurfaces
@@ -110,17 +109,6 @@ class TripleFP(TwoNodeLink):
                              f"{params['mu_slow'].tolist()}")
         if params["vecxz"] is not None and ndm != 3:
             raise ValueError("parameter 'vecxz' applies to 3D models only")
-
-    @classmethod
-    def check_geometry(cls, coords, params):
-        length = float(np.linalg.norm(coords[1] - coords[0]))
-        s = params["shear_location"]
-        if s is not None and s > length:
-            raise ValueError(f"parameter 'shear_location' ({s!r}) exceeds the element length "
-                             f"{length:g}")
-        if params["vecxz"] is not None:
-            x = coords[1] - coords[0] if length > 0 else np.array([0.0, 0.0, 1.0])
-            transforms.check_vecxz(params["vecxz"], x)
 
     @classmethod
     def example(cls, ndm):
