@@ -48,7 +48,7 @@ class CountingSession(BenchSession):
 
 def grid_building(bays: int, *, gaps=8, friction: str = "velocity", period: float = 0.20):
     """The building of `add_superstructure` widened to `bays` x `bays` bays, one series bearing
-    under each column; returns (model, basemat master, roof master)."""
+    under each column, its gravity pattern and one response (`PEAK`); returns the model."""
     from fem.models.buildings import BAY, COLUMN_E, STIFF, STORY_HEIGHT, G, column_inertia
     from fem.models.isolated_building import BEARING_HEIGHT, PLAN, TOTAL_WEIGHT, series_bearing
 
@@ -82,7 +82,7 @@ def grid_building(bays: int, *, gaps=8, friction: str = "velocity", period: floa
         series_bearing(model, g, b, friction=friction, gaps=gaps, axis=0.0)
     model.response(PEAK, lambda s: float(np.hypot(*s.disp(base[0])[:2])), units="mm",
                    description="isolation-system displacement, plan resultant")
-    return model, base[0], roof[0]
+    return model
 
 
 def worker(kind: str, size: int, duration: float) -> dict:
@@ -122,7 +122,7 @@ def _earthquake_on_grid(session, bays: int, duration: float) -> None:
     # internal bearing nodes' 0.7 kN/mm sliding stiffness at zero load. Relaxed here only.
     fem.linsolve.PIVOT_TOLERANCE = 1e-17
     script = load_script(SCRIPTS / "shear_building.py").module
-    model, _, _ = grid_building(bays)
+    model = grid_building(bays)
     recorders = session.start(model)
     with session.stage("gravity"):
         static_gravity(model, steps=1, patterns=["gravity"])
