@@ -113,14 +113,9 @@ def _earthquake_on_grid(session, bays: int, duration: float) -> None:
     from fem.models.buildings import G
     from fem.models.ground_motions import el_centro
 
-    import fem.linsolve
     from fem.script import load_script
     from fem.transient import TransientAnalysis, static_gravity
 
-    # The mechanism test takes |pivot| < 1e-13 max|diagonal| as singular; the diagonal holds the
-    # basemat's rotation (kv r^2, kN mm/rad, r up to 31 m at k = 6), so from k = 2 it flags the
-    # internal bearing nodes' 0.7 kN/mm sliding stiffness at zero load. Relaxed here only.
-    fem.linsolve.PIVOT_TOLERANCE = 1e-17
     script = load_script(SCRIPTS / "shear_building.py").module
     model = grid_building(bays)
     recorders = session.start(model)

@@ -19,7 +19,10 @@ import scipy.sparse.linalg as spla
 
 from fem.errors import SingularMatrixError
 
-PIVOT_TOLERANCE = 1e-13  # |pivot| / max|diagonal| below this is taken as a mechanism
+# |pivot| / (largest |entry| of the pivot's column) below this is taken as a mechanism. Scaled
+# per column, not by the largest entry of K: a stiff DOF (a basemat's rotation, kv r^2) must
+# not make a soft but sound one (a sliding bearing's internal node) look singular.
+PIVOT_TOLERANCE = 1e-13
 # Structural tangents are (nearly) symmetric with a strong diagonal: a symmetric fill-reducing
 # order with diagonal pivots preferred is ~5x faster and sparser than SuperLU's default; the
 # default (COLAMD, partial pivoting) is the fallback when that meets a small pivot.
@@ -88,13 +91,13 @@ class LinearSolver:
                                       **self._where(int(bad[0]) if len(bad) else None))
         if k.shape[0] <= DENSE_LIMIT:
             a = self._dense(k)
-            scale = float(np.abs(np.diagonal(a)).max())  # before getrf overwrites a
+            scale = np.abs(a).max(axis=0)  # per column, before getrf overwrites a
             lu = _DenseLU(a)
-            if scale > 0 and lu.pivots.min() > PIVOT_TOLERANCE * scale:
+            if np.all(lu.pivots > PIVOT_TOLERANCE * scale) and scale.min() > 0:
                 self._accept(lu, k)
                 return
             self._raise_singular(k, "a pivot vanishes")
-        scale = float(np.max(np.abs(k.diagonal()))) if k.nnz else 0.0
+        scale = abs(k).max(axis=0).toarray().ravel()
         kc = k.tocsc()
         for options in FACTOR_OPTIONS:
             try:
@@ -103,7 +106,8 @@ class LinearSolver:
                     lu = spla.splu(kc, **options)
             except (RuntimeError, spla.MatrixRankWarning):
                 continue
-            if scale > 0 and np.min(np.abs(lu.U.diagonal())) > PIVOT_TOLERANCE * scale:
+            col = scale[lu.perm_c]  # U[j, j] belongs to the unknown perm_c[j]
+            if np.all(np.abs(lu.U.diagonal()) > PIVOT_TOLERANCE * col) and col.min() > 0:
                 self._accept(lu, k)
                 return
         self._raise_singular(k, "a pivot vanishes")
