@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 from fem.materials.bouc_wen import _step as bouc_wen_step
+from fem.materials.bouc_wen import _step_eta2 as bouc_wen_step_eta2
 from fem.materials.friction import VelocityDependent
 
 from fem.errors import ElementError
@@ -78,6 +79,10 @@ class TripleFPSurfaces:
         self.bw += [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
                     for x in (A, gamma, beta, eta)]
         self.bw_max_iter = 50
+        # eta = 2 everywhere (the paper's): the closed-form Bouc-Wen step, fewer numpy calls
+        self.eta2 = bool(np.all(self.bw[4] == 2.0))
+        self.eye = np.eye(self.m)
+        self.eye4 = np.eye(4)[None, :, None, :, None]  # block diagonal of dG/dU
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
         self.revert_to_start()
@@ -117,6 +122,7 @@ class TripleFPSurfaces:
         return _Batch(idx=idx, N=N, tilt=tilt, d=self.d[idx], ks=self.k_stop[idx][:, None],
                       mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
                       rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
+                      bw_col=[b[sel][:, None] for b in self.bw[:4]] if self.eta2 else None,
                       U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
                       hold=hold, speed_c=self.speed_c[idx],
                       dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
@@ -129,17 +135,23 @@ class TripleFPSurfaces:
         U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
         w = U - b.U_c
         k = len(x)
-        with np.errstate(over="ignore", invalid="ignore"):  # spec eq. 17, coupled, implicit
-            Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter, 1e-13)
+        if self.eta2:  # spec eq. 17, coupled, implicit: closed-form root
+            with np.errstate(over="ignore", invalid="ignore"):
+                Z, dZ = bouc_wen_step_eta2(b.Z_c, w.reshape(-1, m), *b.bw_col, self.eye)
+            ok = np.ones(len(Z), bool)  # as `_step`: the eta = 2 root needs no iteration
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter,
+                                          1e-13)
         Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
         tilt = b.tilt @ U
         if self.rate_free:
             mu, dmu = b.mu_slow, None
         else:
-            size = np.sqrt(np.sum(Z * Z, axis=2))
+            size = np.sqrt((Z * Z).sum(axis=2))
             safe = np.where(size > 0, size, 1.0)
             nz = Z / safe[:, :, None]
-            along = np.sum(w * nz, axis=2)
+            along = (w * nz).sum(axis=2)
             active = (along > 0) & (rho > 0)[:, None]
             speed = np.where(active, rho[:, None] * along, 0.0)
             if b.hold:
@@ -149,7 +161,7 @@ class TripleFPSurfaces:
             mu = b.mu_fast - span * decay  # spec eq. 12
             dmu = np.where(active, b.rate * span * decay, 0.0)
         G = N[:, None, None] * tilt + (mu * N[:, None])[:, :, None] * Z
-        r_norm = np.sqrt(np.sum(U * U, axis=2))
+        r_norm = np.sqrt((U * U).sum(axis=2))
         touched = r_norm > b.d
         any_touched = touched.any()
         if any_touched:
@@ -162,7 +174,7 @@ class TripleFPSurfaces:
         if dmu is not None:
             # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
             proj_w = w - along[:, :, None] * nz
-            ds_dw = rho[:, None, None] * (nz + np.einsum("kiab,kia->kib", dZ, proj_w)
+            ds_dw = rho[:, None, None] * (nz + (dZ * proj_w[..., None]).sum(axis=2)
                                           / safe[:, :, None])
             K += ((N[:, None] * dmu)[:, :, None, None] * Z[:, :, :, None]) * ds_dw[:, :, None, :]
             out["df_drho"] = (N[:, None] * dmu * np.maximum(along, 0.0))[:, :, None] * Z
@@ -175,9 +187,7 @@ class TripleFPSurfaces:
                   * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * np.eye(m)
                      + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
         # dG/dU (k, 4, m, 4, m): tilt coupling plus the diagonal blocks K
-        dG = b.dG0.copy()
-        for i in range(4):
-            dG[:, i, :, i, :] += K[:, i]
+        dG = b.dG0 + K[:, :, :, None, :] * self.eye4
         out.update(dG=dG, mu=mu.copy() if dmu is None else mu, tilt=tilt)
         return out
 
@@ -321,5 +331,7 @@ class _Batch:
     def subset(self, rows):
         rows4 = (rows[:, None] * 4 + np.arange(4)).ravel()
         out = {key: val if key == "hold" else val[rows] for key, val in self.__dict__.items()
-               if key not in ("bw", "Z_c")}
-        return _Batch(bw=[b[rows4] for b in self.bw], Z_c=self.Z_c[rows4], **out)
+               if key not in ("bw", "bw_col", "Z_c")}
+        bw_col = None if self.bw_col is None else [b[rows4] for b in self.bw_col]
+        return _Batch(bw=[b[rows4] for b in self.bw], bw_col=bw_col, Z_c=self.Z_c[rows4],
+                      **out)
