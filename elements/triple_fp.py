@@ -213,6 +213,12 @@ class TripleFP(TwoNodeLink):
                          [5, 4, 3, 2, 1], 0)
 
     def response_components(self):
+        # constant for the group, asked for at every recorded step: built once
+        if getattr(self, "_components", None) is None:
+            self._components = self._response_components()
+        return self._components
+
+    def _response_components(self):
         if self.ndm == 3:
             names = ("axial", "shear_y", "shear_z", "torsion", "moment_y", "moment_z")
             comps = ("y", "z")

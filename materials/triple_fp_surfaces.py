@@ -168,7 +168,8 @@ class TripleFPSurfaces:
             r_safe = np.where(r_norm > 0, r_norm, 1.0)
             pen = np.where(touched, r_norm - b.d, 0.0)
             G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
-        out = dict(G=G, U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1), touched=touched,
+        out = dict(G=G, R=G[:, :3] - G[:, 3:4], U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1),
+                   touched=touched,
                    speed=np.zeros((k, 4)) if self.rate_free else speed)
         K = (N[:, None] * mu)[:, :, None, None] * dZ
         if dmu is not None:
@@ -269,7 +270,7 @@ class TripleFPSurfaces:
         tol = self.tol * N
 
         def residual(e):
-            return np.abs(e["G"][:, :3] - e["G"][:, 3:4]).max(axis=(1, 2))
+            return np.abs(e["R"]).max(axis=(1, 2))
 
         ev = self._evaluate(b, x, u, rho)
         norm = residual(ev)
@@ -277,9 +278,10 @@ class TripleFPSurfaces:
         for _ in range(self.max_iter):
             if not len(todo):
                 break
-            bt = b if len(todo) == len(x) else b.subset(todo)
-            dRx, _ = self._residual_jacobian(ev["dG"][todo])
-            R = (ev["G"][todo, :3] - ev["G"][todo, 3:4]).reshape(len(todo), 3 * m)
+            full = len(todo) == len(x)
+            bt = b if full else b.subset(todo)
+            dRx, _ = self._residual_jacobian(ev["dG"] if full else ev["dG"][todo])
+            R = (ev["R"] if full else ev["R"][todo]).reshape(len(todo), 3 * m)
             with np.errstate(over="ignore", invalid="ignore"):
                 step = -np.linalg.solve(dRx, R[:, :, None]).reshape(len(todo), 3, m)
             x0 = x[todo]
