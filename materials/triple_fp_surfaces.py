@@ -218,9 +218,9 @@ class TripleFPSurfaces:
         if len(idx):
             uk, vk, Nk = u[idx], v[idx], N[idx]
             du = uk - self.u_c[idx]
-            dd = np.einsum("km,km->k", du, du)
-            dv = np.einsum("km,km->k", du, v[idx])
-            big = (dd > 1e-30 * (1.0 + np.einsum("km,km->k", uk, uk))) & (dv > 0) & ~hold
+            dd = (du * du).sum(axis=1)
+            dv = (du * vk).sum(axis=1)
+            big = (dd > 1e-30 * (1.0 + (uk * uk).sum(axis=1))) & (dv > 0) & ~hold
             dd_safe = np.where(big, dd, 1.0)
             rho = np.where(big, dv / dd_safe, 0.0)
             drho_dv = np.where(big[:, None], du / dd_safe[:, None], 0.0)
