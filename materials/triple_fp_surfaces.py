@@ -122,6 +122,7 @@ class TripleFPSurfaces:
         return _Batch(idx=idx, N=N, tilt=tilt, d=self.d[idx], ks=self.k_stop[idx][:, None],
                       mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
                       rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
+                      span=self.friction.mu_fast[idx] - self.friction.mu_slow[idx],
                       bw_col=[b[sel][:, None] for b in self.bw[:4]] if self.eta2 else None,
                       U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
                       hold=hold, speed_c=self.speed_c[idx],
@@ -138,11 +139,12 @@ class TripleFPSurfaces:
         if self.eta2:  # spec eq. 17, coupled, implicit: closed-form root
             with np.errstate(over="ignore", invalid="ignore"):
                 Z, dZ = bouc_wen_step_eta2(b.Z_c, w.reshape(-1, m), *b.bw_col, self.eye)
-            ok = np.ones(len(Z), bool)  # as `_step`: the eta = 2 root needs no iteration
+            ok = np.ones(k, bool)  # as `_step`: the eta = 2 root needs no iteration
         else:
             with np.errstate(over="ignore", invalid="ignore"):
                 Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter,
                                           1e-13)
+            ok = ok.reshape(k, 4).all(axis=1)
         Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
         tilt = b.tilt @ U
         if self.rate_free:
@@ -157,9 +159,8 @@ class TripleFPSurfaces:
             if b.hold:
                 speed, active = b.speed_c, np.zeros_like(active)
             decay = np.exp(-b.rate * speed)
-            span = b.mu_fast - b.mu_slow
-            mu = b.mu_fast - span * decay  # spec eq. 12
-            dmu = np.where(active, b.rate * span * decay, 0.0)
+            mu = b.mu_fast - b.span * decay  # spec eq. 12
+            dmu = np.where(active, b.rate * b.span * decay, 0.0)
         G = N[:, None, None] * tilt + (mu * N[:, None])[:, :, None] * Z
         r_norm = np.sqrt((U * U).sum(axis=2))
         touched = r_norm > b.d
@@ -168,8 +169,7 @@ class TripleFPSurfaces:
             r_safe = np.where(r_norm > 0, r_norm, 1.0)
             pen = np.where(touched, r_norm - b.d, 0.0)
             G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
-        out = dict(G=G, R=G[:, :3] - G[:, 3:4], U=U, Z=Z, ok=ok.reshape(k, 4).all(axis=1),
-                   touched=touched,
+        out = dict(G=G, R=G[:, :3] - G[:, 3:4], U=U, Z=Z, ok=ok, touched=touched,
                    speed=np.zeros((k, 4)) if self.rate_free else speed)
         K = (N[:, None] * mu)[:, :, None, None] * dZ
         if dmu is not None:
