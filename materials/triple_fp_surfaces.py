@@ -185,7 +185,7 @@ class TripleFPSurfaces:
             ratio = np.where(touched, b.d / r_safe, 0.0)
             nr = U / r_safe[:, :, None]
             K += (b.ks[:, :, None, None]
-                  * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * np.eye(m)
+                  * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * self.eye
                      + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
         # dG/dU (k, 4, m, 4, m): tilt coupling plus the diagonal blocks K
         dG = b.dG0 + K[:, :, :, None, :] * self.eye4
