@@ -74,7 +74,14 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements.base import Param, non_negative, positive
-from fem.elements.link import TwoNodeLink, frame_basic_matrix, link_axes
+from fem.elements.link import (
+    BEARING_LINK_PARAMS,
+    BOUC_WEN_PARAMS,
+    TwoNodeLink,
+    bearing_link_dofs,
+    frame_basic_matrix,
+    link_axes,
+)
 from fem.materials.bouc_wen import BoucWen
 from fem.materials.friction import VelocityDependent
 from fem.materials.plastic_friction import PlasticFriction
@@ -93,10 +100,6 @@ def _coefficient(x) -> str | None:
     return None if 0.0 <= float(x) < 1.0 else "must be in [0, 1)"
 
 
-def _at_least_one(x) -> str | None:
-    return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
-
-
 class FPLink(TwoNodeLink):
     """Friction pendulum link (see the module docstring for physics, parameters, responses)."""
 
@@ -110,26 +113,15 @@ class FPLink(TwoNodeLink):
         "hysteresis": Param("bouc_wen", kind=object, check=_hysteresis,
                             doc="'bouc_wen' or 'plastic'"),
         "uy": Param(0.01, check=positive, doc="Bouc-Wen yield displacement (length)"),
-        "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
-        "gamma": Param(0.9, doc="Bouc-Wen gamma"),
-        "beta": Param(0.1, doc="Bouc-Wen beta"),
-        "eta": Param(2.0, check=_at_least_one, doc="Bouc-Wen exponent"),
         "k_elastic": Param(None, check=positive, doc="elastic stiffness of the plastic model"),
-        "k_eff": Param(0.0, check=non_negative, doc="first-guess horizontal stiffness"),
-        "shear_location": Param(None, check=non_negative,
-                                doc="distance of the shear deformation from node i"),
-        "k_rot": Param(0.0, check=non_negative, doc="rotational stiffness (force length/rad)"),
-        "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
-        "vecxz": Param(None, shape=(3,), doc="3D: vector in the local x-z plane"),
+        **BOUC_WEN_PARAMS,
+        **BEARING_LINK_PARAMS,
     }
     local_max_iter = 50  # cap of the Bouc-Wen local Newton (only used for eta != 2)
 
     @classmethod
     def node_dofs(cls, ndm, ndf):
-        if (ndm, ndf) not in ((3, 6), (2, 3)):
-            raise ValueError("fp_link needs a 3D model with 6 DOFs per node or a 2D model "
-                             "with 3")
-        return tuple(range(ndf))
+        return bearing_link_dofs("fp_link", ndm, ndf)
 
     @classmethod
     def check_element(cls, params, ndm, ndf):

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements import transforms
-from fem.elements.base import ElementGroup, lumped_mass
+from fem.elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
 
 
 def link_axes(coords: np.ndarray, vecxz=None) -> tuple[np.ndarray, np.ndarray]:
@@ -82,6 +82,34 @@ def _local_to_global(b_local: np.ndarray, t_node: np.ndarray) -> np.ndarray:
     nc = t_node.shape[1]
     b4 = b_local.reshape(n, nb, nedof // nc, nc)
     return np.einsum("nbki,nij->nbkj", b4, t_node).reshape(n, nb, nedof)
+
+
+def _at_least_one(x) -> str | None:
+    return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
+
+
+# Parameters shared by the friction bearing links (fp_link, triple_fp).
+BOUC_WEN_PARAMS = {
+    "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
+    "gamma": Param(0.9, doc="Bouc-Wen gamma"),
+    "beta": Param(0.1, doc="Bouc-Wen beta"),
+    "eta": Param(2.0, check=_at_least_one, doc="Bouc-Wen exponent"),
+}
+BEARING_LINK_PARAMS = {
+    "k_eff": Param(0.0, check=non_negative, doc="first-guess horizontal stiffness"),
+    "shear_location": Param(None, check=non_negative,
+                            doc="distance of the shear deformation from node i"),
+    "k_rot": Param(0.0, check=non_negative, doc="rotational stiffness (force length/rad)"),
+    "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
+    "vecxz": Param(None, shape=(3,), doc="3D: vector in the local x-z plane"),
+}
+
+
+def bearing_link_dofs(name: str, ndm: int, ndf: int) -> tuple[int, ...]:
+    """Every DOF of a node, for a bearing link that needs 6 DOFs per node in 3D or 3 in 2D."""
+    if (ndm, ndf) not in ((3, 6), (2, 3)):
+        raise ValueError(f"{name} needs a 3D model with 6 DOFs per node or a 2D model with 3")
+    return tuple(range(ndf))
 
 
 class TwoNodeLink(ElementGroup):

@@ -53,14 +53,17 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements.base import Param, non_negative, positive
-from fem.elements.link import TwoNodeLink, frame_basic_matrix, link_axes
+from fem.elements.link import (
+    BEARING_LINK_PARAMS,
+    BOUC_WEN_PARAMS,
+    TwoNodeLink,
+    bearing_link_dofs,
+    frame_basic_matrix,
+    link_axes,
+)
 from fem.materials.triple_fp_surfaces import TripleFPSurfaces
 
 from fem.errors import ElementError
-
-
-def _at_least_one(x) -> str | None:
-    return None if np.all(np.asarray(x) >= 1) else "must be >= 1"
 
 
 class TripleFP(TwoNodeLink):
@@ -79,24 +82,13 @@ class TripleFP(TwoNodeLink):
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
         "uy": Param((0.01, 0.01, 0.01, 0.01), shape=(4,), check=positive,
                     doc="Bouc-Wen yield displacements of surfaces 1..4 (length)"),
-        "A": Param(1.0, check=positive, doc="Bouc-Wen A"),
-        "gamma": Param(0.9, doc="Bouc-Wen gamma"),
-        "beta": Param(0.1, doc="Bouc-Wen beta"),
-        "eta": Param(2.0, check=_at_least_one, doc="Bouc-Wen exponent"),
-        "k_eff": Param(0.0, check=non_negative, doc="first-guess horizontal stiffness"),
-        "shear_location": Param(None, check=non_negative,
-                                doc="distance of the shear deformation from node i"),
-        "k_rot": Param(0.0, check=non_negative, doc="rotational stiffness (force length/rad)"),
-        "mass": Param(0.0, check=non_negative, doc="total mass, half at each node"),
-        "vecxz": Param(None, shape=(3,), doc="3D: vector in the local x-z plane"),
+        **BOUC_WEN_PARAMS,
+        **BEARING_LINK_PARAMS,
     }
 
     @classmethod
     def node_dofs(cls, ndm, ndf):
-        if (ndm, ndf) not in ((3, 6), (2, 3)):
-            raise ValueError("triple_fp needs a 3D model with 6 DOFs per node or a 2D model "
-                             "with 3")
-        return tuple(range(ndf))
+        return bearing_link_dofs("triple_fp", ndm, ndf)
 
     @classmethod
     def check_element(cls, params, ndm, ndf):
