@@ -104,6 +104,14 @@ def _table(rows, columns) -> None:
         click.echo("  ".join(f"{x:<{w}}" for x, w in zip(line, widths, strict=True)).rstrip())
 
 
+def _study_options(command):
+    """The options every study command takes (--set, --out, --workers, --scheduler,
+    --resume, --json, --quiet, --debug), in that order."""
+    for option in (clean_errors, _quiet, _json, _resume, _scheduler, _workers, _out, _sets):
+        command = option(command)
+    return command
+
+
 @study.command("run")
 @click.argument("script", type=click.Path(path_type=Path))
 @click.option("--vary", "vary", multiple=True, metavar="NAME=V1,V2,...",
@@ -112,14 +120,7 @@ def _table(rows, columns) -> None:
 @click.option("--variants", "variants_file", type=click.Path(dir_okay=False, path_type=Path),
               help="An explicit list instead of a grid: a JSON file holding a list of "
                    "{parameter: value} objects (or {name: {parameter: value}}).")
-@_sets
-@_out
-@_workers
-@_scheduler
-@_resume
-@_json
-@_quiet
-@clean_errors
+@_study_options
 def run(script, vary, variants_file, assignments, out, workers, scheduler, resume, as_json,
         quiet, debug):
     """Run SCRIPT once per variant, each in its own process, into one study file."""
@@ -156,14 +157,7 @@ def run(script, vary, variants_file, assignments, out, workers, scheduler, resum
 @click.option("--script", type=click.Path(path_type=Path),
               help="Another script with the parameters and named responses of "
                    "shear_building.py (default: models/scripts/shear_building.py).")
-@_sets
-@_out
-@_workers
-@_scheduler
-@_resume
-@_json
-@_quiet
-@clean_errors
+@_study_options
 def ngon(gaps, scale, dt, duration, script, assignments, out, workers, scheduler, resume, as_json,
          quiet, debug):
     """The bidirectional building (models/scripts/shear_building.py, direction=xy) for each

@@ -72,14 +72,28 @@ def test_peak_force_ratio_from_the_command_line(runs, amplitude):
     assert runs[amplitude]["json"]["bearing_displacement"]["value"] == pytest.approx(amplitude)
 
 
+def loop_error(r) -> float:
+    """90th percentile of |F/W - oracle| over a run `r` (10 %: the samples at the reversals)."""
+    exact = series_response(SERIES, r["u"]).F / SERIES.W
+    return float(np.percentile(np.abs(r["f"] - exact), 90))
+
+
+def cycle_energy(r, period: float = 10.0) -> tuple[float, float]:
+    """Energy / W of the steady cycle +A -> -A -> +A (t = T/4 .. 5T/4) of run `r`, and the
+    oracle's for the same displacements."""
+    t = r["t"]
+    cycle = (t >= period / 4 - 1e-9) & (t <= 5 * period / 4 + 1e-9)
+    exact = series_response(SERIES, r["u"][cycle])
+    return (loop_energy(r["u"][cycle], r["f"][cycle]),
+            loop_energy(exact.path_u, exact.path_F / SERIES.W))
+
+
 @pytest.mark.parametrize("amplitude", list(PEAKS))
 def test_loop_follows_the_closed_form(runs, amplitude):
     """Same displacement history through the play-operator oracle: the loops agree but for the
     rounding of the corners by the links' elastic stiffness (Bouc-Wen uy = 0.01 mm each),
     which shows most at the reversals, where the rigid-plastic oracle drops vertically."""
-    r = runs[amplitude]
-    exact = series_response(SERIES, r["u"]).F / SERIES.W
-    error = np.percentile(np.abs(r["f"] - exact), 90)  # 10 %: the samples at the reversals
+    error = loop_error(runs[amplitude])
     # at 1.2 mm the links' elastic deformation (3 x ~0.01 mm) is 2.5 % of the amplitude
     assert error < (0.03 if amplitude == 1.2 else 0.01) * PEAKS[amplitude]
     if LOOP_REGRESSION[amplitude] is not None:
@@ -89,12 +103,7 @@ def test_loop_follows_the_closed_form(runs, amplitude):
 @pytest.mark.parametrize("amplitude", [25.0, 75.0, 115.0, 140.0])
 def test_energy_per_cycle(runs, amplitude):
     """The steady cycle +A -> -A -> +A (t = T/4 .. 5T/4) dissipates the oracle's energy."""
-    r = runs[amplitude]
-    t, T = r["t"], 10.0
-    cycle = (t >= T / 4 - 1e-9) & (t <= 5 * T / 4 + 1e-9)
-    fe = loop_energy(r["u"][cycle], r["f"][cycle])
-    exact = series_response(SERIES, r["u"][cycle])
-    reference = loop_energy(exact.path_u, exact.path_F / SERIES.W)
+    fe, reference = cycle_energy(runs[amplitude])
     assert fe == pytest.approx(reference, rel=0.02)
     assert fe == pytest.approx(reference, rel=ENERGY_REGRESSION[amplitude])
 

@@ -7,11 +7,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from fem.models.oracle import loop_energy, series_response
 
 import fem.results
 from fem.cli import main
-from tests.models.test_cyclic_test import CURVE, PEAKS, SERIES, branch_line
+from tests.models.test_cyclic_test import (
+    CURVE,
+    PEAKS,
+    branch_line,
+    cycle_energy,
+    loop_error,
+)
 
 SCRIPT = str(Path(__file__).parents[2] / "models" / "scripts" / "cyclic_test.py")
 STEPS = {25.0: 800}  # steps per cycle (period 10 s); 400 unless given here
@@ -50,21 +55,15 @@ def test_peak_force_ratio(runs, amplitude):
 @pytest.mark.parametrize("amplitude", list(PEAKS))
 def test_loop_follows_the_closed_form(runs, amplitude):
     """The play-operator oracle for the same history (bounds as for the series model)."""
-    r = runs[amplitude]
-    exact = series_response(SERIES, r["u"]).F / SERIES.W
-    error = np.percentile(np.abs(r["f"] - exact), 90)
+    error = loop_error(runs[amplitude])
     assert error < (0.03 if amplitude == 1.2 else 0.01) * PEAKS[amplitude]
 
 
 @pytest.mark.parametrize("amplitude", [25.0, 75.0, 115.0, 140.0])
 def test_energy_per_cycle(runs, amplitude):
     """The steady cycle +A -> -A -> +A dissipates the oracle's energy within 2 %."""
-    r = runs[amplitude]
-    t, T = r["t"], 10.0
-    cycle = (t >= T / 4 - 1e-9) & (t <= 5 * T / 4 + 1e-9)
-    fe = loop_energy(r["u"][cycle], r["f"][cycle])
-    exact = series_response(SERIES, r["u"][cycle])
-    assert fe == pytest.approx(loop_energy(exact.path_u, exact.path_F / SERIES.W), rel=0.02)
+    fe, reference = cycle_energy(runs[amplitude])
+    assert fe == pytest.approx(reference, rel=0.02)
 
 
 def test_stiffness_changes_at_the_closed_form_displacements(runs):
