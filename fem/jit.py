@@ -9,7 +9,8 @@ cache load) says so once on stderr, so a first run does not look hung.
 
 Kernels take and return plain float64/int64 arrays and scalars; they never raise for a failed
 local solve (numba's exceptions carry no state): they return a status that the calling Python
-code turns into an `ElementError` naming the element.
+code turns into an `ElementError` naming the element. `inner` compiles a function that
+kernels call (a per-point material step, say) with the same options.
 """
 
 from __future__ import annotations
@@ -54,5 +55,12 @@ def kernel(func=None, **options):
             return out
         return compiled(*args)
 
-    call.compiled = compiled  # for kernels calling kernels, and for benchmarks
+    call.compiled = compiled  # the numba dispatcher (for benchmarks)
     return call
+
+
+def inner(func=None, **options):
+    """``@inner``: a compiled function called from kernels only (no notice; same options)."""
+    if func is None:
+        return functools.partial(inner, **options)
+    return numba.njit(**{"cache": True, "nogil": True, "error_model": "numpy", **options})(func)

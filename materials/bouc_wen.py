@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from fem.errors import ElementError
+from fem.jit import inner
 
 
 def backward_euler_step(z_c, du, uy, A, gamma, beta, eta, max_iter: int = 50,
@@ -38,75 +39,77 @@ def backward_euler_step(z_c, du, uy, A, gamma, beta, eta, max_iter: int = 50,
     """One implicit step of every point at once.
 
     ``z_c`` and ``du`` have shape ``(n, ndim)``, the constants shape ``(n,)``. Returns
-    ``(z, dz_ddu, converged)`` with shapes ``(n, ndim)``, ``(n, ndim, ndim)`` and ``(n,)``.
+    ``(z, dz_ddu, converged)`` with shapes ``(n, ndim)``, ``(n, ndim, ndim)`` and ``(n,)``
+    (converged: the root found and z, dz finite).
     """
-    z_c, du = np.asarray(z_c, float), np.asarray(du, float)
+    z_c = np.ascontiguousarray(z_c, dtype=float)
+    du = np.ascontiguousarray(du, dtype=float)
     n = du.shape[0]
-    uy, A, gamma, beta, eta = (np.broadcast_to(np.asarray(x, float), (n,))
+    uy, A, gamma, beta, eta = (np.array(np.broadcast_to(x, (n,)), float)
                                for x in (uy, A, gamma, beta, eta))
-    return _step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol)
+    return group_step(z_c, du, uy, A, gamma, beta, eta, int(max_iter), float(tol))
 
 
-def _step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol):
-    """`backward_euler_step` for float arrays of the right shapes (no conversions: this is
-    called in every Newton iteration)."""
-    n, m = du.shape
-    b = uy[:, None] * z_c + A[:, None] * du
-    bn = np.linalg.norm(b, axis=1)
-    w = gamma[:, None] * np.sign(b * du) + beta[:, None]  # gamma sign(b_j du_j) + beta
-    c = np.einsum("nj,nj,nj->n", w, b, du)
-    safe_bn = np.where(bn > 0, bn, 1.0)
-    pb = np.where(bn > 0, safe_bn ** (eta - 2), 0.0)  # |b|^(eta-2)
+@inner
+def point_step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol, z, dz):
+    """The step of one point: z_c, du (m,) in; writes Z into z (m,) and dZ/du into dz (m, m).
+    Returns False when the root was not found or the result is not finite (an overflowing
+    increment); nothing raises inside a kernel."""
+    m = du.shape[0]
+    c = 0.0
+    bb = 0.0
+    for j in range(m):
+        b = uy * z_c[j] + A * du[j]
+        z[j] = b
+        bb += b * b
+        c += (gamma * np.sign(b * du[j]) + beta) * b * du[j]  # sum_j w_j b_j du_j
+    if bb > 0.0:
+        pb = 1.0 if eta == 2.0 else bb ** (0.5 * (eta - 2.0))  # |b|^(eta-2)
+    else:
+        pb = 0.0
     q = pb * c
-
-    lam = 2.0 / (uy + np.sqrt(uy * uy + 4.0 * q))  # root for eta = 2
-    converged = np.ones(n, bool)
-    general = np.flatnonzero((eta != 2.0) & (q > 0))
-    if len(general):
-        lam[general], converged[general] = _newton(uy[general], q[general], eta[general],
-                                                   max_iter, tol)
-
-    z = lam[:, None] * b
+    ok = True
+    if eta == 2.0 or not q > 0.0:
+        lam = 2.0 / (uy + np.sqrt(uy * uy + 4.0 * q))  # closed-form root for eta = 2
+    else:  # monotone Newton from the right on the convex h(lam) = lam uy + q lam^eta - 1
+        lam = min(1.0 / uy, q ** (-1.0 / eta))
+        ok = False
+        for _ in range(max_iter):
+            h = lam * uy + q * lam**eta - 1.0
+            step = h / (uy + eta * q * lam ** (eta - 1.0))
+            lam -= step
+            if abs(h) <= tol or abs(step) <= tol * lam:
+                ok = True
+                break
     # implicit differentiation of h(lam(du), du) = 0, then Z = lam b
-    dq = (pb[:, None] * w * (A[:, None] * du + b)
-          + ((eta - 2.0) * pb * c * A / safe_bn**2)[:, None] * b)
-    dh_dlam = uy + eta * q * lam ** (eta - 1.0)
-    dlam = -(lam**eta / dh_dlam)[:, None] * dq
-    dz = (lam * A)[:, None, None] * np.eye(m) + b[:, :, None] * dlam[:, None, :]
-    return z, dz, converged
+    dlam = -(lam**eta) / (uy + eta * q * lam ** (eta - 1.0))
+    extra = (eta - 2.0) * pb * c * A / bb if bb > 0.0 else 0.0
+    total = 0.0
+    for j in range(m):
+        b = z[j]
+        wj = gamma * np.sign(b * du[j]) + beta
+        dq_j = pb * wj * (A * du[j] + b) + extra * b
+        for i in range(m):
+            dz[i, j] = (lam * A if i == j else 0.0) + z[i] * dlam * dq_j  # z[i] = b_i here
+    for j in range(m):
+        z[j] *= lam
+        total += z[j]
+        for i in range(m):
+            total += dz[i, j]
+    return ok and np.isfinite(total)
 
 
-def _step_eta2(z_c, du, uy, A, gamma, beta, eye):
-    """`_step` for eta = 2 everywhere, constants as columns ``(n, 1)``: the closed-form root
-    with the exponents folded away (|b|^0 = 1, lam^1, lam^2), a third of the numpy calls."""
-    b = uy * z_c + A * du
-    w = gamma * np.sign(b * du) + beta  # gamma sign(b_j du_j) + beta
-    wb = w * b
-    c = (wb * du).sum(axis=1, keepdims=True)
-    pb = ((b * b).sum(axis=1, keepdims=True) > 0.0).astype(float)  # |b|^(eta-2), 0 at b = 0
-    q = pb * c
-    lam = 2.0 / (uy + np.sqrt(uy * uy + 4.0 * q))
-    z = lam * b
-    dlam = (-(lam * lam) / (uy + 2.0 * q * lam)) * (pb * w * (A * du + b))
-    dz = (lam * A)[:, :, None] * eye + b[:, :, None] * dlam[:, None, :]
-    return z, dz
-
-
-def _newton(uy, q, eta, max_iter, tol):
-    """Root of lam uy + q lam^eta = 1 from the right (monotone Newton on a convex function)."""
-    lam = np.minimum(1.0 / uy, q ** (-1.0 / eta))
-    active = np.ones(len(lam), bool)
-    for _ in range(max_iter):
-        la, qa, ea, ua = lam[active], q[active], eta[active], uy[active]
-        h = la * ua + qa * la**ea - 1.0
-        step = h / (ua + ea * qa * la ** (ea - 1.0))
-        lam[active] = la - step
-        done = (np.abs(h) <= tol) | (np.abs(step) <= tol * la)
-        idx = np.flatnonzero(active)
-        active[idx[done]] = False
-        if not active.any():
-            break
-    return lam, ~active
+@inner
+def group_step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol):
+    """`point_step` of n points: ``(n, m)`` in; returns z (n, m), dz (n, m, m), ok (n,)."""
+    n, m = du.shape
+    z = np.empty((n, m))
+    dz = np.empty((n, m, m))
+    ok = np.empty(n, np.bool_)
+    for k in range(n):
+        ok[k] = point_step(z_c[k], du[k], uy[k], A[k], gamma[k], beta[k], eta[k], max_iter,
+                           tol, z[k], dz[k])
+    return z, dz, ok
 
 
 class BoucWen:
@@ -123,9 +126,9 @@ class BoucWen:
 
     def __init__(self, uy, A=1.0, gamma=0.9, beta=0.1, eta=2.0, ndim: int = 1, tags=None,
                  owner: str = "bouc_wen", max_iter: int = 50, tol: float = 1e-13):
-        self.uy = np.atleast_1d(np.asarray(uy, float))
+        self.uy = np.array(np.atleast_1d(uy), dtype=float)
         n = len(self.uy)
-        self.A, self.gamma, self.beta, self.eta = (np.broadcast_to(np.asarray(x, float), (n,))
+        self.A, self.gamma, self.beta, self.eta = (np.array(np.broadcast_to(x, (n,)), float)
                                                    for x in (A, gamma, beta, eta))
         if not (np.all(self.uy > 0) and np.all(self.A > 0) and np.all(self.eta >= 1)
                 and np.all(self.gamma >= np.abs(self.beta))):
@@ -136,37 +139,22 @@ class BoucWen:
         self.owner, self.max_iter, self.tol = owner, int(max_iter), float(tol)
         self.u_c = np.zeros((n, self.ndim))
         self.z_c = np.zeros((n, self.ndim))
-        # eta = 2 everywhere (the paper's): the closed-form step on (n, 1) columns
-        self._eta2 = bool(np.all(self.eta == 2.0))
-        self._columns = tuple(x[:, None].copy() for x in (self.uy, self.A, self.gamma,
-                                                           self.beta))
-        self._eye = np.eye(self.ndim)
         self.revert_to_start()
 
     def set_trial(self, u, reset=None):
         u = np.asarray(u, float).reshape(self.n, self.ndim)
         du = u - self.u_c
-        # a diverging global iteration can send du to ~1e200: report it as a failed step of
-        # these points (an ElementError the driver handles), not as floating-point warnings
-        with np.errstate(over="ignore", invalid="ignore"):
-            if self._eta2:
-                z, dz = _step_eta2(self.z_c, du, *self._columns, self._eye)
-                converged = None  # closed form
-            else:
-                z, dz, converged = _step(self.z_c, du, self.uy, self.A, self.gamma, self.beta,
-                                         self.eta, self.max_iter, self.tol)
-            suspect = converged is not None or not np.isfinite(z.sum() + dz.sum())
-        if suspect:  # per point, only when the one-number test above cannot clear them all
-            ok = np.isfinite(z).all(axis=1) & np.isfinite(dz).all(axis=(1, 2))
-            if converged is not None:
-                ok &= converged
-            if not ok.all():
-                bad = np.flatnonzero(~ok)[:5]
-                state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, "
-                                  f"du={du[i].tolist()}" for i in bad)
-                raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
-                                   f"{self.max_iter} iterations (or overflowed) for element(s) "
-                                   f"{state}", element_type=self.owner, tags=self.tags[~ok])
+        z, dz, ok = group_step(self.z_c, du, self.uy, self.A, self.gamma, self.beta, self.eta,
+                               self.max_iter, self.tol)
+        if not ok.all():
+            # a diverging global iteration can send du to ~1e200: a failed step of these
+            # points (an ElementError the driver handles), not floating-point warnings
+            bad = np.flatnonzero(~ok)[:5]
+            state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, "
+                              f"du={du[i].tolist()}" for i in bad)
+            raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
+                               f"{self.max_iter} iterations (or overflowed) for element(s) "
+                               f"{state}", element_type=self.owner, tags=self.tags[~ok])
         if reset is not None and np.any(reset):
             z[reset] = 0.0
             dz[reset] = 0.0

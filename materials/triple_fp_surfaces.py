@@ -38,8 +38,7 @@ p = (u, v, N).
 from __future__ import annotations
 
 import numpy as np
-from fem.materials.bouc_wen import _step as bouc_wen_step
-from fem.materials.bouc_wen import _step_eta2 as bouc_wen_step_eta2
+from fem.materials.bouc_wen import group_step as bouc_wen_step
 from fem.materials.friction import VelocityDependent
 
 from fem.errors import ElementError
@@ -79,8 +78,6 @@ class TripleFPSurfaces:
         self.bw += [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
                     for x in (A, gamma, beta, eta)]
         self.bw_max_iter = 50
-        # eta = 2 everywhere (the paper's): the closed-form Bouc-Wen step, fewer numpy calls
-        self.eta2 = bool(np.all(self.bw[4] == 2.0))
         self.eye = np.eye(self.m)
         self.eye4 = np.eye(4)[None, :, None, :, None]  # block diagonal of dG/dU
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
@@ -123,7 +120,6 @@ class TripleFPSurfaces:
                       mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
                       rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
                       span=self.friction.mu_fast[idx] - self.friction.mu_slow[idx],
-                      bw_col=[b[sel][:, None] for b in self.bw[:4]] if self.eta2 else None,
                       U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
                       hold=hold, speed_c=self.speed_c[idx],
                       dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
@@ -136,15 +132,9 @@ class TripleFPSurfaces:
         U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
         w = U - b.U_c
         k = len(x)
-        if self.eta2:  # spec eq. 17, coupled, implicit: closed-form root
-            with np.errstate(over="ignore", invalid="ignore"):
-                Z, dZ = bouc_wen_step_eta2(b.Z_c, w.reshape(-1, m), *b.bw_col, self.eye)
-            ok = np.ones(k, bool)  # as `_step`: the eta = 2 root needs no iteration
-        else:
-            with np.errstate(over="ignore", invalid="ignore"):
-                Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter,
-                                          1e-13)
-            ok = ok.reshape(k, 4).all(axis=1)
+        # spec eq. 17, coupled, implicit
+        Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter, 1e-13)
+        ok = ok.reshape(k, 4).all(axis=1)
         Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
         tilt = b.tilt @ U
         if self.rate_free:
@@ -333,7 +323,6 @@ class _Batch:
     def subset(self, rows):
         rows4 = (rows[:, None] * 4 + np.arange(4)).ravel()
         out = {key: val if key == "hold" else val[rows] for key, val in self.__dict__.items()
-               if key not in ("bw", "bw_col", "Z_c")}
-        bw_col = None if self.bw_col is None else [b[rows4] for b in self.bw_col]
-        return _Batch(bw=[b[rows4] for b in self.bw], bw_col=bw_col, Z_c=self.Z_c[rows4],
+               if key not in ("bw", "Z_c")}
+        return _Batch(bw=[b[rows4] for b in self.bw], Z_c=self.Z_c[rows4],
                       **out)

@@ -182,24 +182,6 @@ def test_bad_constants_are_refused():
         BoucWen(0.0)
 
 
-@pytest.mark.parametrize("m", [1, 2])
-def test_closed_form_path_of_the_class_equals_the_general_step(m):
-    """BoucWen with eta = 2 everywhere takes a shorter closed-form path (`_step_eta2`); it must
-    give the general step's Z and tangent (reversals and huge steps included)."""
-    rng = np.random.default_rng(3)
-    n = 300
-    z_c, du = random_states(rng, n, m, UY)
-    z_c[:40] = 0.999 * np.sign(rng.standard_normal((40, m))) / np.sqrt(m)
-    du[:40] = -0.3 * UY * z_c[:40]
-    du[40:50] *= 1e6
-    bw = BoucWen(np.full(n, UY), A, GAMMA, BETA, 2.0, ndim=m)
-    bw.z_c[:] = z_c
-    z, dz = bw.set_trial(du)
-    z_ref, dz_ref, _ = backward_euler_step(z_c, du, UY, A, GAMMA, BETA, 2.0)
-    assert np.allclose(z, z_ref, rtol=1e-14, atol=1e-15)
-    assert np.allclose(dz, dz_ref, rtol=1e-12, atol=1e-12 * A / UY)
-
-
 def test_overflowing_closed_form_step_raises_naming_the_element():
     bw = BoucWen([UY, UY], ndim=2, tags=[7, 9], owner="fp_link")
     with pytest.raises(ElementError) as info:
