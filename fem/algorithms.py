@@ -14,6 +14,8 @@ switching over the iterations, e.g. ``gap 17 switched open/closed 6 times``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from fem.convergence import ConvergenceTest, NormDispIncr
@@ -184,7 +186,7 @@ class Newton:
                 eta, r_new = self.line_search.search(integrator, dq, r, r_new)
                 dq = eta * dq
             switches.observe()
-            if not np.all(np.isfinite(r_new)):
+            if not math.isfinite(r_new.sum()) and not np.isfinite(r_new).all():
                 self._fail(f"{self.name}: unbalance not finite at iteration {it}", it,
                            domain, r, switches)
             with np.errstate(over="ignore", invalid="ignore"):

@@ -6,6 +6,8 @@ The assembler precomputes, once, a sparse map A (nnz x n*m*m) from those entries
 array of the reduced CSR matrix, and B (nfree x n*m) from element force vectors to the reduced
 residual. Each assembly is then one sparse matrix-vector product per block: no Python loop over
 elements or DOFs, and constraints (rigid beams, equal DOFs) are applied exactly on the way.
+The products run compiled (`SparseMap`): scipy's sparse product costs ~10 us of call overhead
+and a dense product of a large map wastes its zeros; this costs ~1 us plus the nonzeros.
 """
 
 from __future__ import annotations
@@ -13,15 +15,51 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-DENSE_ENTRIES = 100_000  # maps with at most this many entries are applied as dense arrays
+from fem.jit import kernel
 
 
-def operator(mat: sp.spmatrix):
-    """`mat` for repeated products ``mat @ x``: a dense array when small (numpy's product
-    costs ~1 us, scipy's sparse one ~10 us of overhead), else CSR."""
-    if mat.shape[0] * mat.shape[1] <= DENSE_ENTRIES:
-        return mat.toarray()
-    return mat.tocsr()
+@kernel
+def _csr_product(indptr, indices, data, x, out, factor, accumulate):
+    """out (+)= factor A x for CSR A."""
+    for i in range(len(indptr) - 1):
+        acc = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            acc += data[p] * x[indices[p]]
+        if accumulate:
+            out[i] += factor * acc
+        else:
+            out[i] = factor * acc
+
+
+class SparseMap:
+    """A constant sparse matrix for repeated products: ``A @ x`` (new array) and
+    ``add_product(out, x, factor)`` (out += factor A x in place), compiled."""
+
+    def __init__(self, mat: sp.spmatrix):
+        mat = sp.csr_matrix(mat)
+        mat.sum_duplicates()
+        self.shape = mat.shape
+        self.indptr = mat.indptr.astype(np.int64)
+        self.indices = mat.indices.astype(np.int64)
+        self.data = mat.data.astype(float)
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        out = np.empty(self.shape[0])
+        _csr_product(self.indptr, self.indices, self.data, _flat(x), out, 1.0, False)
+        return out
+
+    def add_product(self, out: np.ndarray, x: np.ndarray, factor: float = 1.0) -> None:
+        _csr_product(self.indptr, self.indices, self.data, _flat(x), out, factor, True)
+
+
+def _flat(x) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    return x.ravel() if x.flags.c_contiguous else np.ascontiguousarray(x).ravel()
+
+
+def operator(mat: sp.spmatrix) -> SparseMap:
+    """`mat` for repeated products ``mat @ x`` (see `SparseMap`)."""
+    return SparseMap(mat)
 
 
 def _expand_rows(t: sp.csr_matrix, rows: np.ndarray):
@@ -89,13 +127,22 @@ class Assembler:
             self.vector_maps.append(operator(
                 sp.csr_matrix((vcoef, (col, owner)), shape=(nf, n * m))))
 
-    def matrix_data(self, block: int, k: np.ndarray) -> np.ndarray:
-        """CSR data of the reduced matrix of block `block` from its element matrices (n, m, m)."""
-        return self.matrix_maps[block] @ np.ascontiguousarray(k, dtype=float).ravel()
+    def matrix_data(self, block: int, k: np.ndarray, out: np.ndarray | None = None,
+                    factor: float = 1.0):
+        """CSR data of the reduced matrix of block `block` from its element matrices (n, m, m);
+        `factor` times it added into `out` when given."""
+        if out is None:
+            return self.matrix_maps[block] @ k
+        self.matrix_maps[block].add_product(out, k, factor)
+        return out
 
-    def vector(self, block: int, f: np.ndarray) -> np.ndarray:
-        """Reduced vector of block `block` from its element vectors (n, m)."""
-        return self.vector_maps[block] @ np.ascontiguousarray(f, dtype=float).ravel()
+    def vector(self, block: int, f: np.ndarray, out: np.ndarray | None = None):
+        """Reduced vector of block `block` from its element vectors (n, m); added into `out`
+        when given."""
+        if out is None:
+            return self.vector_maps[block] @ f
+        self.vector_maps[block].add_product(out, f)
+        return out
 
     def matrix(self, data: np.ndarray) -> sp.csr_matrix:
         """A CSR matrix with this pattern and `data` (shares the index arrays).

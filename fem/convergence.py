@@ -10,6 +10,7 @@ model units (length for displacements, force for unbalance, force x length for e
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
@@ -47,7 +48,7 @@ class NormDispIncr(ConvergenceTest):
     name = "displacement increment"
 
     def norm(self, dq, r_before, r_after):
-        return np.linalg.norm(dq)
+        return math.sqrt(dq @ dq)
 
 
 class NormUnbalance(ConvergenceTest):

@@ -134,7 +134,7 @@ class Domain:
         dm.set_free(active, bandwidth_order(dm.nfree, *sparsity_pattern(dm.T_f, blocks)))
         self.assembler = Assembler(dm.T_f, blocks)
         self.label = DofLabel(self)
-        self._linear_data: dict[int, np.ndarray] = {}  # block -> constant stiffness data
+        self._linear_data: dict = {}  # groups key -> constant stiffness data of linear groups
         self.mass_block = len(self.groups)
         self.nodal_mass_data = self.assembler.matrix_data(self.mass_block,
                                                           mass[massive][:, None, None])
@@ -267,24 +267,44 @@ class Domain:
         """Reduced internal force vector of the trial state."""
         out = np.zeros(self.nfree)
         for b, g in self._blocks(groups):
-            out += self.assembler.vector(b, _checked_force(g))
+            self.assembler.vector(b, _checked_force(g), out)
         return out
 
     def stiffness_data(self, kind: str = "tangent", groups=None) -> np.ndarray:
         """CSR data of the reduced stiffness: ``kind`` "tangent" or "initial". The constant
         stiffness of linear element types is assembled once."""
-        out = np.zeros(self.assembler.nnz)
+        out = self.linear_stiffness_data(groups).copy()
+        self.add_tangent_data(out, kind, groups=groups)
+        return out
+
+    def linear_stiffness_data(self, groups=None) -> np.ndarray:
+        """CSR data of the (constant) stiffness of the linear groups among `groups` (cached)."""
+        key = None if groups is None else tuple(sorted(g.type_name for _, g in
+                                                       self._blocks(groups)))
+        if key not in self._linear_data:
+            out = np.zeros(self.assembler.nnz)
+            for b, g in self._blocks(groups):
+                if g.linear:
+                    self.assembler.matrix_data(b, g.tangent_stiffness(), out)
+            self._linear_data[key] = out
+        return self._linear_data[key]
+
+    def add_tangent_data(self, out: np.ndarray, kind: str = "tangent", factor: float = 1.0,
+                         c_factor: float | None = None, groups=None) -> np.ndarray:
+        """Add ``factor K + c_factor C_T`` of the nonlinear groups to the CSR data `out`: K
+        their ``kind`` ("tangent" or "initial") stiffness, C_T = dF/dv their `damping()`
+        (with `c_factor` only); `factor` nonzero. One assembly per group."""
         for b, g in self._blocks(groups):
             if g.linear:
-                if b not in self._linear_data:
-                    self._linear_data[b] = self.assembler.matrix_data(b, g.tangent_stiffness())
-                out += self._linear_data[b]
                 continue
             try:
                 k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
+                c = g.damping() if c_factor else None
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(g, f"{kind} stiffness", exc) from exc
-            out += self.assembler.matrix_data(b, k)
+            if c is not None:
+                k = k + (c_factor / factor) * c
+            self.assembler.matrix_data(b, k, out, factor)
         return out
 
     def mass_data(self) -> np.ndarray:
@@ -294,21 +314,9 @@ class Domain:
             for b, g in self._blocks(None):
                 m = g.mass()
                 if m is not None:
-                    data += self.assembler.matrix_data(b, m)
+                    self.assembler.matrix_data(b, m, data)
             self._mass_data = data
         return self._mass_data
-
-    def element_damping_data(self) -> np.ndarray | None:
-        data, found = np.zeros(self.assembler.nnz), False
-        for b, g in self._blocks(None):
-            try:
-                c = g.damping()
-            except NUMERIC_ERRORS as exc:
-                raise _numeric_failure(g, "damping", exc) from exc
-            if c is not None:
-                data += self.assembler.matrix_data(b, c)
-                found = True
-        return data if found else None
 
     def matrix(self, data: np.ndarray):
         return self.assembler.matrix(data)
@@ -340,9 +348,9 @@ class Domain:
 
     # ------------------------------------------------------------------ results
     def full_vector(self, reduced: np.ndarray, prescribed: np.ndarray | None = None):
-        out = self.dofmap.T_f @ reduced
+        out = self._t_f @ reduced
         if prescribed is not None:
-            out += self.dofmap.T_p @ prescribed
+            self._t_p.add_product(out, prescribed)
         return out
 
     def full_resisting_force(self) -> np.ndarray:
@@ -383,6 +391,8 @@ def _checked_force(group) -> np.ndarray:
         f = group.resisting_force()
     except NUMERIC_ERRORS as exc:
         raise _numeric_failure(group, "resisting force", exc) from exc
+    if np.isfinite(f.sum()):  # one test in the usual case (a finite sum: all finite)
+        return f
     finite = np.isfinite(f)
     if not finite.all():
         bad = group.tags[~finite.reshape(len(f), -1).all(axis=1)]

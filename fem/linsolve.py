@@ -18,6 +18,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem.errors import SingularMatrixError
+from fem.jit import kernel
 
 # |pivot| / (largest |entry| of the pivot's column) below this is taken as a mechanism. Scaled
 # per column, not by the largest entry of K: a stiff DOF (a basemat's rotation, kv r^2) must
@@ -48,12 +49,22 @@ class _DenseLU:
 _GETRF, _GETRS = sla.get_lapack_funcs(("getrf", "getrs"), dtype=np.float64)
 
 
-def dense_positions(k: sp.csr_matrix) -> np.ndarray | None:
-    """Column-major flat positions of the entries of CSR `k` (None if an entry repeats)."""
-    n = k.shape[0]
-    rows = np.repeat(np.arange(n), np.diff(k.indptr))
-    pos = k.indices.astype(np.int64) * n + rows
-    return pos if len(np.unique(pos)) == len(pos) else None
+@kernel
+def _to_dense(indptr, indices, data, a, scale):
+    """CSR (indptr, indices, data) into the zeroed Fortran-ordered square `a`, and the largest
+    |entry| of each column into `scale`; False if an entry is not finite."""
+    finite = True
+    scale[:] = 0.0
+    for i in range(len(indptr) - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            v = data[p]
+            a[i, j] += v
+            if not np.isfinite(v):
+                finite = False
+            elif abs(v) > scale[j]:
+                scale[j] = abs(v)
+    return finite
 
 
 class LinearSolver:
@@ -63,7 +74,7 @@ class LinearSolver:
         self.label = label or (lambda i: f"equation {i}")
         self._data = None
         self._lu = None
-        self._pattern = (None, None, None)  # (indices, indptr, dense positions) of the last K
+        self._pattern = (None, None, None)  # int64 (indices, indptr) of the last K's pattern
         self.factorizations = 0
 
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
@@ -74,7 +85,7 @@ class LinearSolver:
                 not (data == k.data).all():
             self._factorize(k)
         x = self._lu.solve(np.asarray(b, dtype=float))
-        if not np.isfinite(x).all():
+        if not np.isfinite(x.sum()) and not np.isfinite(x).all():
             self.reset()
             self._raise_singular(k, "the solution is not finite")
         return x
@@ -84,19 +95,15 @@ class LinearSolver:
 
     def _factorize(self, k: sp.csr_matrix) -> None:
         self.reset()
-        if not np.isfinite(k.data).all():
-            bad = np.flatnonzero(~np.isfinite(k.diagonal()))
-            where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
-            raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
-                                      **self._where(int(bad[0]) if len(bad) else None))
         if k.shape[0] <= DENSE_LIMIT:
-            a = self._dense(k)
-            scale = np.abs(a).max(axis=0)  # per column, before getrf overwrites a
+            a, scale = self._dense(k)  # scale: per column, before getrf overwrites a
             lu = _DenseLU(a)
             if np.all(lu.pivots > PIVOT_TOLERANCE * scale) and scale.min() > 0:
                 self._accept(lu, k)
                 return
             self._raise_singular(k, "a pivot vanishes")
+        if not np.isfinite(k.data).all():
+            self._raise_not_finite(k)
         scale = abs(k).max(axis=0).toarray().ravel()
         kc = k.tocsc()
         for options in FACTOR_OPTIONS:
@@ -112,19 +119,26 @@ class LinearSolver:
                 return
         self._raise_singular(k, "a pivot vanishes")
 
-    def _dense(self, k: sp.csr_matrix) -> np.ndarray:
-        """K as a Fortran-ordered dense array (LAPACK's order), through positions kept per
-        pattern (the assembler's matrices share their index arrays)."""
-        indices, indptr, pos = self._pattern
-        if indices is not k.indices or indptr is not k.indptr:
-            pos = dense_positions(k)
-            self._pattern = (k.indices, k.indptr, pos)
+    def _dense(self, k: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
+        """K as a Fortran-ordered dense array (LAPACK's order) and its per-column largest
+        |entry|. The int64 index arrays are kept per pattern (the assembler's matrices share
+        theirs)."""
+        source, indptr, indices = self._pattern
+        if source is not k.indices:
+            indptr, indices = k.indptr.astype(np.int64), k.indices.astype(np.int64)
+            self._pattern = (k.indices, indptr, indices)
         n = k.shape[0]
-        if pos is None:
-            return np.asfortranarray(k.toarray())
-        out = np.zeros(n * n)
-        out[pos] = k.data
-        return out.reshape(n, n, order="F")
+        a = np.zeros((n, n), order="F")
+        scale = np.empty(n)
+        if not _to_dense(indptr, indices, np.asarray(k.data, dtype=float), a, scale):
+            self._raise_not_finite(k)
+        return a, scale
+
+    def _raise_not_finite(self, k: sp.csr_matrix):
+        bad = np.flatnonzero(~np.isfinite(k.diagonal()))
+        where = f" (at {self.label(int(bad[0]))})" if len(bad) else ""
+        raise SingularMatrixError(f"the system matrix has non-finite entries{where}",
+                                  **self._where(int(bad[0]) if len(bad) else None))
 
     def _accept(self, lu, k) -> None:
         self._lu, self._data = lu, k.data.copy()

@@ -89,6 +89,7 @@ class DynamicIntegrator(Integrator):
             damping.attach(domain)
         self.started = False
         self._trial_forces = None
+        self._constant_key = self._constant_damping = None  # see effective_tangent
 
     def external(self, time: float) -> np.ndarray:
         """Nodal loads plus the effective earthquake force at `time` (reduced)."""
@@ -144,17 +145,18 @@ class DynamicIntegrator(Integrator):
     def effective_tangent(self, kind: str, c_m: float, scale: float, c_c: float):
         """``c_m M + scale (K + c_c (C + C_T))``; `kind` "initial" takes the elements' initial
         stiffness (and no C_T), for initial-tangent Newton. C of modal damping stays a
-        low-rank term (`fem.damping.LowRankTangent`)."""
+        low-rank term (`fem.damping.LowRankTangent`). The constant part (mass, viscous
+        damping, linear element types) is assembled once per step size."""
         d = self.domain
-        k = d.stiffness_data(kind)
         c = self.damping.data if self.damping is not None else None
-        if kind == "tangent":
-            c_t = d.element_damping_data()
-            if c_t is not None:
-                c = c_t if c is None else c + c_t
-        data = c_m * self.mass_data + scale * k
-        if c is not None:
-            data = data + scale * c_c * c
+        key = (kind, c_m, scale, c_c)
+        if self._constant_key != key or self._constant_damping is not c:
+            data = c_m * self.mass_data + scale * d.linear_stiffness_data()
+            if c is not None:
+                data += (scale * c_c) * c
+            self._constant, self._constant_key, self._constant_damping = data, key, c
+        data = d.add_tangent_data(self._constant.copy(), kind, scale,
+                                  scale * c_c if kind == "tangent" else None)
         mat = d.matrix(data)
         low_rank = getattr(self.damping, "low_rank", None)
         if low_rank is not None:

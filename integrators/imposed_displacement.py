@@ -71,9 +71,7 @@ class ImposedDisplacementControl(LoadControl):
 
     def form_tangent(self, kind: str = "tangent"):
         d = self.domain
-        data = d.stiffness_data(kind)
-        if self.velocity == "backward_euler" and kind == "tangent":
-            c = d.element_damping_data()
-            if c is not None:
-                data = data + c / self.dt
+        rate = self.velocity == "backward_euler" and kind == "tangent"
+        data = d.add_tangent_data(d.linear_stiffness_data().copy(), kind, 1.0,
+                                  1.0 / self.dt if rate else None)
         return d.matrix(data)
