@@ -367,8 +367,15 @@ class Domain:
         for pattern, _, full in self.load_vectors:
             f -= float(pattern.series(self.trial.time)) * full
         out = np.zeros(self.nall)
-        out[self.prescribed] = self.dofmap.T_p.T @ f
+        out[self.prescribed] = self.at_prescribed(f)
         return out
+
+    def at_prescribed(self, f: np.ndarray) -> np.ndarray:
+        """T_p^T f: a full force vector gathered at the prescribed DOFs (slaves moved to their
+        masters)."""
+        if not hasattr(self, "_t_p_transpose"):
+            self._t_p_transpose = operator(self.dofmap.T_p.T)
+        return self._t_p_transpose @ f
 
     def node_values(self, what: str, tag: int, dof: str | None = None):
         """Committed ``"disp"``, ``"vel"``, ``"accel"`` or ``"reaction"`` of node `tag` (all

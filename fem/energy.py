@@ -78,7 +78,7 @@ def stored_energy(domain) -> float:
 
 def _support_forces(domain) -> np.ndarray:
     """Element forces at the prescribed DOFs (reduced to them through T_p)."""
-    return domain.dofmap.T_p.T @ domain.full_resisting_force()
+    return domain.at_prescribed(domain.full_resisting_force())
 
 
 class EnergyBalance:

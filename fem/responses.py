@@ -112,6 +112,7 @@ class ResponseSet:
 
 
 _element_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_nodal_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # see StateView.nodal
 
 
 def element_locations(domain) -> dict[int, tuple[object, int]]:
@@ -135,6 +136,7 @@ class StateView:
         self.time = float(domain.committed.time)
         self.step_info = dict(domain.step_info)
         self._cache: dict = {}
+        self._nodal_index = _nodal_index.setdefault(domain, {})
 
     # ------------------------------------------------------------------ full vectors (nall,)
     def full(self, quantity: str) -> np.ndarray:
@@ -183,11 +185,17 @@ class StateView:
     def nodal(self, quantity: str, tags, dof: str | None = None):
         """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""
         values = self.full(quantity).reshape(-1, self.domain.ndf)
-        single = np.ndim(tags) == 0
-        rows = self.node_rows([tags] if single else tags)
-        out = values[rows] if dof is None else values[rows, self.dof_columns([dof])[0]]
+        single = isinstance(tags, int | np.integer) or np.ndim(tags) == 0
+        key = (tags if single else tuple(tags), dof)
+        index = self._nodal_index
+        where = index.get(key)
+        if where is None:  # rows and column of these nodes and DOF, once per domain
+            rows = self.node_rows([tags] if single else tags)
+            where = index[key] = rows, None if dof is None else self.dof_columns([dof])[0]
+        rows, col = where
+        out = values[rows] if col is None else values[rows, col]
         if single:
-            return out[0].copy() if dof is None else float(out[0])
+            return out[0].copy() if col is None else float(out[0])
         return out.copy()
 
     def disp(self, tags, dof: str | None = None):
