@@ -10,6 +10,7 @@ more than the factorization itself. A singular matrix - a mechanism or an unrest
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -40,13 +41,21 @@ class _DenseLU:
 
     def __init__(self, a: np.ndarray):
         self.lu, self.piv, _ = _GETRF(a, overwrite_a=True)
-        self.pivots = np.abs(np.diagonal(self.lu))
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return _GETRS(self.lu, self.piv, b)[0]
 
 
 _GETRF, _GETRS = sla.get_lapack_funcs(("getrf", "getrs"), dtype=np.float64)
+
+
+@kernel
+def _pivots_sound(lu, scale, tol):
+    """Every pivot |U_jj| above `tol` times the largest |entry| of its column (nonzero)."""
+    for j in range(lu.shape[0]):
+        if not (scale[j] > 0.0 and abs(lu[j, j]) > tol * scale[j]):
+            return False
+    return True
 
 
 @kernel
@@ -85,7 +94,7 @@ class LinearSolver:
                 not (data == k.data).all():
             self._factorize(k)
         x = self._lu.solve(np.asarray(b, dtype=float))
-        if not np.isfinite(x.sum()) and not np.isfinite(x).all():
+        if not math.isfinite(x.sum()) and not np.isfinite(x).all():
             self.reset()
             self._raise_singular(k, "the solution is not finite")
         return x
@@ -98,7 +107,7 @@ class LinearSolver:
         if k.shape[0] <= DENSE_LIMIT:
             a, scale = self._dense(k)  # scale: per column, before getrf overwrites a
             lu = _DenseLU(a)
-            if np.all(lu.pivots > PIVOT_TOLERANCE * scale) and scale.min() > 0:
+            if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE):
                 self._accept(lu, k)
                 return
             self._raise_singular(k, "a pivot vanishes")
