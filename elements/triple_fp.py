@@ -61,9 +61,10 @@ from fem.elements.link import (
     frame_basic_matrix,
     link_axes,
 )
-from fem.materials.triple_fp_surfaces import TripleFPSurfaces
+from fem.materials.triple_fp_surfaces import TripleFPSurfaces, solve
 
 from fem.errors import ElementError
+from fem.jit import kernel
 
 
 class TripleFP(TwoNodeLink):
@@ -131,7 +132,7 @@ class TripleFP(TwoNodeLink):
         self.surfaces = TripleFPSurfaces(p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"],
                                          p["uy"], p["A"], p["gamma"], p["beta"], p["eta"],
                                          ndim=self.m, tags=self.tags, owner=self.type_name)
-        self.rate_dependent = not self.surfaces.friction.constant
+        self.rate_dependent = not self.surfaces.rate_free
         self.N = np.zeros(self.n)
 
     def basic_matrix(self):
@@ -144,38 +145,19 @@ class TripleFP(TwoNodeLink):
 
     # --------------------------------------------------------------------------- state
     def basic_update(self):
-        ub, vb, p = self.ub, self.vb, self.p
-        if not (np.all(np.isfinite(ub)) and np.all(np.isfinite(vb))):
+        ub, vb, p, n, nb, sf = self.ub, self.vb, self.p, self.n, self.nb, self.surfaces
+        self.N = np.empty(n)
+        qb, kb, cb = np.empty((n, nb)), np.empty((n, nb, nb)), np.empty((n, nb, nb))
+        out = sf.trial_outputs()
+        # a step of size zero (the committed time): keep the committed sliding speeds
+        if not _basic_update(ub, vb, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
+                             sf.kernel_state(), out, self.N, qb, kb, cb):
             bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
                                f"in element(s) {self.tags[bad[:5]].tolist()}",
                                element_type=self.type_name, tags=self.tags[bad])
-        n, s, r = self.n, self.shear, self.rot
-        kv = p["kv"]
-        axial = ub[:, 0]
-        N = kv * np.maximum(-axial, 0.0)
-        dN = np.where(axial <= 0.0, -kv, 0.0)  # dN / d(axial deformation)
-        sf = self.surfaces
-        # a step of size zero (the committed time): keep the committed sliding speeds
-        F = sf.set_trial(ub[:, s], vb[:, s], N, hold=self.context.dt == 0.0)
-        self.N = N
-
-        qb = np.zeros((n, self.nb))
-        qb[:, 0] = -N
-        qb[:, s] = F
-        qb[:, r] = p["k_rot"][:, None] * ub[:, r]
-        kb = np.zeros((n, self.nb, self.nb))
-        kb[:, 0, 0] = -dN
-        kb[:, s, 0] = dN[:, None] * sf.dF_dN
-        kb[:, s[:, None], s[None, :]] = (sf.dF_du + (p["k_eff"] * (axial == 0.0))[:, None, None]
-                                         * np.eye(self.m))
-        kb[:, r, r] = p["k_rot"][:, None]
-        self.qb, self.kb = qb, kb
-        self.cb = None
-        if self.rate_dependent:
-            cb = np.zeros((n, self.nb, self.nb))
-            cb[:, s[:, None], s[None, :]] = sf.dF_dv
-            self.cb = cb
+        sf.accept(out)
+        self.qb, self.kb, self.cb = qb, kb, cb if self.rate_dependent else None
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))
@@ -239,3 +221,39 @@ class TripleFP(TwoNodeLink):
         if name in values:
             return np.array(values[name](), float)
         return super().get_response(name)
+
+
+@kernel
+def _basic_update(ub, vb, kv, k_eff, k_rot, hold, state, out, N, qb, kb, cb):
+    """Basic forces qb (n, nb), stiffness kb and damping cb (n, nb, nb) and the axial force N
+    from ub, vb (n, nb) (order: axial, shears, rotations), the surfaces solved in between
+    (`solve`: `state` and `out` of `TripleFPSurfaces`). False (nothing computed) when ub or vb
+    is not finite."""
+    n, nb = ub.shape
+    m = out[0].shape[1]
+    for k in range(n):
+        for j in range(nb):
+            if not (np.isfinite(ub[k, j]) and np.isfinite(vb[k, j])):
+                return False
+    for k in range(n):
+        N[k] = kv[k] * max(-ub[k, 0], 0.0)
+    solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *out)
+    F, dF_dp = out[0], out[1]
+    qb[:] = 0.0
+    kb[:] = 0.0
+    cb[:] = 0.0
+    for k in range(n):
+        dN = -kv[k] if ub[k, 0] <= 0.0 else 0.0  # dN / d(axial deformation)
+        qb[k, 0] = -N[k]
+        kb[k, 0, 0] = -dN
+        first = k_eff[k] if ub[k, 0] == 0.0 else 0.0
+        for a in range(m):
+            qb[k, 1 + a] = F[k, a]
+            kb[k, 1 + a, 0] = dN * dF_dp[k, a, 2 * m]
+            for b in range(m):
+                kb[k, 1 + a, 1 + b] = dF_dp[k, a, b] + (first if a == b else 0.0)
+                cb[k, 1 + a, 1 + b] = dF_dp[k, a, m + b]
+        for r in range(1 + m, nb):
+            qb[k, r] = k_rot[k] * ub[k, r]
+            kb[k, r, r] = k_rot[k]
+    return True

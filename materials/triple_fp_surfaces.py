@@ -1,12 +1,12 @@
 """The four sliding surfaces of triple FP bearings, solved for the bearing's total plan motion.
 
-Horizontal behaviour of `n` triple FP bearings (spec sections 1-2), vectorized. Surface i
-(1 bottom concave plate .. 4 top concave plate) has effective radius Reff_i, friction mu_i
-(spec eq. 12, its own rate) and capacity d_i. Its plan displacement u_i (``ndim`` = 1 or 2
-components; 1: slide plate on the bottom plate, 2: inner slider on the bottom slide plate,
-3: top slide plate on the slider, 4: top plate on the top slide plate) add up to the bearing's
-total u = u1 + u2 + u3 + u4. Every surface carries the same horizontal force F (the slide
-plates and slider are massless)::
+Horizontal behaviour of `n` triple FP bearings (spec sections 1-2), one compiled call per
+update over all of them. Surface i (1 bottom concave plate .. 4 top concave plate) has effective
+radius Reff_i, friction mu_i (spec eq. 12, its own rate) and capacity d_i. Its plan displacement
+u_i (``ndim`` = 1 or 2 components; 1: slide plate on the bottom plate, 2: inner slider on the
+bottom slide plate, 3: top slide plate on the slider, 4: top plate on the top slide plate) add
+up to the bearing's total u = u1 + u2 + u3 + u4. Every surface carries the same horizontal
+force F (the slide plates and slider are massless)::
 
     F = N c_i + f_i + r_i                                                       (i = 1..4)
     c_1 = u1/Reff1,  c_2 = u1/Reff1 + u2/Reff2,  c_3 = u3/Reff3 + u4/Reff4,  c_4 = u4/Reff4
@@ -15,9 +15,9 @@ N c_i is the horizontal component of the normal force: the inner recesses 2 and 
 slide plate they belong to (a slide plate moving u1 on surface 1 tilts by u1/Reff1), which is why
 surface 2 stops when surface 1 starts ("start-stop-start", spec section 1) and why the loading
 curve is the paper's Table 1 (each regime checked in the tests). f_i = mu_i(s_i) N Z_i is the
-friction, Z_i the coupled Bouc-Wen variable of u_i (`fem.materials.bouc_wen`, implicit exact
-step from the committed state, uy small: the rigid-plastic limit), r_i the circular restrainer,
-k_stop (|u_i| - d_i) u_i/|u_i| beyond d_i (d_i = inf: none).
+friction, Z_i the coupled Bouc-Wen variable of u_i (`fem.materials.bouc_wen.point_step`,
+implicit exact step from the committed state, uy small: the rigid-plastic limit), r_i the
+circular restrainer, k_stop (|u_i| - d_i) u_i/|u_i| beyond d_i (d_i = inf: none).
 
 Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_i|: the surface
 increment along its friction direction times rho = (du . v)/|du|^2 (du = u - u_c, v the given
@@ -28,23 +28,28 @@ the state is evaluated at the committed time (`set_trial(..., hold=True)`: a ste
 the committed speeds are kept, so that the committed force is returned.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
-G_i - G_4 = 0 by a vectorized Newton iteration with backtracking, started from the committed
-state moved by its sensitivity to u and N and ended by a full step from within a residual of
-1e-8 N (quadratic convergence: the result is the solution to round-off); F = G_4. The tangents
-dF/du, dF/dv, dF/dN follow from the implicit function theorem: dx/dp = -(dR/dx)^-1 dR/dp,
-p = (u, v, N).
+R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
+committed state moved by its sensitivity to u and N and ended by a full step from within a
+residual of 1e-8 N (quadratic convergence: the result is the solution to round-off); F = G_4.
+The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem:
+dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N). With G_i = N c_i + f_i + r_i and K_i = d(f_i +
+r_i)/du_i (a block per surface), dG_i/du_j = N T_ij I + K_i delta_ij, T = the coupling above.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from fem.materials.bouc_wen import group_step as bouc_wen_step
-from fem.materials.friction import VelocityDependent
+from fem.materials.bouc_wen import point_step
 
 from fem.errors import ElementError
+from fem.jit import inner
 
-# pendulum coupling c = P U (rows: surfaces, columns: u1..u4), multiplied by 1/Reff_j
+# pendulum coupling c = T U, T_ij = _TILT_ij / Reff_j (rows: surfaces, columns: u1..u4)
 _TILT = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [0, 0, 0, 1]], float)
+# columns of the per-surface constants (n, 4, 12)
+(_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS) = range(12)
+# kernel status per bearing
+OK, NOT_CONVERGED = 0, 1
 
 
 class TripleFPSurfaces:
@@ -55,31 +60,37 @@ class TripleFPSurfaces:
     `k_stop` (force/length), Bouc-Wen `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the
     bearings in error messages.
 
-    ``set_trial(u, v, N, hold)`` with u, v ``(n, ndim)`` (total plan displacement and velocity),
-    N ``(n,)`` (axial compression, force) and `hold` (True at the committed time: keep the
-    committed sliding speeds) returns F ``(n, ndim)`` and sets `dF_du`, `dF_dv`
-    ``(n, ndim, ndim)``, `dF_dN` ``(n, ndim)``. Where N <= 0 (uplift) F = 0, the surfaces keep
-    their committed displacements except surface 4, which takes the rest, and Z = 0.
+    A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
+    plan displacement and velocity; N ``(n,)``: axial compression, force; `hold`: True at the
+    committed time, keep the committed sliding speeds) with `kernel_state` and fresh
+    `trial_outputs`, which `accept` takes as the trial state: F ``(n, ndim)``, `dF_du`, `dF_dv`
+    ``(n, ndim, ndim)``, `dF_dN` ``(n, ndim)``, `U`, `Z` ``(n, 4, ndim)``. Where N <= 0
+    (uplift) F = 0, the surfaces keep their committed displacements except surface 4, which
+    takes the rest, and Z = 0.
     """
 
     max_iter = 60
     tol = 1e-15  # residual (relative to N) at which a start is taken as the solution
     basin = 1e-8  # a full Newton step from a residual below this (relative to N) ends the solve
+    bw_max_iter = 50  # Bouc-Wen step (eta != 2)
+    bw_tol = 1e-13
 
     def __init__(self, R_eff, mu_slow, mu_fast, rate, d, k_stop, uy, A, gamma, beta, eta,
                  ndim=2, tags=None, owner="triple_fp"):
-        self.R = np.asarray(R_eff, float)
-        self.n, self.m = self.R.shape[0], int(ndim)
-        self.friction = VelocityDependent(mu_slow, mu_fast, rate)
-        self.rate_free = self.friction.constant
-        self.d = np.asarray(d, float)
-        self.k_stop = np.asarray(k_stop, float)
-        self.bw = [np.broadcast_to(np.asarray(uy, float), (self.n, 4)).ravel()]
-        self.bw += [np.repeat(np.broadcast_to(np.asarray(x, float), (self.n,)), 4)
-                    for x in (A, gamma, beta, eta)]
-        self.bw_max_iter = 50
-        self.eye = np.eye(self.m)
-        self.eye4 = np.eye(4)[None, :, None, :, None]  # block diagonal of dG/dU
+        R = np.asarray(R_eff, float)
+        self.n, self.m = R.shape[0], int(ndim)
+        n = self.n
+        per_surface = [np.broadcast_to(np.asarray(x, float), (n, 4))
+                       for x in (R, mu_slow, mu_fast, rate)]
+        mu_slow, mu_fast, rate = per_surface[1:]
+        span = mu_fast - mu_slow
+        per_bearing = [np.broadcast_to(np.asarray(x, float)[..., None], (n, 4))
+                       for x in (A, gamma, beta, eta, k_stop)]
+        cs = [*per_surface, span, np.asarray(d, float), np.broadcast_to(uy, (n, 4)).astype(float),
+              *per_bearing]
+        self.constants = np.ascontiguousarray(np.stack(cs, axis=2))  # (n, 4, _NC)
+        self.rate_free = bool(np.all((span == 0.0) | (rate == 0.0)))
+        self.d = self.constants[:, :, _D]
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
         self.revert_to_start()
@@ -110,219 +121,321 @@ class TripleFPSurfaces:
         self.speed_c = self.speed.copy()
 
     # ------------------------------------------------------------------- evaluation
-    def _batch(self, idx, N, hold):
-        """Constants of the local solve of bearings `idx` at axial forces N (fixed during it)."""
-        m = self.m
-        sel = (idx[:, None] * 4 + np.arange(4)).ravel()
-        tilt = _TILT[None] / self.R[idx][:, None, :]  # c = tilt @ U
-        eye = np.eye(m)
-        return _Batch(idx=idx, N=N, tilt=tilt, d=self.d[idx], ks=self.k_stop[idx][:, None],
-                      mu_slow=self.friction.mu_slow[idx], mu_fast=self.friction.mu_fast[idx],
-                      rate=self.friction.rate[idx], bw=[b[sel] for b in self.bw],
-                      span=self.friction.mu_fast[idx] - self.friction.mu_slow[idx],
-                      U_c=self.U_c[idx], Z_c=self.Z_c[idx].reshape(-1, m),
-                      hold=hold, speed_c=self.speed_c[idx],
-                      dG0=(N[:, None, None] * tilt)[:, :, None, :, None]
-                      * eye[None, None, :, None, :])
+    def kernel_state(self) -> tuple:
+        """The constants and committed state `solve` takes after (u, v, N, hold)."""
+        return (self.constants, self.rate_free, self.U_c, self.Z_c, self.u_c, self.speed_c,
+                self.dx_dp_c, self.p_c, int(self.max_iter), self.tol, self.basin,
+                int(self.bw_max_iter), self.bw_tol)
 
-    def _evaluate(self, b, x, u, rho):
-        """Surface forces G ``(k, 4, m)`` of the bearings of batch `b` at unknowns x
-        ``(k, 3, m)``, and the partial derivatives the Newton step and the tangent need."""
-        m, N = self.m, b.N
-        U = np.concatenate([x, (u - x.sum(axis=1))[:, None]], axis=1)
-        w = U - b.U_c
-        k = len(x)
-        # spec eq. 17, coupled, implicit
-        Z, dZ, ok = bouc_wen_step(b.Z_c, w.reshape(-1, m), *b.bw, self.bw_max_iter, 1e-13)
-        ok = ok.reshape(k, 4).all(axis=1)
-        Z, dZ = Z.reshape(k, 4, m), dZ.reshape(k, 4, m, m)
-        tilt = b.tilt @ U
-        if self.rate_free:
-            mu, dmu = b.mu_slow, None
-        else:
-            size = np.sqrt((Z * Z).sum(axis=2))
-            safe = np.where(size > 0, size, 1.0)
-            nz = Z / safe[:, :, None]
-            along = (w * nz).sum(axis=2)
-            active = (along > 0) & (rho > 0)[:, None]
-            speed = np.where(active, rho[:, None] * along, 0.0)
-            if b.hold:
-                speed, active = b.speed_c, np.zeros_like(active)
-            decay = np.exp(-b.rate * speed)
-            mu = b.mu_fast - b.span * decay  # spec eq. 12
-            dmu = np.where(active, b.rate * b.span * decay, 0.0)
-        G = N[:, None, None] * tilt + (mu * N[:, None])[:, :, None] * Z
-        r_norm = np.sqrt((U * U).sum(axis=2))
-        touched = r_norm > b.d
-        any_touched = touched.any()
-        if any_touched:
-            r_safe = np.where(r_norm > 0, r_norm, 1.0)
-            pen = np.where(touched, r_norm - b.d, 0.0)
-            G += (b.ks * pen / r_safe)[:, :, None] * U  # circular restrainers
-        out = dict(G=G, R=G[:, :3] - G[:, 3:4], U=U, Z=Z, ok=ok, touched=touched,
-                   speed=np.zeros((k, 4)) if self.rate_free else speed)
-        K = (N[:, None] * mu)[:, :, None, None] * dZ
-        if dmu is not None:
-            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
-            proj_w = w - along[:, :, None] * nz
-            ds_dw = rho[:, None, None] * (nz + (dZ * proj_w[..., None]).sum(axis=2)
-                                          / safe[:, :, None])
-            K += ((N[:, None] * dmu)[:, :, None, None] * Z[:, :, :, None]) * ds_dw[:, :, None, :]
-            out["df_drho"] = (N[:, None] * dmu * np.maximum(along, 0.0))[:, :, None] * Z
-        else:
-            out["df_drho"] = np.zeros((k, 4, m))
-        if any_touched:
-            ratio = np.where(touched, b.d / r_safe, 0.0)
-            nr = U / r_safe[:, :, None]
-            K += (b.ks[:, :, None, None]
-                  * (np.where(touched, 1 - ratio, 0.0)[:, :, None, None] * self.eye
-                     + ratio[:, :, None, None] * nr[:, :, :, None] * nr[:, :, None, :]))
-        # dG/dU (k, 4, m, 4, m): tilt coupling plus the diagonal blocks K
-        dG = b.dG0 + K[:, :, :, None, :] * self.eye4
-        out.update(dG=dG, mu=mu.copy() if dmu is None else mu, tilt=tilt)
-        return out
-
-    @staticmethod
-    def _residual_jacobian(dG):
-        """dR/dx (k, 3m, 3m) from dG/dU, R_i = G_i - G_4, x = (u1, u2, u3), u4 = u - sum x."""
-        dGx = dG[:, :, :, :3, :] - dG[:, :, :, 3:4, :]
-        dRx = dGx[:, :3] - dGx[:, 3:4]
-        k, _, m, _, _ = dRx.shape
-        return dRx.reshape(k, 3 * m, 3 * m), dGx
-
-    def set_trial(self, u, v, N, hold=False):
+    def trial_outputs(self) -> tuple:
+        """Fresh output arrays of `solve`: F, dF/dp, U, Z, dx/dp, p, touched, speed, status,
+        residual."""
         n, m = self.n, self.m
-        u, v, N = np.asarray(u, float), np.asarray(v, float), np.asarray(N, float)
-        F = np.zeros((n, m))
-        self.dF_du = np.zeros((n, m, m))
-        self.dF_dv = np.zeros((n, m, m))
-        self.dF_dN = np.zeros((n, m))
-        U = self.U_c.copy()
-        U[:, 3] = u - U[:, :3].sum(axis=1)
-        Z = np.zeros((n, 4, m))
-        dx_dp = np.zeros((n, 3 * m, 2 * m + 1))
-        p = np.concatenate([u, v, N[:, None]], axis=1)  # the inputs, (u, v, N)
-        touched = np.zeros((n, 4), bool)
-        speed = np.zeros((n, 4))
-        idx = np.flatnonzero(N > 0)
-        if len(idx):
-            uk, vk, Nk = u[idx], v[idx], N[idx]
-            du = uk - self.u_c[idx]
-            dd = (du * du).sum(axis=1)
-            dv = (du * vk).sum(axis=1)
-            big = (dd > 1e-30 * (1.0 + (uk * uk).sum(axis=1))) & (dv > 0) & ~hold
-            dd_safe = np.where(big, dd, 1.0)
-            rho = np.where(big, dv / dd_safe, 0.0)
-            drho_dv = np.where(big[:, None], du / dd_safe[:, None], 0.0)
-            drho_du = np.where(big[:, None], vk / dd_safe[:, None]
-                               - (2 * dv / dd_safe**2)[:, None] * du, 0.0)
-            # start: the committed state moved by its sensitivity to u and N (not the last
-            # trial: the trial state is a function of the committed state and the input alone;
-            # not v, which then enters only through rho)
-            dp = p[idx] - self.p_c[idx]
-            dp[:, m:2 * m] = 0.0
-            x = self.U_c[idx, :3] + (self.dx_dp_c[idx] @ dp[:, :, None]).reshape(-1, 3, m)
-            ev, x = self._solve(self._batch(idx, Nk, hold), x, uk, rho)
-            dRx, dGx = self._residual_jacobian(ev["dG"])
-            # dG/dp, p = (u, v, N): u enters through u4 and rho, v through rho
-            dGp = np.concatenate([
-                ev["dG"][:, :, :, 3, :] + ev["df_drho"][:, :, :, None] * drho_du[:, None, None],
-                ev["df_drho"][:, :, :, None] * drho_dv[:, None, None],
-                (ev["tilt"] + ev["mu"][:, :, None] * ev["Z"])[..., None]], axis=3)
-            dRp = (dGp[:, :3] - dGp[:, 3:4]).reshape(len(idx), 3 * m, 2 * m + 1)
-            dx_dp[idx] = sens = -np.linalg.solve(dRx, dRp)
-            dF_dp = dGx[:, 3].reshape(len(idx), m, 3 * m) @ sens + dGp[:, 3]
-            F[idx] = ev["G"][:, 3]
-            self.dF_du[idx] = dF_dp[:, :, :m]
-            self.dF_dv[idx] = dF_dp[:, :, m:2 * m]
-            self.dF_dN[idx] = dF_dp[:, :, 2 * m]
-            U[idx], Z[idx], touched[idx] = ev["U"], ev["Z"], ev["touched"]
-            speed[idx] = ev["speed"]
+        return (np.empty((n, m)), np.empty((n, m, 2 * m + 1)), np.empty((n, 4, m)),
+                np.empty((n, 4, m)), np.empty((n, 3 * m, 2 * m + 1)), np.empty((n, 2 * m + 1)),
+                np.empty((n, 4), np.bool_), np.empty((n, 4)), np.empty(n, np.int64),
+                np.empty(n))
+
+    def accept(self, out: tuple) -> None:
+        """Take the outputs of `solve` as the trial state; ElementError naming the bearings
+        whose local solve failed."""
+        F, dF_dp, U, Z, dx_dp, p, touched, speed, status, norm = out
+        if status.any():
+            self._fail(np.flatnonzero(status), p, norm)
+        m = self.m
         self.U, self.Z, self.dx_dp, self.p, self.touched, self.F = U, Z, dx_dp, p, touched, F
         self.speed = speed
-        return F
+        self.dF_du, self.dF_dv = dF_dp[:, :, :m], dF_dp[:, :, m:2 * m]
+        self.dF_dN = dF_dp[:, :, 2 * m]
+
+    def _fail(self, bad, p, norm):
+        m = self.m
+        state = "; ".join(
+            f"{self.tags[i]}: u={p[i, :m].tolist()}, N={p[i, 2 * m]:.6g}, "
+            f"committed surfaces={self.U_c[i].tolist()}, residual={norm[i]:.3g}"
+            for i in bad[:5])
+        raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
+                           f"converge in {self.max_iter} iterations for element(s) {state}",
+                           element_type=self.owner, tags=self.tags[bad])
 
     def _sliding(self) -> np.ndarray:
         """(n, 4): surface i slides in the trial step - its friction on the yield surface
         (|Z| >= 0.99 of its bound), moving along Z, by more than 1e-3 of the total motion."""
+        c = self.constants
         w = self.U - self.U_c
         total = np.linalg.norm(self.U.sum(axis=1) - self.u_c, axis=1)
-        bound = (self.bw[1] / (self.bw[2] + self.bw[3])) ** (1 / self.bw[4])
-        return ((np.linalg.norm(self.Z, axis=2) >= 0.99 * bound.reshape(self.n, 4))
+        bound = (c[:, :, _A] / (c[:, :, _GAMMA] + c[:, :, _BETA])) ** (1 / c[:, :, _ETA])
+        return ((np.linalg.norm(self.Z, axis=2) >= 0.99 * bound)
                 & (np.einsum("nim,nim->ni", w, self.Z) > 0)
                 & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
 
-    def _solve(self, b, x, u, rho):
-        """Newton with backtracking on R(x) = G_1..3 - G_4 for batch `b`; returns the
-        evaluation at the solution (with Jacobians) and x. Raises ElementError if a bearing does
-        not converge."""
-        m, N = self.m, b.N
-        tol = self.tol * N
 
-        def residual(e):
-            return np.abs(e["R"]).max(axis=(1, 2))
+# --------------------------------------------------------------------------- kernels
+@inner
+def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
+                    U, W, Z, dZ, c, G, K, df_drho, mu, speed, touched):
+    """Surface forces G (4, m) of one bearing at unknowns x (3, m), with K (4, m, m) =
+    d(f_i + r_i)/du_i, df/drho (4, m), mu, c = T U, the speeds and contacts. Returns
+    (Bouc-Wen converged, max |R|) (inf when not finite)."""
+    m = u.shape[0]
+    for a in range(m):
+        s = 0.0
+        for i in range(3):
+            U[i, a] = x[i, a]
+            s += x[i, a]
+        U[3, a] = u[a] - s
+    ok = True
+    for i in range(4):
+        for a in range(m):
+            W[i, a] = U[i, a] - Uc[i, a]
+        # spec eq. 17, coupled, implicit
+        ok &= point_step(Zc[i], W[i], cs[i, _UY], cs[i, _A], cs[i, _GAMMA], cs[i, _BETA],
+                         cs[i, _ETA], bw_iter, bw_tol, Z[i], dZ[i])
+    for i in range(4):
+        for a in range(m):
+            s = 0.0
+            for j in range(4):
+                s += T[i, j] * U[j, a]
+            c[i, a] = s
+    for i in range(4):
+        if rate_free:
+            mu[i] = cs[i, _MU_SLOW]
+            dmu = 0.0
+            speed[i] = 0.0
+            along = 0.0
+            size = 1.0
+        else:
+            zz = 0.0
+            along = 0.0
+            for a in range(m):
+                zz += Z[i, a] * Z[i, a]
+            size = np.sqrt(zz) if zz > 0.0 else 1.0
+            for a in range(m):
+                along += W[i, a] * (Z[i, a] / size)
+            active = along > 0.0 and rho > 0.0
+            sp = rho * along if active else 0.0
+            if hold:
+                sp = speed_c[i]
+                active = False
+            decay = np.exp(-cs[i, _RATE] * sp)
+            mu[i] = cs[i, _MU_FAST] - cs[i, _SPAN] * decay  # spec eq. 12
+            dmu = cs[i, _RATE] * cs[i, _SPAN] * decay if active else 0.0
+            speed[i] = sp
+        Nmu = N * mu[i]
+        for a in range(m):
+            G[i, a] = N * c[i, a] + Nmu * Z[i, a]
+            for b in range(m):
+                K[i, a, b] = Nmu * dZ[i, a, b]
+        if dmu != 0.0:
+            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
+            for b in range(m):
+                s = 0.0
+                for e in range(m):
+                    s += dZ[i, e, b] * (W[i, e] - along * Z[i, e] / size)
+                ds = rho * (Z[i, b] / size + s / size)
+                for a in range(m):
+                    K[i, a, b] += N * dmu * Z[i, a] * ds
+        for a in range(m):
+            df_drho[i, a] = N * dmu * max(along, 0.0) * Z[i, a]
+        rr = 0.0
+        for a in range(m):
+            rr += U[i, a] * U[i, a]
+        r = np.sqrt(rr)
+        touched[i] = r > cs[i, _D]
+        if touched[i]:  # circular restrainer
+            ks, ratio = cs[i, _KS], cs[i, _D] / r
+            for a in range(m):
+                G[i, a] += ks * (r - cs[i, _D]) / r * U[i, a]
+                for b in range(m):
+                    K[i, a, b] += ks * ((1.0 - ratio if a == b else 0.0)
+                                        + ratio * (U[i, a] / r) * (U[i, b] / r))
+    norm = 0.0
+    for i in range(3):
+        for a in range(m):
+            val = abs(G[i, a] - G[3, a])
+            if not val <= norm:
+                norm = val if np.isfinite(val) else np.inf
+    return ok, norm
 
-        ev = self._evaluate(b, x, u, rho)
-        norm = residual(ev)
-        todo = np.flatnonzero(~(norm <= tol) | ~ev["ok"])
-        for _ in range(self.max_iter):
-            if not len(todo):
+
+@inner
+def _jacobian(N, T, K, J):
+    """dR/dx (3m, 3m) from T and K: N (T_ij - T_i4 - T_4j + T_44) I + K_i delta_ij + K_4."""
+    m = K.shape[1]
+    for i in range(3):
+        for j in range(3):
+            t = N * (T[i, j] - T[i, 3] - T[3, j] + T[3, 3])
+            for a in range(m):
+                for b in range(m):
+                    J[i * m + a, j * m + b] = ((t if a == b else 0.0)
+                                               + (K[i, a, b] if i == j else 0.0) + K[3, a, b])
+
+
+@inner
+def _solve(A, B, n):
+    """B <- A^-1 B for the leading n x n block of A (overwritten), Gaussian elimination with
+    partial pivoting; False when a pivot is zero or not finite."""
+    nr = B.shape[1]
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if not (A[p, k] != 0.0 and np.isfinite(A[p, k])):
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            for j in range(nr):
+                B[k, j], B[p, j] = B[p, j], B[k, j]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+                for j in range(nr):
+                    B[i, j] -= f * B[k, j]
+    for k in range(n - 1, -1, -1):
+        for j in range(nr):
+            s = B[k, j]
+            for i in range(k + 1, n):
+                s -= A[k, i] * B[i, j]
+            B[k, j] = s / A[k, k]
+    return True
+
+
+@inner
+def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, p_c,
+          max_iter, tol, basin, bw_iter, bw_tol,
+          F, dF_dp, U, Z, dx_dp, p, touched, speed, status, norm):
+    """The local solve and tangent of every bearing (see the module docstring): inputs u, v
+    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; fills the outputs
+    (`TripleFPSurfaces.trial_outputs`) F (n, m), dF/dp (n, m, 2m+1), U, Z (n, 4, m), dx/dp
+    (n, 3m, 2m+1), p (n, 2m+1), touched, speed (n, 4), status (n,) (OK or NOT_CONVERGED) and
+    the final max |R| (n,)."""
+    n, m = u.shape
+    n3, npar = 3 * m, 2 * m + 1
+    x, x0, step = np.empty((3, m)), np.empty((3, m)), np.empty((3, m))
+    W, dZ = np.empty((4, m)), np.empty((4, m, m))
+    c, G, K = np.empty((4, m)), np.empty((4, m)), np.empty((4, m, m))
+    df_drho, mu, T = np.empty((4, m)), np.empty(4), np.empty((4, 4))
+    J, rhs, sens = np.empty((n3, n3)), np.empty((n3, 1)), np.empty((n3, npar))
+    drho_du, drho_dv, dp = np.empty(m), np.empty(m), np.empty(npar)
+    for k in range(n):
+        for a in range(m):
+            p[k, a], p[k, m + a] = u[k, a], v[k, a]
+        p[k, 2 * m] = N[k]
+        status[k], norm[k] = OK, 0.0
+        if not N[k] > 0.0:  # uplift: no horizontal force, surface 4 takes the motion
+            for a in range(m):
+                s = 0.0
+                for i in range(3):
+                    U[k, i, a] = U_c[k, i, a]
+                    s += U_c[k, i, a]
+                U[k, 3, a] = u[k, a] - s
+                F[k, a] = 0.0
+                for i in range(4):
+                    Z[k, i, a] = 0.0
+            dF_dp[k] = 0.0
+            dx_dp[k] = 0.0
+            touched[k] = False
+            speed[k] = 0.0
+            continue
+        Nk, cs = N[k], constants[k]
+        dd = dv = uu = 0.0
+        for a in range(m):
+            du = u[k, a] - u_c[k, a]
+            dd += du * du
+            dv += du * v[k, a]
+            uu += u[k, a] * u[k, a]
+        rho = 0.0
+        drho_du[:] = 0.0
+        drho_dv[:] = 0.0
+        if dd > 1e-30 * (1.0 + uu) and dv > 0.0 and not hold:
+            rho = dv / dd
+            for a in range(m):
+                du = u[k, a] - u_c[k, a]
+                drho_dv[a] = du / dd
+                drho_du[a] = v[k, a] / dd - 2.0 * dv / dd**2 * du
+        # start: the committed state moved by its sensitivity to u and N (not the last trial:
+        # the trial state is a function of the committed state and the input alone; not v,
+        # which then enters only through rho)
+        for j in range(npar):
+            dp[j] = 0.0 if m <= j < 2 * m else p[k, j] - p_c[k, j]
+        for i in range(3):
+            for a in range(m):
+                s = U_c[k, i, a]
+                for j in range(npar):
+                    s += dx_dp_c[k, i * m + a, j] * dp[j]
+                x[i, a] = s
+        for i in range(4):
+            for j in range(4):
+                T[i, j] = _TILT[i, j] / cs[j, _R]
+        args = (u[k], rho, Nk, cs, T, U_c[k], Z_c[k], speed_c[k], hold, rate_free, bw_iter,
+                bw_tol, U[k], W, Z[k], dZ, c, G, K, df_drho, mu, speed[k], touched[k])
+        ok, res = _surface_forces(x, *args)
+        converged = res <= tol * Nk and ok
+        for _ in range(max_iter):
+            if converged:
                 break
-            full = len(todo) == len(x)
-            bt = b if full else b.subset(todo)
-            dRx, _ = self._residual_jacobian(ev["dG"] if full else ev["dG"][todo])
-            R = (ev["R"] if full else ev["R"][todo]).reshape(len(todo), 3 * m)
-            with np.errstate(over="ignore", invalid="ignore"):
-                step = -np.linalg.solve(dRx, R[:, :, None]).reshape(len(todo), 3, m)
-            x0 = x[todo]
-            trial = x0 + step
-            ev_t = self._evaluate(bt, trial, u[todo], rho[todo])
-            new = residual(ev_t)
-            near = norm[todo] <= self.basin * N[todo]  # full steps there (round-off below)
-            alpha = np.ones(len(todo))
+            _jacobian(Nk, T, K, J)
+            for i in range(3):
+                for a in range(m):
+                    rhs[i * m + a, 0] = G[3, a] - G[i, a]
+            if not _solve(J, rhs, n3):
+                rhs[:] = np.nan
+            for i in range(3):
+                for a in range(m):
+                    x0[i, a] = x[i, a]
+                    step[i, a] = rhs[i * m + a, 0]
+                    x[i, a] = x0[i, a] + step[i, a]
+            ok, new = _surface_forces(x, *args)
+            near = res <= basin * Nk  # full steps there (round-off below)
+            alpha = 1.0
             for _ in range(12):  # backtracking: halve the step until the residual decreases
-                worse = np.flatnonzero(~(new < norm[todo]) & ~near)
-                if not len(worse):
+                if new < res or near:
                     break
-                alpha[worse] *= 0.5
-                trial[worse] = x0[worse] + alpha[worse, None, None] * step[worse]
-                w = todo[worse]
-                ev_w = self._evaluate(bt.subset(worse), trial[worse], u[w], rho[w])
-                for key, val in ev_w.items():
-                    ev_t[key][worse] = val
-                new[worse] = residual(ev_w)
-            x[todo] = trial
-            if len(todo) == len(x):
-                ev = ev_t
-            else:
-                for key, val in ev_t.items():
-                    ev[key][todo] = val
+                alpha *= 0.5
+                for i in range(3):
+                    for a in range(m):
+                        x[i, a] = x0[i, a] + alpha * step[i, a]
+                ok, new = _surface_forces(x, *args)
             # quadratic convergence: a full step from near the solution lands on it to round-off
-            done = (new <= tol[todo]) | (near & (new <= np.maximum(1e-3 * norm[todo],
-                                                                   1e-11 * N[todo])))
-            norm[todo] = new
-            todo = todo[~(done & ev_t["ok"])]
-        if len(todo):
-            bad = todo[:5]
-            state = "; ".join(
-                f"{self.tags[b.idx[i]]}: u={u[i].tolist()}, N={N[i]:.6g}, "
-                f"committed surfaces={self.U_c[b.idx[i]].tolist()}, residual={norm[i]:.3g}"
-                for i in bad)
-            raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
-                               f"converge in {self.max_iter} iterations for element(s) {state}",
-                               element_type=self.owner, tags=self.tags[b.idx[todo]])
-        return ev, x
-
-
-class _Batch:
-    """Per-bearing constants of one local solve (arrays with the bearings first)."""
-
-    def __init__(self, **arrays):
-        self.__dict__.update(arrays)
-
-    def subset(self, rows):
-        rows4 = (rows[:, None] * 4 + np.arange(4)).ravel()
-        out = {key: val if key == "hold" else val[rows] for key, val in self.__dict__.items()
-               if key not in ("bw", "Z_c")}
-        return _Batch(bw=[b[rows4] for b in self.bw], Z_c=self.Z_c[rows4],
-                      **out)
+            done = new <= tol * Nk or (near and new <= max(1e-3 * res, 1e-11 * Nk))
+            res = new
+            converged = done and ok
+        norm[k] = res
+        if not converged:
+            status[k] = NOT_CONVERGED
+            continue
+        # tangent: dx/dp = -(dR/dx)^-1 dR/dp, dG_i/dp: u through u4 and rho, v through rho
+        _jacobian(Nk, T, K, J)
+        for i in range(3):
+            for a in range(m):
+                row = i * m + a
+                for b in range(m):
+                    du_i = (Nk * (T[i, 3] - T[3, 3]) if a == b else 0.0) - K[3, a, b]
+                    sens[row, b] = -(du_i + (df_drho[i, a] - df_drho[3, a]) * drho_du[b])
+                    sens[row, m + b] = -(df_drho[i, a] - df_drho[3, a]) * drho_dv[b]
+                sens[row, 2 * m] = -(c[i, a] + mu[i] * Z[k, i, a] - c[3, a] - mu[3] * Z[k, 3, a])
+        if not _solve(J, sens, n3):
+            status[k] = NOT_CONVERGED
+            continue
+        for a in range(m):
+            F[k, a] = G[3, a]
+            for j in range(npar):
+                # dF/dp = dG_4/dx dx/dp + dG_4/dp, dG_4/du_j = N T_4j I - (N T_44 I + K_4)
+                s = 0.0
+                for jj in range(3):
+                    t = Nk * (T[3, jj] - T[3, 3])
+                    for b in range(m):
+                        s += ((t if a == b else 0.0) - K[3, a, b]) * sens[jj * m + b, j]
+                if j < m:
+                    s += (Nk * T[3, 3] if a == j else 0.0) + K[3, a, j] + df_drho[3, a] * drho_du[j]
+                elif j < 2 * m:
+                    s += df_drho[3, a] * drho_dv[j - m]
+                else:
+                    s += c[3, a] + mu[3] * Z[k, 3, a]
+                dF_dp[k, a, j] = s
+            for i in range(3):
+                dx_dp[k, i * m + a, :] = sens[i * m + a, :]
