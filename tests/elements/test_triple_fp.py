@@ -196,3 +196,36 @@ def test_failed_local_solve_names_the_element(build):
     g.surfaces.max_iter = 1
     with pytest.raises(ElementError, match=r"triple_fp: local solve .* element\(s\) 1[78]: u="):
         g.update(nodal([(100.0, 30.0), (80.0, 0.0)]), np.zeros((2, 12)))
+
+
+@pytest.mark.parametrize("eta", [1.0, 3.0])
+def test_bouc_wen_exponent_other_than_2(build, check_tangents, eta):
+    """eta = 1 and 3 (the Bouc-Wen step's Newton path, not the eta = 2 closed form): the
+    cyclic test's loops (sine along X, period 10 s, 400 steps per cycle) against the
+    closed-form oracle (90th percentile of the force error 1.8e-3 of the peak at 25 mm,
+    7.8e-4 at 140 mm, as for eta = 2: with uy = 0.01 mm the exponent only shapes the corners;
+    energy per cycle -1.8e-3 and -1.1e-4), and the tangent against finite differences while
+    sliding two-way."""
+    from tests.models.test_cyclic_test import PEAKS, cycle_energy, loop_error
+
+    period, steps = 10.0, 400
+    t = np.arange(1, 2 * steps + 1) * period / steps
+    for amplitude, bound, energy in ((25.0, 2.5e-3, 2.5e-3), (140.0, 1.2e-3, 3e-4)):
+        g = group_of(build, 1, eta=eta)
+        u = amplitude * np.sin(2 * np.pi * t / period)
+        f = []
+        previous = np.zeros((1, 12))
+        for x in u:
+            nodes = nodal([(x, 0.0)])
+            g.update(nodes, (nodes - previous) / (period / steps))
+            g.commit_state()
+            previous = nodes
+            f.append(g.qb[0, 1] / W)
+        run = dict(u=u, f=np.array(f), t=t)
+        assert loop_error(run) < bound * PEAKS[amplitude], amplitude
+        fe, reference = cycle_energy(run)
+        assert fe == pytest.approx(reference, rel=energy), amplitude
+    g = group_of(build, 1, "velocity", eta=eta)
+    last = drive(g, [p[None] for p in ramp((0, 0), (60, 20), 60) + ramp((60, 20), (58, 25), 5)])
+    trial = last + nodal([(-0.3, 0.2)], N=0) - nodal(np.zeros((1, 2)), N=0)
+    check_tangents(g, trial, (trial - last) / 0.01, rtol=1e-5)
