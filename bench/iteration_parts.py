@@ -6,7 +6,7 @@
 Runs the case's script for 2 s of record (so the bearings are sliding), then repeats each part
 of an iteration on that state - the integrator's update (the domain's trial state and every
 element group's update), the unbalance, the effective tangent, the linear solve and a whole
-Newton iteration - many times; prints the best of 7 rounds (least disturbed by other load).
+Newton iteration - many times; prints the best of 7 rounds of thread CPU time (least disturbed by other load).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import run as bench  # noqa: E402
 def best(fn, number: int = 300, rounds: int = 7) -> float:
     out = []
     for _ in range(rounds):
-        t = time.perf_counter()
+        t = time.thread_time()
         for _ in range(number):
             fn()
-        out.append((time.perf_counter() - t) / number)
+        out.append((time.thread_time() - t) / number)
     return min(out) * 1e6
 
 

@@ -109,6 +109,10 @@ class Domain:
             self.groups.append(group)
             self.group_dofs.append(idx)
         self.group_by_type = {g.type_name: g for g in self.groups}
+        # the linear groups' reduced force is K q (+ prescribed part): no per-iteration assembly
+        self._linear = [g for g in self.groups if g.linear]
+        self._nonlinear_blocks = [(b, g) for b, g in enumerate(self.groups) if not g.linear]
+        self._k_linear = self._f_linear_prescribed = None
 
     def _build_dofs(self) -> None:
         model, ndf = self.model, self.ndf
@@ -225,6 +229,19 @@ class Domain:
                 group.update(self.U[idx], self.V[idx])
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(group, "update", exc) from exc
+        if time is not None:
+            self._f_linear_prescribed = self._linear_prescribed_force()
+
+    def _linear_prescribed_force(self) -> np.ndarray | None:
+        """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
+        None when those are zero: with it, their reduced force is K_ff q + this."""
+        if not self._linear or not np.any(self._up_full):
+            return None
+        out = np.zeros(self.nfree)
+        for b, g in self._blocks(self._linear):
+            u_p = self._up_full[self.group_dofs[b]]
+            self.assembler.vector(b, np.einsum("nij,nj->ni", g.tangent_stiffness(), u_p), out)
+        return out
 
     def commit(self) -> None:
         for g in self.groups:
@@ -264,9 +281,22 @@ class Domain:
 
     # ------------------------------------------------------------------ assembly
     def resisting_force(self, groups=None) -> np.ndarray:
-        """Reduced internal force vector of the trial state."""
-        out = np.zeros(self.nfree)
-        for b, g in self._blocks(groups):
+        """Reduced internal force vector of the trial state (of `groups` only, if given). The
+        linear groups' part of the whole is K q (plus their force from prescribed values)."""
+        if groups is not None:
+            out = np.zeros(self.nfree)
+            for b, g in self._blocks(groups):
+                self.assembler.vector(b, _checked_force(g), out)
+            return out
+        if self._linear:
+            if self._k_linear is None:
+                self._k_linear = operator(self.matrix(self.linear_stiffness_data()))
+            out = self._k_linear @ self.trial.q
+            if self._f_linear_prescribed is not None:
+                out += self._f_linear_prescribed
+        else:
+            out = np.zeros(self.nfree)
+        for b, g in self._nonlinear_blocks:
             self.assembler.vector(b, _checked_force(g), out)
         return out
 
@@ -295,11 +325,13 @@ class Domain:
         their ``kind`` ("tangent" or "initial") stiffness, C_T = dF/dv their `damping()`
         (with `c_factor` only); `factor` nonzero. One assembly per group."""
         for b, g in self._blocks(groups):
-            if g.linear:
-                continue
             try:
-                k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
                 c = g.damping() if c_factor else None
+                if g.linear:  # K is in linear_stiffness_data
+                    if c is not None:
+                        self.assembler.matrix_data(b, c, out, c_factor)
+                    continue
+                k = g.tangent_stiffness() if kind == "tangent" else g.initial_stiffness()
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(g, f"{kind} stiffness", exc) from exc
             if c is not None:
