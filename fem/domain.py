@@ -365,6 +365,13 @@ class Domain:
         `direction` (0 = X, 1 = Y, 2 = Z); see `fem.groundmotion.influence_vector`."""
         return influence_vector(self, direction)
 
+    def mass_influence(self, direction: int) -> np.ndarray:
+        """M r of a unit ground translation along `direction` (reduced; cached)."""
+        cache = self.__dict__.setdefault("_mass_influence", {})
+        if direction not in cache:
+            cache[direction] = self.mass_matrix() @ self.influence_vector(direction)
+        return cache[direction]
+
     @property
     def ground_acceleration(self) -> np.ndarray:
         """Ground acceleration (ndm,) at the committed time, model units; zero without

@@ -256,8 +256,8 @@ def ground_acceleration(domain, time: float) -> np.ndarray:
 
 def effective_force(domain, time: float) -> np.ndarray:
     """Reduced effective earthquake force -M r a_g(time) of every excitation."""
-    ag = ground_acceleration(domain, time)
-    if not np.any(ag):
-        return np.zeros(domain.nfree)
-    r = sum(ag[d] * domain.influence_vector(d) for d in range(domain.ndm) if ag[d])
-    return -(domain.mass_matrix() @ r)
+    out = np.zeros(domain.nfree)
+    for d, a in enumerate(ground_acceleration(domain, time)):
+        if a:
+            out -= a * domain.mass_influence(d)
+    return out
