@@ -22,7 +22,44 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements.base import Param, non_negative, positive
-from fem.elements.link import TwoNodeLink
+from fem.elements.link import TwoNodeLink, basic_values, global_force, global_matrix
+
+from fem.jit import kernel
+
+
+@kernel
+def circular_gap_update(b, u, gap, k, ub, qb, kb, closed, radial, energy, force, stiffness):
+    """The trial state of a group of circular gaps from the element DOFs u (n, nedof): fills
+    every array after `k` in place."""
+    n, m, nedof = b.shape
+    nhat, work = np.empty(m), np.empty((m, nedof))
+    for e in range(n):
+        delta = ub[e]
+        basic_values(b[e], u[e], delta)
+        size = 0.0
+        for i in range(m):
+            size += delta[i] * delta[i]
+        size = np.sqrt(size)
+        closed[e] = size >= gap[e]
+        safe = size if size > 0.0 else 1.0
+        radial[e] = k[e] * (size - gap[e]) if closed[e] else 0.0
+        energy[e] = 0.5 * (radial[e] * radial[e]) / k[e]
+        hoop = 1.0 - gap[e] / safe if size > 0.0 else 1.0  # gap == 0 at delta == 0: k I
+        for i in range(m):
+            nhat[i] = delta[i] / safe
+            qb[e, i] = radial[e] * nhat[i]
+        for i in range(m):
+            for j in range(m):
+                eye = 1.0 if i == j else 0.0
+                nn = nhat[i] * nhat[j]
+                if not closed[e]:
+                    kb[e, i, j] = 0.0
+                elif size == 0.0:
+                    kb[e, i, j] = k[e] * eye
+                else:
+                    kb[e, i, j] = k[e] * (hoop * (eye - nn) + nn)
+        global_force(b[e], qb[e], force[e])
+        global_matrix(b[e], kb[e], work, stiffness[e])
 
 
 class CircularGap(TwoNodeLink):
@@ -54,33 +91,21 @@ class CircularGap(TwoNodeLink):
         super().__init__(tags, params, ndm, ndf)
         self.closed = np.zeros(self.n, bool)
         self.radial = np.zeros(self.n)
+        self.energy = np.zeros(self.n)
 
     def basic_matrix(self):
         m = self.dofs_per_node
         eye = np.eye(m)
         return np.broadcast_to(np.concatenate([-eye, eye], axis=1), (self.n, m, 2 * m)).copy()
 
-    def basic_update(self):
-        delta = self.ub
-        m = delta.shape[1]
-        size = np.linalg.norm(delta, axis=1)
-        gap, k = self.p["gap"], self.p["k"]
-        self.closed = size >= gap
-        safe = np.where(size > 0, size, 1.0)
-        nhat = delta / safe[:, None]
-        self.radial = np.where(self.closed, k * (size - gap), 0.0)
-        self.qb = self.radial[:, None] * nhat
-        self.energy = 0.5 * self.radial**2 / k
-        nn = nhat[:, :, None] * nhat[:, None, :]
-        hoop = np.where(size > 0, 1.0 - gap / safe, 1.0)  # gap == 0 at delta == 0: k I
-        eye = np.eye(m)
-        kb = k[:, None, None] * (hoop[:, None, None] * (eye - nn) + nn)
-        kb[size == 0] = k[size == 0, None, None] * eye
-        self.kb = np.where(self.closed[:, None, None], kb, 0.0)
+    def update(self, u, v):
+        self.new_outputs(False)
+        circular_gap_update(self.b, u, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
+                            self.closed, self.radial, self.energy, self.force, self.stiffness)
 
     def elastic_energy(self) -> np.ndarray:
         """Energy stored in the closed gaps (n,), for the energy balance."""
-        return self.energy
+        return self.energy.copy()
 
     state_flag_names = ("open/closed",)
 

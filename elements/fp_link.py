@@ -78,15 +78,19 @@ from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
     TwoNodeLink,
+    basic_values,
     bearing_link_dofs,
     frame_basic_matrix,
+    global_force,
+    global_matrix,
     link_axes,
 )
-from fem.materials.bouc_wen import BoucWen
-from fem.materials.friction import VelocityDependent
-from fem.materials.plastic_friction import PlasticFriction
+from fem.materials.bouc_wen import BoucWen, point_step
+from fem.materials.friction import VelocityDependent, velocity_dependent
+from fem.materials.plastic_friction import PlasticFriction, return_map, trial_direction
 
 from fem.errors import ElementError
+from fem.jit import kernel
 
 HYSTERESIS = ("bouc_wen", "plastic")
 
@@ -98,6 +102,132 @@ def _hysteresis(value) -> str | None:
 def _coefficient(x) -> str | None:
     """A friction coefficient, as models/bearings.py (SurfaceFriction) accepts it."""
     return None if 0.0 <= float(x) < 1.0 else "must be in [0, 1)"
+
+
+# columns of FPLink.constants, the per-element parameters the kernel reads
+(KV, RADIUS, K_EFF, K_ROT, MU_FAST, SPAN, RATE, SLIDING_BOUND, UY, A, GAMMA, BETA, ETA,
+ K_ELASTIC) = range(14)
+_NO_MATRIX = np.zeros((0, 0, 0))  # cb and damping of a rate-independent group (not written)
+
+
+@kernel
+def fp_link_update(b, u, v, constants, plastic, row, rate_dependent, max_iter, tol,
+                   z_c, u_c, z_t, u_t, up_c, up_t,
+                   ub, vb, qb, kb, cb, z, f, N, sliding, force, stiffness, damping, status):
+    """The trial state of a group of FP links (the module docstring) from the element DOFs
+    u, v (n, nedof): fills every array after `up_t` in place; Bouc-Wen elements (not
+    `plastic`) read their committed state z_c, u_c (row `row`) and write the trial z_t, u_t,
+    plastic ones up_c and up_t. ``damping`` and ``cb`` only when `rate_dependent`.
+
+    Returns 0, or 1 when some trial deformation or velocity is not finite (`status` 1 there,
+    nothing else computed), or 2 when some Bouc-Wen step failed (`status` 2 there)."""
+    n, nb, nedof = b.shape
+    m = z.shape[1]
+    result = 0
+    for e in range(n):
+        basic_values(b[e], u[e], ub[e])
+        basic_values(b[e], v[e], vb[e])
+        status[e] = 0
+        for a in range(nb):
+            if not (np.isfinite(ub[e, a]) and np.isfinite(vb[e, a])):
+                status[e] = result = 1
+    if result:
+        return result
+    du, zb, nf, dfdqy, dqy = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dz, dnf, dfdu = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+    work = np.empty((nb, nedof))
+    for e in range(n):
+        c, r = constants[e], row[e]
+        axial, us, vs = ub[e, 0], ub[e, 1:1 + m], vb[e, 1:1 + m]
+        Ne = c[KV] * max(-axial, 0.0)
+        dN = -c[KV] if axial <= 0.0 else 0.0  # dN / d(axial deformation)
+        # friction direction nf (unit, zero where the force vanishes) and d(nf)/du
+        if plastic[e]:
+            size = trial_direction(us, up_c[r], c[K_ELASTIC], nf, dnf)
+        else:
+            for i in range(m):
+                du[i] = us[i] - u_c[r, i]
+            if not point_step(z_c[r], du, c[UY], c[A], c[GAMMA], c[BETA], c[ETA], max_iter,
+                              tol, zb, dz):
+                status[e] = result = 2
+                continue
+            if axial > 0.0:  # uplift: Z held at zero
+                zb[:] = 0.0
+                dz[:] = 0.0
+            u_t[r] = us
+            z_t[r] = zb
+            size = 0.0
+            for i in range(m):
+                size += zb[i] * zb[i]
+            size = np.sqrt(size)
+            safe = size if size > 0.0 else 1.0
+            for i in range(m):
+                nf[i] = zb[i] / safe
+            for j in range(m):
+                t = 0.0
+                for i in range(m):
+                    t += nf[i] * dz[i, j]
+                for i in range(m):
+                    dnf[i, j] = (dz[i, j] - nf[i] * t) / safe
+        # sliding speed: the velocity along the friction force, zero against it
+        along = 0.0
+        for i in range(m):
+            along += vs[i] * nf[i]
+        mu, dmu = velocity_dependent(c[MU_FAST], c[SPAN], c[RATE], max(along, 0.0))
+        if not along > 0.0:
+            dmu = 0.0
+        qy = mu * Ne
+        fe = f[e]
+        if plastic[e]:
+            slides = return_map(us, up_c[r], c[K_ELASTIC], qy, size, nf, fe, dfdu, dfdqy,
+                                up_t[r])
+            for i in range(m):
+                z[e, i] = fe[i] / (qy if qy > 0.0 else 1.0)
+        else:
+            for i in range(m):
+                z[e, i] = zb[i]
+                fe[i] = qy * zb[i]
+                dfdqy[i] = zb[i]
+                for j in range(m):
+                    dfdu[i, j] = qy * dz[i, j]
+            slides = size >= c[SLIDING_BOUND]
+        n_dmu = Ne * dmu
+        if n_dmu != 0.0:  # the speed depends on u through nf: dqy/du = N dmu v^T dnf/du
+            for j in range(m):
+                t = 0.0
+                for i in range(m):
+                    t += vs[i] * dnf[i, j]
+                dqy[j] = n_dmu * t
+            for i in range(m):
+                for j in range(m):
+                    dfdu[i, j] += dfdqy[i] * dqy[j]
+        N[e] = Ne
+        sliding[e] = slides and Ne > 0.0
+
+        qe, ke = qb[e], kb[e]
+        pendulum = Ne / c[RADIUS]
+        qe[0] = -Ne
+        ke[:, :] = 0.0
+        ke[0, 0] = -dN
+        diagonal = pendulum + (c[K_EFF] if axial == 0.0 else 0.0)  # k_eff: the parameter table
+        for i in range(m):
+            qe[1 + i] = pendulum * us[i] + fe[i]  # spec eq. 16, restrainer term excluded
+            ke[1 + i, 0] = dN * (us[i] / c[RADIUS] + mu * dfdqy[i])
+            for j in range(m):
+                ke[1 + i, 1 + j] = (diagonal if i == j else 0.0) + dfdu[i, j]
+        for a in range(1 + m, nb):
+            qe[a] = c[K_ROT] * ub[e, a]
+            ke[a, a] = c[K_ROT]
+        global_force(b[e], qe, force[e])
+        global_matrix(b[e], ke, work, stiffness[e])
+        if rate_dependent:  # dF/dv = df/dqy (N dmu nf)^T
+            ce = cb[e]
+            ce[:, :] = 0.0
+            for i in range(m):
+                for j in range(m):
+                    ce[1 + i, 1 + j] = n_dmu * dfdqy[i] * nf[j]
+            global_matrix(b[e], ce, work, damping[e])
+    return result
 
 
 class FPLink(TwoNodeLink):
@@ -168,23 +298,30 @@ class FPLink(TwoNodeLink):
         mu_fast = self._filled("mu_fast", p["mu_slow"])
         self.friction = VelocityDependent(p["mu_slow"], mu_fast, p["rate"])
         self.rate_dependent = not self.friction.constant
-        # the coefficient where it does not depend on the speed (mu_slow where rate = 0)
-        self._mu_constant = self.friction.coefficient(np.zeros(self.n))[0]
         kind = np.array(p["hysteresis"])
         self.bw = np.flatnonzero(kind == "bouc_wen")
         self.pl = np.flatnonzero(kind == "plastic")
+        self.plastic_mask = kind == "plastic"
+        self.row = np.empty(self.n, np.int64)  # each element's row in its model's state
+        self.row[self.bw], self.row[self.pl] = np.arange(len(self.bw)), np.arange(len(self.pl))
         bw = self.bw
         self.bouc_wen = BoucWen(p["uy"][bw], p["A"][bw], p["gamma"][bw], p["beta"][bw],
                                 p["eta"][bw], ndim=self.m, tags=self.tags[bw],
                                 owner=self.type_name, max_iter=self.local_max_iter)
-        self.z_bound = (p["A"] / (p["gamma"] + p["beta"])) ** (1.0 / p["eta"])
-        self._sliding_bound = 0.99 * self.z_bound  # |Z| from which a link counts as sliding
-        self._minus_kv = -p["kv"]
-        self.plastic = PlasticFriction(self._filled("k_elastic", np.nan)[self.pl], ndim=self.m)
+        k_elastic = self._filled("k_elastic", np.nan)
+        self.plastic = PlasticFriction(k_elastic[self.pl], ndim=self.m)
+        z_bound = (p["A"] / (p["gamma"] + p["beta"])) ** (1.0 / p["eta"])
+        columns = {KV: p["kv"], RADIUS: p["R"], K_EFF: p["k_eff"], K_ROT: p["k_rot"],
+                   MU_FAST: mu_fast, SPAN: self.friction.span, RATE: p["rate"],
+                   SLIDING_BOUND: 0.99 * z_bound,  # |Z| from which a link counts as sliding
+                   UY: p["uy"], A: p["A"], GAMMA: p["gamma"], BETA: p["beta"], ETA: p["eta"],
+                   K_ELASTIC: k_elastic}
+        self.constants = np.column_stack([columns[i] for i in range(len(columns))])
         self.z = np.zeros((self.n, self.m))
+        self.f = np.zeros((self.n, self.m))
         self.sliding = np.zeros(self.n, bool)
         self.N = np.zeros(self.n)
-        self._eye = np.eye(self.m)
+        self._status = np.zeros(self.n, np.int64)
 
     def basic_matrix(self):
         vecxz = self.p["vecxz"]
@@ -192,105 +329,31 @@ class FPLink(TwoNodeLink):
             vecxz = np.array([np.full(3, np.nan) if v is None else v for v in vecxz], float)
         lam, length = link_axes(self.coords, vecxz if self.ndm == 3 else None)
         self.shear_distance = self._filled("shear_location", 0.5 * length)
-        b = frame_basic_matrix(lam, length, self.shear_distance)
-        nb = b.shape[1]
-        self._kb_rotation = np.zeros((self.n, nb, nb))
-        rot = np.arange(1 + self.m, nb)
-        self._kb_rotation[:, rot, rot] = self.p["k_rot"][:, None]
-        return b
+        return frame_basic_matrix(lam, length, self.shear_distance)
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        if self.rate_dependent:
+            self.cb = np.zeros_like(self.kb)
 
     # --------------------------------------------------------------------------- state
-    def basic_update(self):
-        # one numpy call costs ~1 us against ~0.1 us of arithmetic on a few elements: this runs
-        # in every Newton iteration, so it is written for few calls (slices, not index arrays;
-        # no per-model scatter when every element has the same hysteresis model)
-        ub, vb, p = self.ub, self.vb, self.p
-        if not np.isfinite(ub.sum() + vb.sum()):  # one test in the usual, finite case
-            bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
-            if len(bad):
-                raise ElementError(f"{self.type_name}: non-finite trial deformation or "
-                                   f"velocity in element(s) {self.tags[bad[:5]].tolist()}",
-                                   element_type=self.type_name, tags=self.tags[bad])
-        m, bw, pl = self.m, self.bw, self.pl
-        shear, rot = slice(1, 1 + m), slice(1 + m, self.nb)
-        kv, radius = p["kv"], p["R"]
-        axial = ub[:, 0]
-        N = kv * np.maximum(-axial, 0.0)
-        dN = np.where(axial <= 0.0, self._minus_kv, 0.0)  # dN / d(axial deformation)
-        us, vs = ub[:, shear], vb[:, shear]
-        # friction direction nf (unit) and d(nf)/du from the hysteretic state
-        nf = dnf = nf_pl = dnf_pl = None
-        if len(bw):
-            z_bw, dz_bw = self.bouc_wen.set_trial(self._rows(us, bw),
-                                                  reset=self._rows(axial, bw) > 0.0)
-            size = np.sqrt((z_bw * z_bw).sum(axis=1))
-            safe = np.where(size > 0, size, 1.0)[:, None]
-            nf = z_bw / safe  # zero where Z = 0
-            dnf = (dz_bw - nf[:, :, None] * (nf[:, None, :] @ dz_bw)) / safe[:, :, None]
-        if len(pl):
-            nf_pl, dnf_pl = self.plastic.direction(us[pl])
-        nf, dnf = self._merge(nf, nf_pl), self._merge(dnf, dnf_pl)
-        # sliding speed: the velocity along the friction force, zero against it (see module doc)
-        along = (vs * nf).sum(axis=1)
-        if self.rate_dependent:
-            active = along > 0.0
-            mu, dmu = self.friction.coefficient(np.maximum(along, 0.0))
-            dmu = dmu * active
-        else:
-            mu = self._mu_constant
-        qy = mu * N
-
-        # (Z, f, df/du, df/dqy, sliding) of each model's elements
-        parts_bw = parts_pl = (None,) * 5
-        if len(bw):
-            qy_bw = self._rows(qy, bw)[:, None]
-            parts_bw = (z_bw, qy_bw * z_bw, qy_bw[:, :, None] * dz_bw, z_bw,
-                        size >= self._rows(self._sliding_bound, bw))
-        if len(pl):
-            f_pl, dfdu_pl, dfdqy_pl, sliding_pl = self.plastic.set_trial(us[pl], qy[pl])
-            z_pl = f_pl / np.where(qy[pl] > 0, qy[pl], 1.0)[:, None]
-            parts_pl = (z_pl, f_pl, dfdu_pl, dfdqy_pl, sliding_pl)
-        z, f, df_du, df_dqy, sliding = [self._merge(a, b)
-                                        for a, b in zip(parts_bw, parts_pl, strict=True)]
-        if self.rate_dependent:
-            # the speed depends on u through the friction direction: dqy/du = N dmu v^T dnf/du
-            n_dmu = N * dmu
-            dqy_du = n_dmu[:, None] * (vs[:, None, :] @ dnf)[:, 0, :]
-            df_du = df_du + df_dqy[:, :, None] * dqy_du[:, None, :]
-        self.z, self.sliding, self.N, self.f = z, sliding & (N > 0), N, f
-
-        qb = np.empty((self.n, self.nb))
-        qb[:, 0] = -N
-        pendulum = N / radius
-        qb[:, shear] = pendulum[:, None] * us + f  # spec eq. 16, restrainer term excluded
-        qb[:, rot] = p["k_rot"][:, None] * ub[:, rot]
-
-        kb = self._kb_rotation.copy()  # the constant rotational springs
-        kb[:, 0, 0] = -dN
-        kb[:, shear, 0] = dN[:, None] * (us / radius[:, None] + mu[:, None] * df_dqy)
-        diagonal = pendulum + p["k_eff"] * (axial == 0.0)  # k_eff: see the parameter table
-        kb[:, shear, shear] = diagonal[:, None, None] * self._eye + df_du
-        self.qb, self.kb = qb, kb
-
-        self.cb = None
-        if self.rate_dependent:  # dF/dv = df/dqy (N dmu nf)^T
-            cb = np.zeros((self.n, self.nb, self.nb))
-            cb[:, shear, shear] = n_dmu[:, None, None] * df_dqy[:, :, None] * nf[:, None, :]
-            self.cb = cb
-
-    def _rows(self, a, rows):
-        """a[rows], or a itself when `rows` are all the elements."""
-        return a if len(rows) == self.n else a[rows]
-
-    def _merge(self, bw_value, pl_value):
-        """Rows of the Bouc-Wen elements and of the plastic ones in one array (element order)."""
-        if pl_value is None:
-            return bw_value
-        if bw_value is None:
-            return pl_value
-        out = np.empty((self.n, *bw_value.shape[1:]), bw_value.dtype)
-        out[self.bw], out[self.pl] = bw_value, pl_value
-        return out
+    def update(self, u, v):
+        bw, pl, rated = self.bouc_wen, self.plastic, self.rate_dependent
+        self.new_outputs(rated)
+        code = fp_link_update(self.b, u, v, self.constants, self.plastic_mask, self.row, rated,
+                              bw.max_iter, bw.tol, bw.z_c, bw.u_c, bw.z, bw.u, pl.up_c, pl.up,
+                              self.ub, self.vb, self.qb, self.kb,
+                              self.cb if rated else _NO_MATRIX, self.z, self.f, self.N,
+                              self.sliding, self.force, self.stiffness,
+                              self.damping_matrix if rated else _NO_MATRIX, self._status)
+        if code == 1:
+            bad = np.flatnonzero(self._status == 1)
+            raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
+                               f"in element(s) {self.tags[bad[:5]].tolist()}",
+                               element_type=self.type_name, tags=self.tags[bad])
+        if code == 2:
+            du = self.ub[self.bw][:, self.shear] - bw.u_c
+            raise bw.step_failure(self._status[self.bw] != 2, du)
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))

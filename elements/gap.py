@@ -17,7 +17,30 @@ from __future__ import annotations
 import numpy as np
 from fem.elements import transforms
 from fem.elements.base import Param, non_negative, positive
-from fem.elements.link import TwoNodeLink, axial_basic_matrix
+from fem.elements.link import (
+    TwoNodeLink,
+    axial_basic_matrix,
+    basic_values,
+    global_force,
+    global_matrix,
+)
+
+from fem.jit import kernel
+
+
+@kernel
+def gap_update(b, u, sign, gap, k, ub, qb, kb, closed, penetration, force, stiffness):
+    """The trial state of a group of gaps from the element DOFs u (n, nedof): fills every array
+    after `k` in place (`sign` +1 for a tension gap, -1 for a compression gap)."""
+    work = np.empty((1, b.shape[2]))
+    for e in range(b.shape[0]):
+        basic_values(b[e], u[e], ub[e])
+        penetration[e] = sign[e] * ub[e, 0] - gap[e]
+        closed[e] = penetration[e] >= 0.0
+        kb[e, 0, 0] = k[e] if closed[e] else 0.0
+        qb[e, 0] = sign[e] * kb[e, 0, 0] * penetration[e]
+        global_force(b[e], qb[e], force[e])
+        global_matrix(b[e], kb[e], work, stiffness[e])
 
 
 class Gap(TwoNodeLink):
@@ -53,18 +76,16 @@ class Gap(TwoNodeLink):
         super().__init__(tags, params, ndm, ndf)
         self.sign = np.where(self.p["tension"], 1.0, -1.0)  # +1: closes in tension
         self.closed = np.zeros(self.n, bool)
+        self._penetration = np.zeros(self.n)
 
     def basic_matrix(self):
         axis, _ = transforms.element_axis(self.coords)
         return axial_basic_matrix(axis)
 
-    def basic_update(self):
-        penetration = self.sign * self.ub[:, 0] - self.p["gap"]
-        self.closed = penetration >= 0.0
-        k = np.where(self.closed, self.p["k"], 0.0)
-        self.qb = (self.sign * k * penetration)[:, None]
-        self.kb = k[:, None, None]
-        self._penetration = penetration
+    def update(self, u, v):
+        self.new_outputs(False)
+        gap_update(self.b, u, self.sign, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
+                   self.closed, self._penetration, self.force, self.stiffness)
 
     def elastic_energy(self) -> np.ndarray:
         """Energy stored in the closed gaps (n,), for the energy balance."""

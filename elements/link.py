@@ -20,6 +20,11 @@ location a distance ``s`` from node i along x (L = length):
     2D: axial; shear v_j - v_i - s r_i - (L - s) r_j; moment r_j - r_i
 
 Rigid-body motions give zero basic deformation, so F = B^T q_b is in equilibrium.
+
+The kinematics and the equilibrium are compiled (`fem.jit`): `basic_values`, `global_force`
+and `global_matrix` act on one element and are called from the compiled update of a link type;
+`link_kinematics`, `link_forces` and `link_matrices` apply them to a whole group, for the types
+whose `basic_update` is numpy.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ from __future__ import annotations
 import numpy as np
 from fem.elements import transforms
 from fem.elements.base import ElementGroup, Param, lumped_mass, non_negative, positive
+
+from fem.jit import inner, kernel
 
 
 def link_axes(coords: np.ndarray, vecxz=None) -> tuple[np.ndarray, np.ndarray]:
@@ -112,13 +119,89 @@ def bearing_link_dofs(name: str, ndm: int, ndf: int) -> tuple[int, ...]:
     return tuple(range(ndf))
 
 
+@inner
+def basic_values(b, x, out):
+    """out = B x of one element: b (nb, nedof), x (nedof,), out (nb,)."""
+    nb, nedof = b.shape
+    for a in range(nb):
+        s = 0.0
+        for i in range(nedof):
+            s += b[a, i] * x[i]
+        out[a] = s
+
+
+@inner
+def global_force(b, q, out):
+    """out = B^T q of one element: q (nb,), out (nedof,)."""
+    nb, nedof = b.shape
+    for i in range(nedof):
+        s = 0.0
+        for a in range(nb):
+            s += b[a, i] * q[a]
+        out[i] = s
+
+
+@inner
+def global_matrix(b, k, work, out):
+    """out = B^T (k B) of one element: k (nb, nb), out (nedof, nedof); `work` (nb, nedof) is
+    scratch. The zeros of k and B (most of their entries) are skipped."""
+    nb, nedof = b.shape
+    for a in range(nb):
+        for j in range(nedof):
+            work[a, j] = 0.0
+        for c in range(nb):
+            kac = k[a, c]
+            if kac != 0.0:
+                for j in range(nedof):
+                    work[a, j] += kac * b[c, j]
+    for i in range(nedof):
+        for j in range(nedof):
+            out[i, j] = 0.0
+        for a in range(nb):
+            bai = b[a, i]
+            if bai != 0.0:
+                for j in range(nedof):
+                    out[i, j] += bai * work[a, j]
+
+
+@kernel
+def link_kinematics(b, u, v, ub, vb):
+    """ub = B u and vb = B v of a group: b (n, nb, nedof), u, v (n, nedof), ub, vb (n, nb)."""
+    for e in range(b.shape[0]):
+        basic_values(b[e], u[e], ub[e])
+        basic_values(b[e], v[e], vb[e])
+
+
+@kernel
+def link_forces(b, qb, out):
+    """out = B^T q_b of a group: qb (n, nb), out (n, nedof)."""
+    for e in range(b.shape[0]):
+        global_force(b[e], qb[e], out[e])
+
+
+@kernel
+def link_matrices(b, kb, out):
+    """out = B^T k_b B of a group: kb (n, nb, nb), out (n, nedof, nedof)."""
+    work = np.empty((b.shape[1], b.shape[2]))
+    for e in range(b.shape[0]):
+        global_matrix(b[e], kb[e], work, out[e])
+
+
 class TwoNodeLink(ElementGroup):
     """Base of two-node link types that work in a basic system.
 
-    Subclasses implement `basic_matrix` (B, ``(n, nb, nedof)``, global axes) and
-    `basic_update`, which sets ``self.qb`` ``(n, nb)``, ``self.kb`` ``(n, nb, nb)`` and
-    ``self.cb`` (``(n, nb, nb)`` or None) from ``self.ub`` and ``self.vb``, and
-    `initial_basic_stiffness`.
+    Subclasses implement `basic_matrix` (B, ``(n, nb, nedof)``, global axes),
+    `initial_basic_stiffness`, and either `basic_update`, which sets ``self.qb`` ``(n, nb)``,
+    ``self.kb`` ``(n, nb, nb)`` and ``self.cb`` (``(n, nb, nb)`` or None) from ``self.ub`` and
+    ``self.vb`` (the base then applies the compiled kinematics and equilibrium), or `update`
+    itself: `new_outputs`, then one compiled call that fills the basic arrays and the global
+    ones ``self.force`` ``(n, nedof)``, ``self.stiffness`` and ``self.damping_matrix``
+    ``(n, nedof, nedof)`` (None for a rate-independent group), using `basic_values`,
+    `global_force` and `global_matrix`.
+
+    `resisting_force`, `tangent_stiffness` and `damping` return the global arrays, new ones
+    after every update (a caller may keep them); the basic arrays ``ub``, ``vb`` (and, for the
+    compiled types, ``qb``, ``kb``, ``cb``) are overwritten in place.
     """
 
     nodes_per_element = 2
@@ -149,33 +232,46 @@ class TwoNodeLink(ElementGroup):
 
     def set_domain(self, coords):
         super().set_domain(coords)
-        self.b = self.basic_matrix()
-        self.nb = self.b.shape[1]
-        self.ub = np.zeros((self.n, self.nb))
-        self.vb = np.zeros((self.n, self.nb))
-        self.qb = np.zeros((self.n, self.nb))
-        self.kb = np.zeros((self.n, self.nb, self.nb))
+        self.b = np.ascontiguousarray(self.basic_matrix(), dtype=float)
+        n, self.nb = self.n, self.b.shape[1]
+        self.ub = np.zeros((n, self.nb))
+        self.vb = np.zeros((n, self.nb))
+        self.qb = np.zeros((n, self.nb))
+        self.kb = np.zeros((n, self.nb, self.nb))
         self.cb = None
+        self.force = np.zeros((n, self.nedof))
+        self.stiffness = np.zeros((n, self.nedof, self.nedof))
+        self.damping_matrix = None
+
+    def new_outputs(self, damping: bool) -> None:
+        """Allocate the global arrays of the next update (`damping`: dF/dv too)."""
+        n, d = self.n, self.nedof
+        self.force, self.stiffness = np.empty((n, d)), np.empty((n, d, d))
+        self.damping_matrix = np.empty((n, d, d)) if damping else None
 
     def update(self, u, v):
-        self.ub = np.einsum("nbi,ni->nb", self.b, u)
-        self.vb = np.einsum("nbi,ni->nb", self.b, v)
+        link_kinematics(self.b, u, v, self.ub, self.vb)
         self.basic_update()
-
-    def _to_global(self, kb):
-        return np.matmul(np.matmul(self.b.transpose(0, 2, 1), kb), self.b)  # B^T k B
+        self.new_outputs(self.cb is not None)
+        link_forces(self.b, self.qb, self.force)
+        link_matrices(self.b, self.kb, self.stiffness)
+        if self.cb is not None:
+            link_matrices(self.b, self.cb, self.damping_matrix)
 
     def resisting_force(self):
-        return np.einsum("nbi,nb->ni", self.b, self.qb)
+        return self.force
 
     def tangent_stiffness(self):
-        return self._to_global(self.kb)
+        return self.stiffness
 
     def initial_stiffness(self):
-        return self._to_global(self.initial_basic_stiffness())
+        k0 = np.ascontiguousarray(self.initial_basic_stiffness(), dtype=float)
+        out = np.empty((self.n, self.nedof, self.nedof))
+        link_matrices(self.b, k0, out)
+        return out
 
     def damping(self):
-        return None if self.cb is None else self._to_global(self.cb)
+        return self.damping_matrix
 
     def mass(self):
         if "mass" not in self.p:

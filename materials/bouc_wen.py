@@ -121,7 +121,9 @@ class BoucWen:
 
     ``set_trial(u, reset=None)`` takes the total deformation ``(n, ndim)`` and returns
     ``(Z, dZ/du)``, computed from the committed state; points where the boolean mask `reset`
-    is true get Z = 0 and dZ/du = 0 (used by elements while they carry no load).
+    is true get Z = 0 and dZ/du = 0 (used by elements while they carry no load). Element
+    kernels instead call `point_step` on the committed ``u_c``, ``z_c`` and write the trial
+    ``u``, ``z`` (arrays ``(n, ndim)``) in place.
     """
 
     def __init__(self, uy, A=1.0, gamma=0.9, beta=0.1, eta=2.0, ndim: int = 1, tags=None,
@@ -147,19 +149,23 @@ class BoucWen:
         z, dz, ok = group_step(self.z_c, du, self.uy, self.A, self.gamma, self.beta, self.eta,
                                self.max_iter, self.tol)
         if not ok.all():
-            # a diverging global iteration can send du to ~1e200: a failed step of these
-            # points (an ElementError the driver handles), not floating-point warnings
-            bad = np.flatnonzero(~ok)[:5]
-            state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, "
-                              f"du={du[i].tolist()}" for i in bad)
-            raise ElementError(f"{self.owner}: Bouc-Wen step did not converge in "
-                               f"{self.max_iter} iterations (or overflowed) for element(s) "
-                               f"{state}", element_type=self.owner, tags=self.tags[~ok])
+            raise self.step_failure(ok, du)
         if reset is not None and np.any(reset):
             z[reset] = 0.0
             dz[reset] = 0.0
         self.u, self.z = u, z
         return z, dz
+
+    def step_failure(self, ok, du) -> ElementError:
+        """The error of a step that failed where `ok` (n,) is false, du (n, ndim) its increment.
+        (A diverging global iteration can send du to ~1e200: a failed step of these points, an
+        ElementError the driver handles, not floating-point warnings.)"""
+        bad = np.flatnonzero(~ok)[:5]
+        state = "; ".join(f"{self.tags[i]}: Zc={self.z_c[i].tolist()}, du={du[i].tolist()}"
+                          for i in bad)
+        return ElementError(f"{self.owner}: Bouc-Wen step did not converge in {self.max_iter} "
+                            f"iterations (or overflowed) for element(s) {state}",
+                            element_type=self.owner, tags=self.tags[~ok])
 
     def commit_state(self) -> None:
         np.copyto(self.u_c, self.u)

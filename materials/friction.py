@@ -7,12 +7,31 @@ coefficient and its derivative with respect to the speed::
     mu, dmu_dspeed = law.coefficient(speed)
 
 The friction force itself (coefficient x normal force, and its direction) belongs to the
-element or hysteresis model that uses the law.
+element or hysteresis model that uses the law. `velocity_dependent` is eq. 12 at one point, for
+compiled element kernels.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from fem.jit import inner, kernel
+
+
+@inner
+def velocity_dependent(mu_fast, span, rate, speed):
+    """(mu, dmu/dspeed) of spec eq. 12 at one point: mu_fast - span exp(-rate |speed|), with
+    span = mu_fast - mu_slow."""
+    decay = np.exp(-rate * abs(speed))
+    return mu_fast - span * decay, rate * span * decay
+
+
+@kernel
+def _velocity_dependent_all(mu_fast, span, rate, speed):
+    mu, dmu = np.empty(speed.size), np.empty(speed.size)
+    for k in range(speed.size):
+        mu[k], dmu[k] = velocity_dependent(mu_fast[k], span[k], rate[k], speed[k])
+    return mu, dmu
 
 
 class FrictionLaw:
@@ -45,10 +64,7 @@ class VelocityDependent(FrictionLaw):
         self.mu_slow = np.asarray(mu_slow, dtype=float)
         self.mu_fast = np.asarray(mu_fast, dtype=float)
         self.rate = np.asarray(rate, dtype=float)
-        # the constant factors of `coefficient`, once (it runs in every Newton iteration)
-        self._neg_rate = -self.rate
-        self._span = self.mu_fast - self.mu_slow
-        self._rate_span = self.rate * self._span
+        self.span = self.mu_fast - self.mu_slow
 
     @property
     def constant(self) -> bool:
@@ -56,5 +72,7 @@ class VelocityDependent(FrictionLaw):
         return bool(np.all((self.mu_fast == self.mu_slow) | (self.rate == 0.0)))
 
     def coefficient(self, speed):
-        decay = np.exp(self._neg_rate * np.abs(speed))
-        return self.mu_fast - self._span * decay, self._rate_span * decay
+        speed = np.asarray(speed, dtype=float)
+        arrays = np.broadcast_arrays(self.mu_fast, self.span, self.rate, speed)
+        mu, dmu = _velocity_dependent_all(*(np.ascontiguousarray(a).ravel() for a in arrays))
+        return mu.reshape(arrays[0].shape), dmu.reshape(arrays[0].shape)

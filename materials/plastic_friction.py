@@ -18,12 +18,69 @@ from __future__ import annotations
 
 import numpy as np
 
+from fem.jit import inner, kernel
+
+
+@inner
+def trial_direction(u, up_c, k, nhat, dn):
+    """The trial force k (u - up_c) of one point (u, up_c (m,)): writes its unit direction
+    into nhat (m,) and d(nhat)/du into dn (m, m), both zero where the trial force vanishes (the
+    direction does not depend on q_y); returns its size."""
+    m = u.shape[0]
+    ss = 0.0
+    for i in range(m):
+        nhat[i] = k * (u[i] - up_c[i])
+        ss += nhat[i] * nhat[i]
+    size = np.sqrt(ss)
+    for i in range(m):
+        nhat[i] = nhat[i] / size if size > 0.0 else 0.0
+    scale = k / size if size > 0.0 else 0.0
+    for i in range(m):
+        for j in range(m):
+            dn[i, j] = scale * ((1.0 if i == j else 0.0) - nhat[i] * nhat[j])
+    return size
+
+
+@inner
+def return_map(u, up_c, k, q_yield, size, nhat, f, df_du, df_dqy, up):
+    """The return of one point, given its trial force's `size` and direction `nhat`
+    (`trial_direction`): writes f, df/dq_y, the slip up (m,) and df/du (m, m); returns
+    whether it slides."""
+    m = u.shape[0]
+    sliding = size > q_yield
+    ratio = q_yield * k / (size if size > 0.0 else 1.0)
+    for i in range(m):
+        f[i] = q_yield * nhat[i] if sliding else k * (u[i] - up_c[i])
+        df_dqy[i] = nhat[i] if sliding else 0.0
+        up[i] = u[i] - f[i] / k
+        for j in range(m):
+            eye = 1.0 if i == j else 0.0
+            df_du[i, j] = ratio * (eye - nhat[i] * nhat[j]) if sliding else k * eye
+    return sliding
+
+
+@kernel
+def group_step(u, up_c, k, q_yield):
+    """`return_map` of n points (u, up_c (n, m), k, q_yield (n,)): returns f, df/du, df/dq_y,
+    sliding, up."""
+    n, m = u.shape
+    f, df_du, df_dqy = np.empty((n, m)), np.empty((n, m, m)), np.empty((n, m))
+    sliding, up = np.empty(n, np.bool_), np.empty((n, m))
+    nhat, dn = np.empty(m), np.empty((m, m))
+    for e in range(n):
+        size = trial_direction(u[e], up_c[e], k[e], nhat, dn)
+        sliding[e] = return_map(u[e], up_c[e], k[e], q_yield[e], size, nhat, f[e], df_du[e],
+                                df_dqy[e], up[e])
+    return f, df_du, df_dqy, sliding, up
+
 
 class PlasticFriction:
     """Return-mapping friction of `n` points, with trial/committed slip.
 
     ``set_trial(u, q_yield)`` -> ``(f, df/du, df/dq_y, sliding)`` with shapes ``(n, ndim)``,
-    ``(n, ndim, ndim)``, ``(n, ndim)`` and ``(n,)`` (bool), from the committed slip.
+    ``(n, ndim, ndim)``, ``(n, ndim)`` and ``(n,)`` (bool), from the committed slip. Element
+    kernels call `trial_direction` and `return_map` on the committed slip ``up_c`` and write the
+    trial slip ``up`` themselves.
     """
 
     def __init__(self, k_elastic, ndim: int = 1):
@@ -34,34 +91,10 @@ class PlasticFriction:
         self.up_c = np.zeros((self.n, self.ndim))
         self.revert_to_start()
 
-    def direction(self, u) -> tuple[np.ndarray, np.ndarray]:
-        """Unit direction of the trial force (independent of q_y) and its derivative d/du,
-        shapes ``(n, ndim)`` and ``(n, ndim, ndim)``; zero where the trial force vanishes."""
-        u = np.asarray(u, float).reshape(self.n, self.ndim)
-        f_tr = self.k[:, None] * (u - self.up_c)
-        size = np.linalg.norm(f_tr, axis=1)
-        safe = np.where(size > 0, size, 1.0)
-        nhat = np.where((size > 0)[:, None], f_tr / safe[:, None], 0.0)
-        proj = np.eye(self.ndim) - nhat[:, :, None] * nhat[:, None, :]
-        dn = np.where((size > 0)[:, None, None], (self.k / safe)[:, None, None] * proj, 0.0)
-        return nhat, dn
-
     def set_trial(self, u, q_yield):
-        u = np.asarray(u, float).reshape(self.n, self.ndim)
-        q_yield = np.asarray(q_yield, float)
-        k = self.k[:, None]
-        f_tr = k * (u - self.up_c)
-        size = np.linalg.norm(f_tr, axis=1)
-        sliding = size > q_yield
-        nhat = f_tr / np.where(size > 0, size, 1.0)[:, None]
-        f = np.where(sliding[:, None], q_yield[:, None] * nhat, f_tr)
-        eye = np.eye(self.ndim)
-        ratio = q_yield * self.k / np.where(size > 0, size, 1.0)
-        df_du = np.where(sliding[:, None, None],
-                         ratio[:, None, None] * (eye - nhat[:, :, None] * nhat[:, None, :]),
-                         self.k[:, None, None] * eye)
-        df_dqy = np.where(sliding[:, None], nhat, 0.0)
-        self.up = u - f / k
+        u = np.ascontiguousarray(np.reshape(u, (self.n, self.ndim)), dtype=float)
+        q_yield = np.ascontiguousarray(np.broadcast_to(q_yield, (self.n,)), dtype=float)
+        f, df_du, df_dqy, sliding, self.up = group_step(u, self.up_c, self.k, q_yield)
         return f, df_du, df_dqy, sliding
 
     def commit_state(self) -> None:
