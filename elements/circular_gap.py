@@ -15,7 +15,7 @@ In 2D it reduces to a gap on |ux_j - ux_i|. The nodes may coincide; when they ar
 same height the equal and opposite horizontal forces form a couple that the structure around
 must carry (as with any zero-length element). Parameters: `gap` (radius, length >= 0), `k`
 (force/length). Responses: ``radial_force`` (k (|delta| - gap), >= 0), ``deformation``
-(delta), ``closed`` (0/1).
+(delta), ``closed`` (0/1). An update of the group is one compiled call (`circular_gap_update`).
 """
 
 from __future__ import annotations

@@ -36,6 +36,11 @@ Tangents are consistent: dF/du includes dZ/du of the implicit step, dF/d(axial) 
 and the dependence of s on u through n; `damping()` returns dF/dv, the velocity dependence
 of the friction.
 
+An update of the whole group is one compiled call (`fp_link_update`, `fem.jit`): the
+kinematics, the per-point steps `fem.materials.bouc_wen.point_step` and
+`fem.materials.plastic_friction.return_map`, eq. 12 (`fem.materials.friction.velocity_dependent`)
+and the global force and matrices.
+
 Parameters (units: any consistent set; the project uses kN, mm, s):
 
 ============== ======================================================================

@@ -9,7 +9,8 @@ between the nodes (length; positive when the element lengthens)::
 and zero force and zero tangent while open. Nodal forces are q (-x, x) (axial force tension
 positive, as for the truss). Parameters: `gap` (initial gap, length >= 0), `k` (stiffness after
 closing, force/length), `tension` (bool, default False), `mass` (total, lumped half at each node;
-default 0). Responses: ``axial_force`` (q), ``deformation`` (e), ``closed`` (0/1).
+default 0). Responses: ``axial_force`` (q), ``deformation`` (e), ``closed`` (0/1). An update of
+the group is one compiled call (`gap_update`).
 """
 
 from __future__ import annotations

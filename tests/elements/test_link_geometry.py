@@ -2,7 +2,13 @@
 
 import numpy as np
 import pytest
-from fem.elements.link import frame_basic_matrix, link_axes
+from fem.elements.link import (
+    frame_basic_matrix,
+    link_axes,
+    link_forces,
+    link_kinematics,
+    link_matrices,
+)
 
 
 def rigid_motion(coords, ndm, rng):
@@ -68,3 +74,26 @@ def test_shear_location_enters_through_the_rotations():
 def test_2d_vertical_link_local_y_is_minus_global_x():
     lam, length = link_axes(np.array([[[0.0, 0.0], [0.0, 50.0]]]))
     assert np.allclose(lam[0], [[0, 1], [-1, 0]])
+
+
+@pytest.mark.parametrize("nb,nedof", [(6, 12), (3, 6), (1, 6)])
+def test_compiled_transforms_equal_numpy_products(nb, nedof, rng):
+    """u_b = B u, F = B^T q_b and K = B^T k_b B of the kernels against numpy's products, on
+    random B and k_b with zeros (which the kernels skip) to the round-off of a 12-term sum."""
+    n = 9
+    b = rng.standard_normal((n, nb, nedof))
+    b[rng.uniform(size=b.shape) < 0.6] = 0.0
+    u, v = rng.standard_normal((2, n, nedof))
+    qb = rng.standard_normal((n, nb))
+    kb = rng.standard_normal((n, nb, nb))
+    kb[rng.uniform(size=kb.shape) < 0.5] = 0.0
+    ub, vb = np.empty((n, nb)), np.empty((n, nb))
+    link_kinematics(b, u, v, ub, vb)
+    f, k = np.empty((n, nedof)), np.empty((n, nedof, nedof))
+    link_forces(b, qb, f)
+    link_matrices(b, kb, k)
+    for got, expected in ((ub, np.einsum("nbi,ni->nb", b, u)),
+                          (vb, np.einsum("nbi,ni->nb", b, v)),
+                          (f, np.einsum("nbi,nb->ni", b, qb)),
+                          (k, b.transpose(0, 2, 1) @ kb @ b)):
+        assert np.max(np.abs(got - expected)) <= 1e-14 * np.max(np.abs(expected))
