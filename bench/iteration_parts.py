@@ -6,7 +6,8 @@
 Runs the case's script for 2 s of record (so the bearings are sliding), then repeats each part
 of an iteration on that state - the integrator's update (the domain's trial state and every
 element group's update), the unbalance, the effective tangent, the linear solve and a whole
-Newton iteration - many times; prints the best of 7 rounds of thread CPU time (least disturbed by other load).
+Newton iteration - many times; prints the best of 7 rounds of thread CPU time (the least
+disturbed by other load).
 """
 
 from __future__ import annotations
