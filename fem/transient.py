@@ -55,9 +55,11 @@ class _SubstepFailed(Exception):
 
 
 def default_fallbacks(algorithm) -> list:
-    """Newton with a line search, then initial-tangent Newton (4x the iterations)."""
+    """Newton with a line search (plain Newton when `algorithm` already has one), then
+    initial-tangent Newton (4x the iterations)."""
     test = algorithm.test
-    return [Newton(with_max_iter(test, test.max_iter), line_search=True),
+    line_search = not getattr(algorithm, "line_search", None)
+    return [Newton(with_max_iter(test, test.max_iter), line_search=line_search),
             Newton(with_max_iter(test, 4 * test.max_iter), tangent="initial")]
 
 

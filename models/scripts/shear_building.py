@@ -12,7 +12,8 @@ Stage "gravity": the joint weights, static (50 kN per bearing); or, with ``gravi
 paper's 10 s ramp in a transient analysis (not recorded). Stage "earthquake": El Centro 1940
 (PEER) x `scale`, uniform along `direction`: ``x`` (component 180 along X), ``y`` (180 along Y)
 or ``xy`` (180 along X and 270 along Y), for `duration` s with HHT-alpha (`alpha`; why -0.1:
-`isolated_sdof.py`).
+`isolated_sdof.py`), Newton with a line search first (a quarter fewer iterations than plain
+Newton first, the same peaks; README "Performance").
 
 `gaps`: restrainers of FP elements 2 and 3 - 2 (one on each side along the excitation axis;
 only for one axis), 4, 8, 16, ... (an N-gon, the first gap along X) or ``"circle"`` (exact);
@@ -29,6 +30,7 @@ from fem.models.buildings import G
 from fem.models.ground_motions import el_centro
 from fem.models.isolated_building import build_isolated_building
 
+from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.errors import ModelError
 from fem.loads import Ramp
@@ -120,8 +122,8 @@ def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha,
         apply_gravity(building, gravity, dt, alpha, progress)
     for axis, component in RECORDS[direction]:
         building.model.uniform_excitation(axis, el_centro(component).scaled(scale), g=G)
-    analysis = TransientAnalysis(building.model, HHT(alpha), damping=superstructure_damping(),
-                                 recorders=recorders)
+    analysis = TransientAnalysis(building.model, HHT(alpha), Newton(line_search=True),
+                                 damping=superstructure_damping(), recorders=recorders)
     with session.stage("earthquake", analysis, dt=dt, scale=scale, direction=direction,
                        gaps=str(resolve_gaps(direction, gaps))) as progress:
         analysis.analyze(duration, dt, progress=progress)
