@@ -6,8 +6,8 @@
 Runs the case's script for 2 s of record (so the bearings are sliding), then repeats each part
 of an iteration on that state - the integrator's update (the domain's trial state and every
 element group's update), the unbalance, the effective tangent, the linear solve and a whole
-Newton iteration - many times; prints the best of 7 rounds of thread CPU time (the least
-disturbed by other load).
+Newton iteration - many times, and then whole steps of the driver (which move on through the
+record); prints the best of 7 rounds of thread CPU time (the least disturbed by other load).
 """
 
 from __future__ import annotations
@@ -68,11 +68,23 @@ def parts(case: str) -> dict:
         integ.update(zero)
         integ.form_unbalance()
 
+    clock = [domain.committed.time]
+
+    def step():  # a whole step of the driver (its Newton iterations counted below)
+        clock[0] += analysis_dt
+        analysis._advance(analysis_dt, clock[0])
+
+    analysis_dt = integ.dt
+    integ.revert()
+    its0 = len(analysis.iterations) and sum(analysis.iterations)
+    steps0 = len(analysis.iterations)
     out = {"equations": domain.nfree,
            "groups": ", ".join(f"{g.type_name} x{len(g.tags)}" for g in domain.groups)}
     for name, fn in [("update", update), ("unbalance", unbalance), ("tangent", tangent),
                      ("solve", solve), ("iteration", iteration)]:
         out[name] = best(fn)
+    out["step"] = best(step, number=100)
+    out["its/step"] = (sum(analysis.iterations) - its0) / (len(analysis.iterations) - steps0)
     return out
 
 
@@ -80,8 +92,11 @@ def main(argv=None) -> int:
     cases = (argv if argv is not None else sys.argv[1:]) or ["building-x", "building-x-triple"]
     for case in cases:
         p = parts(case)
+        per_step = p.pop("its/step")
         print(f"{case} ({p.pop('equations')} equations; {p.pop('groups')}): "
-              + ", ".join(f"{k} {v:.1f} us" for k, v in p.items()))
+              + ", ".join(f"{k} {v:.1f} us" for k, v in p.items())
+              + f" ({per_step:.2f} iterations per step: {p['step'] - per_step * p['iteration']:.0f}"
+              " us per step besides the iterations)")
     return 0
 
 
