@@ -11,8 +11,14 @@ Cases (a case whose script or element type is missing on this branch is skipped 
   64 restrainer gaps or the circular gap;
 * ``building-x-triple``: the same building on the native ``triple_fp`` element;
 * ``cyclic``: models/scripts/cyclic_test.py (displacement-controlled, 140 mm, 2 cycles);
-* ``opensees-x``: the building on four OpenSees ``TripleFrictionPendulum`` elements (constant
-  friction) when ``openseespy`` is importable (the optional ``bench`` extra, Python >= 3.12).
+* ``building-x-single``, ``building-x-triple-single``: ``building-x`` and ``building-x-triple``
+  with constant friction (friction=single), the problem OpenSees is timed on;
+* ``opensees-x``: that building on four OpenSees ``TripleFrictionPendulum`` elements (constant
+  friction, bench/opensees_building.py) when ``openseespy`` is importable (the optional
+  ``bench`` extra); ``opensees-x-velocity``: the same with velocity-dependent friction, which
+  is reported as not converging rather than timed when it fails;
+* ``reference`` (with ``--reference``, run once): ``building-x-triple-single`` at
+  dt = REFERENCE_DT, the converged value each case's peak is compared with (``|peak - ref|``).
 
 Every repeat of every case runs in a fresh Python process (so the peak resident memory,
 ``ru_maxrss``, is that case's), cases interleaved within each round of repeats; the table gives
@@ -54,6 +60,15 @@ CASES = {
                            None),
     "cyclic": ("cyclic_test.py", {}, ("bearing_displacement", "bearing_force_ratio"), None),
 }
+for _name in ("building-x", "building-x-triple"):
+    _script, _params, _peaks, _element = CASES[_name]
+    CASES[_name + "-single"] = (_script, _params | {"friction": "single"}, _peaks, _element)
+OPENSEES = {"opensees-x": "single", "opensees-x-velocity": "velocity"}  # name -> friction
+RATIOS = {"building-x-single": "opensees-x", "building-x-triple-single": "opensees-x"}
+REFERENCE_DT = 0.0005  # s
+CASES["reference"] = (*CASES["building-x-triple-single"][:1],
+                      CASES["building-x-triple-single"][1] | {"dt": REFERENCE_DT},
+                      *CASES["building-x-triple-single"][2:])
 DYNAMIC = {"isolated_sdof.py", "shear_building.py"}  # scripts with a `duration` parameter
 
 
@@ -99,12 +114,14 @@ def newton_counts(analysis) -> tuple[int, int]:
 
 def missing(name: str) -> str | None:
     """Why case `name` cannot run here, or None."""
-    if name == "opensees-x":
+    if name in OPENSEES:
+        from opensees_building import OpenSeesMissing, import_opensees
+
         try:
-            import openseespy.opensees  # noqa: F401
-        except ImportError:
-            return "openseespy not importable (needs Python >= 3.12; `pip install .[bench]`)"
-        return "the OpenSees model is not written yet"
+            import_opensees()
+        except OpenSeesMissing as exc:
+            return f"{exc} (`pip install .[bench]`)"
+        return None
     script, _, _, element = CASES[name]
     if not (SCRIPTS / script).is_file():
         return f"models/scripts/{script} not on this branch"
@@ -135,6 +152,11 @@ def line_search_first() -> None:
 def worker(name: str, duration: float | None, profile: str | None,
            line_search: bool = False) -> dict:
     """One run of case `name` in this process; the measurements as a dict."""
+    if name in OPENSEES:
+        from opensees_building import run
+
+        out = run(OPENSEES[name], duration=40.0 if duration is None else float(duration))
+        return out | {"case": name, "maxrss_mb": _maxrss_mb()}
     from fem.script import load_script
 
     if line_search:
@@ -159,6 +181,11 @@ def worker(name: str, duration: float | None, profile: str | None,
     else:
         script.module.run(session, **values)
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    if script_name == "shear_building.py":
+        stages = {stage[0]: stage[1] for stage in session.stages}
+        extra = {"cpu_gravity": stages["gravity"], "cpu_build": cpu - sum(stages.values())}
+    else:
+        extra = {}
     last = session.stages[-1]
     analysis = session.analyses[-1]
     its, fails = newton_counts(analysis)
@@ -166,9 +193,13 @@ def worker(name: str, duration: float | None, profile: str | None,
     return {
         "case": name, "steps": steps, "iterations": its, "failed": fails,
         "cpu_total": cpu, "wall_total": wall, "cpu": last[1], "wall": last[2],
-        "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-        "peak": session.peaks[peak_names[0]], "peaks": session.peaks,
-    }
+        "maxrss_mb": _maxrss_mb(), "peak": session.peaks[peak_names[0]],
+        "peaks": session.peaks,
+    } | extra
+
+
+def _maxrss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def run_case(name: str, duration: float | None, line_search: bool) -> dict:
@@ -178,16 +209,30 @@ def run_case(name: str, duration: float | None, line_search: bool) -> dict:
     if line_search:
         cmd += ["--line-search-first"]
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
-    if out.returncode != 0:
-        raise RuntimeError(f"case {name} failed:\n{out.stderr[-3000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
+    if out.returncode != 0 or not lines:
+        return {"case": name, "error": _last_error(out.stderr)}
+    result = json.loads(lines[-1])
+    if name in OPENSEES:  # the element's own warning: its internal iteration did not converge
+        result["element_warnings"] = out.stderr.count("has not converged")
+    return result
 
 
-def table(results: dict[str, list[dict]]) -> str:
+def _last_error(stderr: str) -> str:
+    """The last line of a failed worker's traceback (the exception), shortened."""
+    lines = [line for line in stderr.strip().splitlines() if line.strip()]
+    return (lines[-1] if lines else "no output")[:400]
+
+
+def table(results: dict[str, list[dict]], reference: float | None = None) -> str:
     head = ("| case | steps | Newton its | its/step | failed | CPU s | wall s | CPU us/step | "
-            "CPU us/it | peak RSS MB | peak displacement mm |")
+            "CPU us/it | peak RSS MB | peak displacement mm | abs(peak - ref) mm |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for name, runs in results.items():
+        runs = [r for r in runs if "error" not in r]
+        if not runs:
+            lines.append(f"| {name} | did not run to the end: {results[name][0]['error']} |")
+            continue
         med = {k: statistics.median(r[k] for r in runs)
                for k in ("cpu", "wall", "maxrss_mb")}
         r = runs[0]
@@ -196,8 +241,23 @@ def table(results: dict[str, list[dict]]) -> str:
             f"| {name} | {steps} | {its} | {its / max(steps, 1):.2f} | {r['failed']} | "
             f"{med['cpu']:.2f} | {med['wall']:.2f} | {1e6 * med['cpu'] / max(steps, 1):.0f} | "
             f"{1e6 * med['cpu'] / max(its, 1):.0f} | {med['maxrss_mb']:.0f} | "
-            f"{r['peak']:.3f} |")
+            f"{r['peak']:.3f} | "
+            + (f"{abs(abs(r['peak']) - abs(reference)):.3f} |" if reference else "- |"))
     return "\n".join(lines)
+
+
+def ratios(results: dict[str, list[dict]]) -> list[str]:
+    """CPU ours / OpenSees (medians) where both ran, with both peaks."""
+    out = []
+    for ours, theirs in RATIOS.items():
+        a = [r for r in results.get(ours, []) if "error" not in r]
+        b = [r for r in results.get(theirs, []) if "error" not in r]
+        if a and b:
+            ca, cb = (statistics.median(r["cpu"] for r in x) for x in (a, b))
+            pa, pb = a[0]["peaks"], b[0]["peaks"]
+            out.append(f"CPU {ours} / {theirs}: {ca / cb:.2f} ({ca:.2f} s / {cb:.2f} s); peaks "
+                       + ", ".join(f"{k} {pa[k]:.3f} / {pb[k]:.3f}" for k in ALONG_X))
+    return out
 
 
 def main(argv=None) -> int:
@@ -210,6 +270,9 @@ def main(argv=None) -> int:
     ap.add_argument("--line-search-first", action="store_true",
                     help="Newton with a line search as the transient default (fallbacks as "
                          "they are)")
+    ap.add_argument("--reference", action="store_true",
+                    help=f"also run `reference` once (dt = {REFERENCE_DT} s) and print "
+                         "abs(peak - ref)")
     ap.add_argument("--profile", default=None, help="with --worker: write cProfile stats here")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -219,23 +282,49 @@ def main(argv=None) -> int:
         return 0
     duration = args.duration if args.duration is not None else (5.0 if args.quick else None)
     repeats = args.repeats or (3 if args.quick else 5)
-    names = args.only or [*CASES, "opensees-x"]
-    unknown = [n for n in names if n not in CASES and n != "opensees-x"]
+    known = [n for n in CASES if n != "reference"] + list(OPENSEES)
+    names = args.only or known
+    unknown = [n for n in names if n not in known]
     if unknown:
-        ap.error(f"unknown case {unknown[0]!r} (cases: {', '.join(CASES)}, opensees-x)")
+        ap.error(f"unknown case {unknown[0]!r} (cases: {', '.join(known)})")
     skipped = {n: why for n in names if (why := missing(n))}
     runnable = [n for n in names if n not in skipped]
     results: dict[str, list[dict]] = {n: [] for n in runnable}
+    reference = None
+    if args.reference:
+        ref = run_case("reference", duration, args.line_search_first)
+        if "error" in ref:
+            print(f"reference (dt = {REFERENCE_DT} s) did not run to the end: {ref['error']}")
+        else:
+            reference = ref["peak"]
+            print(f"reference (dt = {REFERENCE_DT} s): peak isolation displacement "
+                  f"{reference:.3f} mm, CPU {ref['cpu']:.1f} s", file=sys.stderr)
     for k in range(repeats):  # rounds: every case once per round, so load changes hit all
         for name in runnable:
-            results[name].append(run_case(name, duration, args.line_search_first))
-            print(f"round {k + 1}/{repeats} {name}: CPU {results[name][-1]['cpu']:.2f} s",
+            if results[name] and "error" in results[name][0]:
+                continue  # a case that failed is reported once, not repeated
+            result = run_case(name, duration, args.line_search_first)
+            results[name].append(result)
+            print(f"round {k + 1}/{repeats} {name}: "
+                  + (f"CPU {result['cpu']:.2f} s" if "cpu" in result else result["error"]),
                   file=sys.stderr)
     load = ", ".join(f"{x:.1f}" for x in _loadavg())
     print(f"python {sys.version.split()[0]}; {repeats} repeats (median), record "
           f"{'full' if duration is None else f'{duration:g} s'}; load average {load}"
           + ("; Newton with line search first" if args.line_search_first else ""))
-    print(table(results))
+    print(table(results, reference))
+    if reference is not None:
+        print(f"ref: peak isolation displacement of `reference` (dt = {REFERENCE_DT} s) "
+              f"{reference:.3f} mm")
+    for line in ratios(results):
+        print(line)
+    for name in OPENSEES:
+        for r in results.get(name, [])[:1]:
+            if "error" in r:
+                continue
+            print(f"{name}: fallbacks needed {r.get('fallbacks', {})}, element warnings "
+                  f"{r.get('element_warnings', 0)}, build {r.get('cpu_build', 0):.4f} s, "
+                  f"gravity {r.get('cpu_gravity', 0):.4f} s CPU")
     for name, why in skipped.items():
         print(f"skipped {name}: {why}")
     return 0
