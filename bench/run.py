@@ -17,6 +17,10 @@ Cases (a case whose script or element type is missing on this branch is skipped 
   friction, bench/opensees_building.py) when ``openseespy`` is importable (the optional
   ``bench`` extra); ``opensees-x-velocity``: the same with velocity-dependent friction, which
   is reported as not converging rather than timed when it fails;
+  With constant (slow) friction El Centro x 2.15 drives the bearing past its 166 mm capacity:
+  the real bearing (``triple_fp``, OpenSees) hits the inner slider's restrainer near 5.4 s and
+  again near 5.83 s, where bearings uplift and neither program reaches 40 s; ``--duration 5.8``
+  is the window where both run (the series model, inner element unlimited, goes to 218 mm);
 * ``reference`` (with ``--reference``, run once): ``building-x-triple-single`` at
   dt = REFERENCE_DT, the converged value each case's peak is compared with (``|peak - ref|``).
 
