@@ -57,8 +57,11 @@ from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
     TwoNodeLink,
+    basic_values,
     bearing_link_dofs,
     frame_basic_matrix,
+    global_force,
+    global_matrix,
     link_axes,
 )
 from fem.materials.triple_fp_surfaces import TripleFPSurfaces, solve
@@ -143,21 +146,24 @@ class TripleFP(TwoNodeLink):
         self.shear_distance = self._filled("shear_location", 0.5 * length)
         return frame_basic_matrix(lam, length, self.shear_distance)
 
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        self.cb = np.zeros_like(self.kb) if self.rate_dependent else None
+
     # --------------------------------------------------------------------------- state
-    def basic_update(self):
-        ub, vb, p, n, nb, sf = self.ub, self.vb, self.p, self.n, self.nb, self.surfaces
-        self.N = np.empty(n)
-        qb, kb, cb = np.empty((n, nb)), np.empty((n, nb, nb)), np.empty((n, nb, nb))
-        out = sf.trial_outputs()
+    def update(self, u, v):
+        sf, p, rated = self.surfaces, self.p, self.rate_dependent
+        self.new_outputs(rated)
         # a step of size zero (the committed time): keep the committed sliding speeds
-        if not _basic_update(ub, vb, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
-                             sf.kernel_state(), out, self.N, qb, kb, cb):
-            bad = np.flatnonzero(~(np.isfinite(ub).all(1) & np.isfinite(vb).all(1)))
+        if not _update(self.b, u, v, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
+                       sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
+                       self.cb if rated else _NO_MATRIX, self.force, self.stiffness,
+                       self.damping_matrix if rated else _NO_MATRIX):
+            bad = np.flatnonzero(~(np.isfinite(self.ub).all(1) & np.isfinite(self.vb).all(1)))
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
                                f"in element(s) {self.tags[bad[:5]].tolist()}",
                                element_type=self.type_name, tags=self.tags[bad])
-        sf.accept(out)
-        self.qb, self.kb, self.cb = qb, kb, cb if self.rate_dependent else None
+        sf.check()
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))
@@ -223,37 +229,56 @@ class TripleFP(TwoNodeLink):
         return super().get_response(name)
 
 
+_NO_MATRIX = np.zeros((0, 0, 0))  # cb and damping of a rate-independent group (not written)
+
+
 @kernel
-def _basic_update(ub, vb, kv, k_eff, k_rot, hold, state, out, N, qb, kb, cb):
-    """Basic forces qb (n, nb), stiffness kb and damping cb (n, nb, nb) and the axial force N
-    from ub, vb (n, nb) (order: axial, shears, rotations), the surfaces solved in between
-    (`solve`: `state` and `out` of `TripleFPSurfaces`). False (nothing computed) when ub or vb
-    is not finite."""
-    n, nb = ub.shape
-    m = out[0].shape[1]
+def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb, force,
+            stiffness, damping):
+    """The trial state of a group from the element DOFs u, v (n, nedof) (B = b (n, nb,
+    nedof)): basic deformations and velocities ub, vb, axial forces N, the surfaces solved in
+    between (`solve`: `state` and `trial` of `TripleFPSurfaces`), basic forces qb (n, nb),
+    stiffness kb and damping cb (n, nb, nb) (order: axial, shears, rotations), and the global
+    force (n, nedof), stiffness and damping (n, nedof, nedof), in place (cb and damping only
+    when they are not empty). False (nothing computed after ub, vb) when ub or vb is not
+    finite."""
+    n, nb, nedof = b.shape
+    F, dF_dp = trial[0], trial[1]
+    m = F.shape[1]
+    finite = True
     for k in range(n):
+        basic_values(b[k], u[k], ub[k])
+        basic_values(b[k], v[k], vb[k])
         for j in range(nb):
-            if not (np.isfinite(ub[k, j]) and np.isfinite(vb[k, j])):
-                return False
+            finite &= np.isfinite(ub[k, j]) and np.isfinite(vb[k, j])
+    if not finite:
+        return False
     for k in range(n):
         N[k] = kv[k] * max(-ub[k, 0], 0.0)
-    solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *out)
-    F, dF_dp = out[0], out[1]
-    qb[:] = 0.0
-    kb[:] = 0.0
-    cb[:] = 0.0
+    solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *trial)
+    rated = cb.shape[0] > 0
+    work = np.empty((nb, nedof))
     for k in range(n):
         dN = -kv[k] if ub[k, 0] <= 0.0 else 0.0  # dN / d(axial deformation)
+        qb[k] = 0.0
+        kb[k] = 0.0
         qb[k, 0] = -N[k]
         kb[k, 0, 0] = -dN
         first = k_eff[k] if ub[k, 0] == 0.0 else 0.0
         for a in range(m):
             qb[k, 1 + a] = F[k, a]
             kb[k, 1 + a, 0] = dN * dF_dp[k, a, 2 * m]
-            for b in range(m):
-                kb[k, 1 + a, 1 + b] = dF_dp[k, a, b] + (first if a == b else 0.0)
-                cb[k, 1 + a, 1 + b] = dF_dp[k, a, m + b]
+            for c in range(m):
+                kb[k, 1 + a, 1 + c] = dF_dp[k, a, c] + (first if a == c else 0.0)
         for r in range(1 + m, nb):
             qb[k, r] = k_rot[k] * ub[k, r]
             kb[k, r, r] = k_rot[k]
+        global_force(b[k], qb[k], force[k])
+        global_matrix(b[k], kb[k], work, stiffness[k])
+        if rated:
+            cb[k] = 0.0
+            for a in range(m):
+                for c in range(m):
+                    cb[k, 1 + a, 1 + c] = dF_dp[k, a, m + c]
+            global_matrix(b[k], cb[k], work, damping[k])
     return True

@@ -29,8 +29,10 @@ the committed speeds are kept, so that the committed force is returned.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
-committed state moved by its sensitivity to u and N and ended by a full step from within a
-residual of 1e-8 N (quadratic convergence: the result is the solution to round-off); F = G_4.
+last trial state of the step moved by its sensitivity to u, v and N (the first trial of a step:
+the committed state moved in u and N only, v entering through rho) and ended by a full step
+from within a residual of 1e-8 N (quadratic convergence: the result is the solution to
+round-off, whatever the start); F = G_4.
 The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem:
 dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N). With G_i = N c_i + f_i + r_i and K_i = d(f_i +
 r_i)/du_i (a block per surface), dG_i/du_j = N T_ij I + K_i delta_ij, T = the coupling above.
@@ -46,8 +48,9 @@ from fem.jit import inner
 
 # pendulum coupling c = T U, T_ij = _TILT_ij / Reff_j (rows: surfaces, columns: u1..u4)
 _TILT = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [0, 0, 0, 1]], float)
-# columns of the per-surface constants (n, 4, 12)
-(_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS) = range(12)
+# columns of the per-surface constants (n, 4, 13)
+(_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS, _BOUND) = range(13)
+_ROUNDOFF = 8 * np.finfo(float).eps  # of a residual, relative to the largest surface force
 # kernel status per bearing
 OK, NOT_CONVERGED = 0, 1
 
@@ -62,11 +65,12 @@ class TripleFPSurfaces:
 
     A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
     plan displacement and velocity; N ``(n,)``: axial compression, force; `hold`: True at the
-    committed time, keep the committed sliding speeds) with `kernel_state` and fresh
-    `trial_outputs`, which `accept` takes as the trial state: F ``(n, ndim)``, `dF_du`, `dF_dv`
-    ``(n, ndim, ndim)``, `dF_dN` ``(n, ndim)``, `U`, `Z` ``(n, 4, ndim)``. Where N <= 0
-    (uplift) F = 0, the surfaces keep their committed displacements except surface 4, which
-    takes the rest, and Z = 0.
+    committed time, keep the committed sliding speeds) with `kernel_state` and `trial`, the
+    trial arrays it overwrites in place (`check` then raises for a failed solve): F
+    ``(n, ndim)``, dF/dp ``(n, ndim, 2 ndim + 1)`` (p = u, v, N), `U`, `Z` ``(n, 4, ndim)``,
+    `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed` ``(n, 4)``. Where
+    N <= 0 (uplift) F = 0, the surfaces keep their committed displacements except surface 4,
+    which takes the rest, and Z = 0. Commit and revert copy in place.
     """
 
     max_iter = 60
@@ -86,88 +90,67 @@ class TripleFPSurfaces:
         span = mu_fast - mu_slow
         per_bearing = [np.broadcast_to(np.asarray(x, float)[..., None], (n, 4))
                        for x in (A, gamma, beta, eta, k_stop)]
+        A, gamma, beta, eta = per_bearing[:4]
+        bound = (A / (gamma + beta)) ** (1 / eta)  # the largest |Z|
         cs = [*per_surface, span, np.asarray(d, float), np.broadcast_to(uy, (n, 4)).astype(float),
-              *per_bearing]
+              *per_bearing, bound]
         self.constants = np.ascontiguousarray(np.stack(cs, axis=2))  # (n, 4, _NC)
         self.rate_free = bool(np.all((span == 0.0) | (rate == 0.0)))
         self.d = self.constants[:, :, _D]
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
-        self.revert_to_start()
+        n, m = self.n, self.m
+        shapes = {"U": (n, 4, m), "Z": (n, 4, m), "dx_dp": (n, 3 * m, 2 * m + 1),
+                  "p": (n, 2 * m + 1), "speed": (n, 4), "touched": (n, 4)}
+        for name, shape in shapes.items():  # trial and committed (suffix _c)
+            dtype = bool if name == "touched" else float
+            setattr(self, name, np.zeros(shape, dtype))
+            setattr(self, name + "_c", np.zeros(shape, dtype))
+        self._state = tuple(shapes)
+        self.F, self.dF_dp = np.zeros((n, m)), np.zeros((n, m, 2 * m + 1))
+        self.sliding, self.sliding_trial = np.zeros((n, 4), bool), np.zeros((n, 4), bool)
+        self.status, self.norm = np.zeros(n, np.int64), np.zeros(n)
+        self.trial = (self.F, self.dF_dp, self.U, self.Z, self.dx_dp, self.p, self.touched,
+                      self.sliding_trial, self.speed, self.status, self.norm)
 
     # ----------------------------------------------------------------------- state
     def revert_to_start(self):
-        n, m = self.n, self.m
-        self.U_c = np.zeros((n, 4, m))
-        self.Z_c = np.zeros((n, 4, m))
-        self.u_c = np.zeros((n, m))
-        self.sliding = np.zeros((n, 4), bool)
-        self.speed_c = np.zeros((n, 4))
-        self.dx_dp_c = np.zeros((n, 3 * m, 2 * m + 1))
-        self.p_c = np.zeros((n, 2 * m + 1))
+        for name in self._state:
+            getattr(self, name + "_c").fill(0)
+        self.sliding.fill(False)
         self.revert_to_last_commit()
 
     def revert_to_last_commit(self):
-        self.U, self.Z = self.U_c.copy(), self.Z_c.copy()
-        self.dx_dp, self.p = self.dx_dp_c.copy(), self.p_c.copy()
-        self.speed = self.speed_c.copy()
-        self.touched = np.linalg.norm(self.U, axis=2) > self.d
+        for name in self._state:
+            np.copyto(getattr(self, name), getattr(self, name + "_c"))
 
     def commit_state(self):
-        self.sliding = self._sliding()  # of the step just committed, for the responses
-        self.U_c, self.Z_c = self.U.copy(), self.Z.copy()
-        self.u_c = self.U.sum(axis=1)
-        self.dx_dp_c, self.p_c = self.dx_dp.copy(), self.p.copy()
-        self.speed_c = self.speed.copy()
+        m = self.m
+        self.dx_dp[:, :, m:2 * m] = 0.0  # the next step's first start: no v (see `solve`)
+        for name in self._state:
+            np.copyto(getattr(self, name + "_c"), getattr(self, name))
+        np.copyto(self.sliding, self.sliding_trial)  # of the step just committed
 
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
         """The constants and committed state `solve` takes after (u, v, N, hold)."""
-        return (self.constants, self.rate_free, self.U_c, self.Z_c, self.u_c, self.speed_c,
-                self.dx_dp_c, self.p_c, int(self.max_iter), self.tol, self.basin,
-                int(self.bw_max_iter), self.bw_tol)
+        return (self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
+                int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
 
-    def trial_outputs(self) -> tuple:
-        """Fresh output arrays of `solve`: F, dF/dp, U, Z, dx/dp, p, touched, speed, status,
-        residual."""
-        n, m = self.n, self.m
-        return (np.empty((n, m)), np.empty((n, m, 2 * m + 1)), np.empty((n, 4, m)),
-                np.empty((n, 4, m)), np.empty((n, 3 * m, 2 * m + 1)), np.empty((n, 2 * m + 1)),
-                np.empty((n, 4), np.bool_), np.empty((n, 4)), np.empty(n, np.int64),
-                np.empty(n))
-
-    def accept(self, out: tuple) -> None:
-        """Take the outputs of `solve` as the trial state; ElementError naming the bearings
-        whose local solve failed."""
-        F, dF_dp, U, Z, dx_dp, p, touched, speed, status, norm = out
-        if status.any():
-            self._fail(np.flatnonzero(status), p, norm)
-        m = self.m
-        self.U, self.Z, self.dx_dp, self.p, self.touched, self.F = U, Z, dx_dp, p, touched, F
-        self.speed = speed
-        self.dF_du, self.dF_dv = dF_dp[:, :, :m], dF_dp[:, :, m:2 * m]
-        self.dF_dN = dF_dp[:, :, 2 * m]
-
-    def _fail(self, bad, p, norm):
-        m = self.m
+    def check(self) -> None:
+        """ElementError naming the bearings whose local solve (the last `solve`) failed; the
+        trial state is reverted then."""
+        if not self.status.any():
+            return
+        bad, m = np.flatnonzero(self.status), self.m
         state = "; ".join(
-            f"{self.tags[i]}: u={p[i, :m].tolist()}, N={p[i, 2 * m]:.6g}, "
-            f"committed surfaces={self.U_c[i].tolist()}, residual={norm[i]:.3g}"
+            f"{self.tags[i]}: u={self.p[i, :m].tolist()}, N={self.p[i, 2 * m]:.6g}, "
+            f"committed surfaces={self.U_c[i].tolist()}, residual={self.norm[i]:.3g}"
             for i in bad[:5])
+        self.revert_to_last_commit()
         raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
                            f"converge in {self.max_iter} iterations for element(s) {state}",
                            element_type=self.owner, tags=self.tags[bad])
-
-    def _sliding(self) -> np.ndarray:
-        """(n, 4): surface i slides in the trial step - its friction on the yield surface
-        (|Z| >= 0.99 of its bound), moving along Z, by more than 1e-3 of the total motion."""
-        c = self.constants
-        w = self.U - self.U_c
-        total = np.linalg.norm(self.U.sum(axis=1) - self.u_c, axis=1)
-        bound = (c[:, :, _A] / (c[:, :, _GAMMA] + c[:, :, _BETA])) ** (1 / c[:, :, _ETA])
-        return ((np.linalg.norm(self.Z, axis=2) >= 0.99 * bound)
-                & (np.einsum("nim,nim->ni", w, self.Z) > 0)
-                & (np.linalg.norm(w, axis=2) > 1e-3 * total[:, None]))
 
 
 # --------------------------------------------------------------------------- kernels
@@ -305,14 +288,16 @@ def _solve(A, B, n):
 
 
 @inner
-def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, p_c,
-          max_iter, tol, basin, bw_iter, bw_tol,
-          F, dF_dp, U, Z, dx_dp, p, touched, speed, status, norm):
+def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
+          bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u, v
-    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; fills the outputs
-    (`TripleFPSurfaces.trial_outputs`) F (n, m), dF/dp (n, m, 2m+1), U, Z (n, 4, m), dx/dp
-    (n, 3m, 2m+1), p (n, 2m+1), touched, speed (n, 4), status (n,) (OK or NOT_CONVERGED) and
-    the final max |R| (n,)."""
+    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; overwrites the trial arrays
+    (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, 2m+1), U, Z (n, 4, m), dx/dp
+    (n, 3m, 2m+1), p (n, 2m+1), touched, sliding, speed (n, 4), status (n,) (OK or
+    NOT_CONVERGED) and the final max |R| (n,). The Newton iteration starts from the trial
+    state (U, dx/dp, p: the last solve of this step, or the committed state) moved by its
+    sensitivity to the input (converged to round-off, the result does not depend on the
+    start)."""
     n, m = u.shape
     n3, npar = 3 * m, 2 * m + 1
     x, x0, step = np.empty((3, m)), np.empty((3, m)), np.empty((3, m))
@@ -320,10 +305,13 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, 
     c, G, K = np.empty((4, m)), np.empty((4, m)), np.empty((4, m, m))
     df_drho, mu, T = np.empty((4, m)), np.empty(4), np.empty((4, 4))
     J, rhs, sens = np.empty((n3, n3)), np.empty((n3, 1)), np.empty((n3, npar))
-    drho_du, drho_dv, dp = np.empty(m), np.empty(m), np.empty(npar)
+    drho_du, drho_dv, dp, u_c = np.empty(m), np.empty(m), np.empty(npar), np.empty(m)
     for k in range(n):
         for a in range(m):
+            dp[a], dp[m + a] = u[k, a] - p[k, a], v[k, a] - p[k, m + a]
             p[k, a], p[k, m + a] = u[k, a], v[k, a]
+            u_c[a] = U_c[k, 0, a] + U_c[k, 1, a] + U_c[k, 2, a] + U_c[k, 3, a]
+        dp[2 * m] = N[k] - p[k, 2 * m]
         p[k, 2 * m] = N[k]
         status[k], norm[k] = OK, 0.0
         if not N[k] > 0.0:  # uplift: no horizontal force, surface 4 takes the motion
@@ -339,12 +327,13 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, 
             dF_dp[k] = 0.0
             dx_dp[k] = 0.0
             touched[k] = False
+            sliding[k] = False
             speed[k] = 0.0
             continue
         Nk, cs = N[k], constants[k]
         dd = dv = uu = 0.0
         for a in range(m):
-            du = u[k, a] - u_c[k, a]
+            du = u[k, a] - u_c[a]
             dd += du * du
             dv += du * v[k, a]
             uu += u[k, a] * u[k, a]
@@ -354,19 +343,14 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, 
         if dd > 1e-30 * (1.0 + uu) and dv > 0.0 and not hold:
             rho = dv / dd
             for a in range(m):
-                du = u[k, a] - u_c[k, a]
+                du = u[k, a] - u_c[a]
                 drho_dv[a] = du / dd
                 drho_du[a] = v[k, a] / dd - 2.0 * dv / dd**2 * du
-        # start: the committed state moved by its sensitivity to u and N (not the last trial:
-        # the trial state is a function of the committed state and the input alone; not v,
-        # which then enters only through rho)
-        for j in range(npar):
-            dp[j] = 0.0 if m <= j < 2 * m else p[k, j] - p_c[k, j]
         for i in range(3):
             for a in range(m):
-                s = U_c[k, i, a]
+                s = U[k, i, a]
                 for j in range(npar):
-                    s += dx_dp_c[k, i * m + a, j] * dp[j]
+                    s += dx_dp[k, i * m + a, j] * dp[j]
                 x[i, a] = s
         for i in range(4):
             for j in range(4):
@@ -374,7 +358,17 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, 
         args = (u[k], rho, Nk, cs, T, U_c[k], Z_c[k], speed_c[k], hold, rate_free, bw_iter,
                 bw_tol, U[k], W, Z[k], dZ, c, G, K, df_drho, mu, speed[k], touched[k])
         ok, res = _surface_forces(x, *args)
-        converged = res <= tol * Nk and ok
+        # a start at the round-off of the surface forces (restrainer forces: of k_stop |u_i|)
+        # is the solution, taken as it is: the same input gives the same result
+        size = 0.0
+        for i in range(4):
+            rr = 0.0
+            for a in range(m):
+                size = max(size, abs(G[i, a]))
+                rr += U[k, i, a] * U[k, i, a]
+            if touched[k, i]:
+                size = max(size, cs[i, _KS] * np.sqrt(rr))
+        converged = res <= max(tol * Nk, _ROUNDOFF * size) and ok
         for _ in range(max_iter):
             if converged:
                 break
@@ -439,3 +433,14 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, u_c, speed_c, dx_dp_c, 
                 dF_dp[k, a, j] = s
             for i in range(3):
                 dx_dp[k, i * m + a, :] = sens[i * m + a, :]
+        total = 0.0
+        for a in range(m):
+            total += (u[k, a] - u_c[a]) ** 2
+        for i in range(4):  # sliding: on the yield surface, moving along Z, by > 1e-3 of u
+            zz = ww = zw = 0.0
+            for a in range(m):
+                zz += Z[k, i, a] * Z[k, i, a]
+                ww += W[i, a] * W[i, a]
+                zw += W[i, a] * Z[k, i, a]
+            sliding[k, i] = (np.sqrt(zz) >= 0.99 * cs[i, _BOUND] and zw > 0.0
+                             and np.sqrt(ww) > 1e-3 * np.sqrt(total))
