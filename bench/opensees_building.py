@@ -14,10 +14,10 @@ The same model as ``shear_building.py direction=x bearing=triple``:
   spec section 1: L1 = Reff2, d1 = d2, friction model 1 = surface 2), pendulums 2 and 3 are
   surfaces 1 and 4 (L = Reff1, Reff4, d = d1, d4). The element takes one friction model for
   both inner surfaces and one radius and capacity for both outer ones, which the paper's
-  bearing allows (spec section 4). Friction ``Coulomb`` per surface (friction="single") or
-  ``VelDependent`` (friction="velocity", spec eq. 12); vertical ``Elastic`` (the element itself
-  takes tension as uplift: KV_TENSION, MIN_FV) of
-  the native element's kv, rotations elastic with its k_rot; W = 50 kN, uy as given;
+  bearing allows (spec section 4). Friction ``Coulomb`` per surface (friction="single" or
+  "fast") or ``VelDependent`` (friction="velocity", spec eq. 12); vertical ``Elastic`` (the
+  element itself takes tension as uplift: KV_TENSION, MIN_FV) of the native element's kv,
+  rotations elastic with its k_rot; W = 50 kN, uy as given;
 * gravity (the joint weights) static in one load step, then held (``loadConst``, time 0);
 * El Centro 180 (`fem.models.ground_motions.el_centro`) x `scale` along X as a ``Path`` series,
   HHT (OpenSees alpha = 1 + ours), Rayleigh damping 0.25 % at 0.20 s stiffness-proportional on

@@ -11,17 +11,19 @@ Cases (a case whose script or element type is missing on this branch is skipped 
   64 restrainer gaps or the circular gap;
 * ``building-x-triple``: the same building on the native ``triple_fp`` element;
 * ``cyclic``: models/scripts/cyclic_test.py (displacement-controlled, 140 mm, 2 cycles);
-* ``building-x-single``, ``building-x-triple-single``: ``building-x`` and ``building-x-triple``
-  with constant friction (friction=single), the problem OpenSees is timed on;
+* ``building-x-dt001``, ``building-x-triple-dt001``: ``building-x`` and ``building-x-triple``
+  at dt = 0.001 s;
+* ``building-x-fast``, ``building-x-triple-fast``: ``building-x`` and ``building-x-triple``
+  with constant friction at the fast values (friction=fast), the problem OpenSees is timed on;
 * ``opensees-x``: that building on four OpenSees ``TripleFrictionPendulum`` elements (constant
   friction, bench/opensees_building.py) when ``openseespy`` is importable (the optional
   ``bench`` extra); ``opensees-x-velocity``: the same with velocity-dependent friction, which
-  is reported as not converging rather than timed when it fails;
-  With constant (slow) friction El Centro x 2.15 drives the bearing past its 166 mm capacity:
-  the real bearing (``triple_fp``, OpenSees) hits the inner slider's restrainer near 5.4 s and
-  again near 5.83 s, where bearings uplift and neither program reaches 40 s; ``--duration 5.8``
-  is the window where both run (the series model, inner element unlimited, goes to 218 mm);
-* ``reference`` (with ``--reference``, run once): ``building-x-triple-single`` at
+  is reported as not converging rather than timed when it fails. (With constant friction at
+  the slow values, friction=single, El Centro x 2.15 drives the bearing past its 166 mm
+  capacity: the real bearing, ``triple_fp`` and OpenSees alike, hits its full stop near
+  5.8 s, bearings uplift and neither program reaches 40 s; the series model, inner element
+  unlimited, goes on to 218 mm.)
+* ``reference`` (with ``--reference``, run once): ``building-x-triple-fast`` at
   dt = REFERENCE_DT, the converged value each case's peak is compared with (``|peak - ref|``).
 
 Every repeat of every case runs in a fresh Python process (so the peak resident memory,
@@ -66,13 +68,14 @@ CASES = {
 }
 for _name in ("building-x", "building-x-triple"):
     _script, _params, _peaks, _element = CASES[_name]
-    CASES[_name + "-single"] = (_script, _params | {"friction": "single"}, _peaks, _element)
-OPENSEES = {"opensees-x": "single", "opensees-x-velocity": "velocity"}  # name -> friction
-RATIOS = {"building-x-single": "opensees-x", "building-x-triple-single": "opensees-x"}
+    CASES[_name + "-dt001"] = (_script, _params | {"dt": 0.001}, _peaks, _element)
+    CASES[_name + "-fast"] = (_script, _params | {"friction": "fast"}, _peaks, _element)
+OPENSEES = {"opensees-x": "fast", "opensees-x-velocity": "velocity"}  # name -> friction
+RATIOS = {"building-x-fast": "opensees-x", "building-x-triple-fast": "opensees-x"}
 REFERENCE_DT = 0.0005  # s
-CASES["reference"] = (*CASES["building-x-triple-single"][:1],
-                      CASES["building-x-triple-single"][1] | {"dt": REFERENCE_DT},
-                      *CASES["building-x-triple-single"][2:])
+CASES["reference"] = (*CASES["building-x-triple-fast"][:1],
+                      CASES["building-x-triple-fast"][1] | {"dt": REFERENCE_DT},
+                      *CASES["building-x-triple-fast"][2:])
 DYNAMIC = {"isolated_sdof.py", "shear_building.py"}  # scripts with a `duration` parameter
 
 

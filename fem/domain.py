@@ -152,6 +152,8 @@ class Domain:
                                               (pattern, np.zeros(len(self.prescribed))))
                 entry[1][presc_pos[a]] += value
         self.imposed_vectors = list(by_pattern.values())
+        self.up, self.vp = self.prescribed_values(0.0)  # zero: set per step when imposed
+        self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
         self.active = active
 
     def _build_loads(self) -> None:
@@ -211,8 +213,9 @@ class Domain:
         tr = self.trial
         if time is not None:
             tr.time = float(time)
-            self.up, self.vp = self.prescribed_values(tr.time)
-            self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
+            if self.imposed_vectors:  # else the prescribed values stay zero
+                self.up, self.vp = self.prescribed_values(tr.time)
+                self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
             self.context = StepContext(tr.time, tr.time - self.committed.time, float(c_v))
             for group in self.groups:
                 group.begin_step(self.context)
@@ -222,8 +225,11 @@ class Domain:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
-        self.U = self._t_f @ tr.q + self._up_full
-        self.V = self._t_f @ tr.qd + self._vp_full
+        self.U = self._t_f @ tr.q
+        self.V = self._t_f @ tr.qd
+        if self.imposed_vectors:
+            self.U += self._up_full
+            self.V += self._vp_full
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
             try:
                 group.update(self.U[idx], self.V[idx])
@@ -235,7 +241,7 @@ class Domain:
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
         None when those are zero: with it, their reduced force is K_ff q + this."""
-        if not self._linear or not np.any(self._up_full):
+        if not (self._linear and self.imposed_vectors) or not np.any(self._up_full):
             return None
         out = np.zeros(self.nfree)
         for b, g in self._blocks(self._linear):

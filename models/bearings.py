@@ -181,21 +181,25 @@ class TripleFPBearing:
         return failed
 
 
-def paper_bearing(friction: Literal["single", "velocity"] = "single",
+def paper_bearing(friction: Literal["single", "fast", "velocity"] = "single",
                   W: float = 50.0) -> TripleFPBearing:
     """The tested bearing of Fenz & Constantinou (2008), Table 3 (spec section 4).
 
     Reff1 = Reff4 = 435 mm, Reff2 = Reff3 = 53 mm; d1 = d4 = 64 mm, d2 = d3 = 19 mm.
     friction="single": mu1 = 0.02, mu2 = mu3 = 0.01, mu4 = 0.06 (the slow values);
+    friction="fast": constant at the fast values, 0.04, 0.02, 0.02, 0.13 (what a surface sliding
+    faster than ~30 mm/s has; the constant-friction case that El Centro x 2.15 does not drive
+    past the bearing's capacity, unlike the slow values);
     friction="velocity": 0.02-0.04, 0.01-0.02 (2 and 3), 0.06-0.13, a = 0.10 s/mm everywhere.
     """
     slow_fast = {1: (0.02, 0.04), 2: (0.01, 0.02), 3: (0.01, 0.02), 4: (0.06, 0.13)}
-    if friction == "single":
-        surfaces = tuple(SurfaceFriction.single(slow) for slow, _ in slow_fast.values())
+    if friction in ("single", "fast"):
+        surfaces = tuple(SurfaceFriction.single(slow if friction == "single" else fast)
+                         for slow, fast in slow_fast.values())
     elif friction == "velocity":
         surfaces = tuple(SurfaceFriction(slow, fast, 0.10) for slow, fast in slow_fast.values())
     else:
-        raise BearingError(f"friction must be 'single' or 'velocity', got {friction!r}")
+        raise BearingError(f"friction must be 'single', 'fast' or 'velocity', got {friction!r}")
     return TripleFPBearing(R_eff=(435.0, 53.0, 53.0, 435.0), friction=surfaces,
                            d=(64.0, 19.0, 19.0, 64.0), W=W)
 

@@ -44,7 +44,7 @@ PARAMETERS = {
     "dt": 0.005,  # s, analysis step
     "duration": 40.0,  # s of the record
     "gaps": None,  # 2, 4, 8, ... or "circle"; None: 2 along one axis, 8 with xy
-    "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
+    "friction": "velocity",  # "velocity" (spec section 4), "single" (slow) or "fast" values
     "bearing": "series",  # "series" or "triple" (fem.models.isolated_building.BEARING_BUILDERS)
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "gravity": "static",  # "static" or "ramp" (the paper's 10 s ramp, dynamic)
@@ -55,7 +55,7 @@ CHECKS = {
     "dt": between(1e-5, 0.1),
     "duration": positive(),
     "gaps": either(one_of(None, "circle"), at_least(2)),
-    "friction": one_of("velocity", "single"),
+    "friction": one_of("velocity", "single", "fast"),
     "bearing": one_of("series", "triple"),
     "alpha": between(-1 / 3, 0),
     "gravity": one_of("static", "ramp"),

@@ -37,7 +37,7 @@ CHECKS = {
     "dt": between(1e-5, 0.1),
     "duration": positive(),
     "gaps": either(one_of(None, "circle"), at_least(2)),
-    "friction": one_of("velocity", "single"),
+    "friction": one_of("velocity", "single", "fast"),
     "rtol": between(1e-12, 1e-2),
     "atol": positive(),
 }
