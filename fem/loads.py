@@ -30,6 +30,8 @@ class Constant(TimeSeries):
         self.factor = float(factor)
 
     def __call__(self, t):
+        if isinstance(t, float):  # one time: every step of an analysis asks
+            return self.factor
         return self.factor * np.ones_like(np.asarray(t, dtype=float))
 
     def derivative(self, t):

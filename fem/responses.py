@@ -156,9 +156,10 @@ class StateView:
         if quantity == "acceleration":
             return d.full_vector(c.qdd)
         if quantity == "absolute_acceleration":
-            ag = np.asarray(getattr(d, "ground_acceleration", np.zeros(d.ndm)), dtype=float)
+            ag = getattr(d, "ground_acceleration", None)
             out = self.full("acceleration").reshape(-1, d.ndf).copy()
-            out[:, : d.ndm] += ag[None, :]
+            if ag is not None:
+                out[:, : d.ndm] += np.asarray(ag, dtype=float)[None, :]
             return out.ravel()
         if quantity == "reaction":
             return d.reactions()

@@ -35,8 +35,19 @@ import numpy as np
 from fem.integrators.base import DynamicIntegrator
 
 from fem.errors import ModelError
+from fem.jit import kernel
 
 log = logging.getLogger(__name__)
+
+
+@kernel
+def _unbalance(p, f_d, f, p_n, g_n, inertia, alpha):
+    """(1 + alpha)(P - f_d - F) - alpha (P_n - G_n) - M a, in one pass."""
+    out = np.empty_like(p)
+    for i in range(len(p)):
+        out[i] = ((1.0 + alpha) * (p[i] - f_d[i] - f[i]) - alpha * (p_n[i] - g_n[i])
+                  - inertia[i])
+    return out
 
 
 class Newmark(DynamicIntegrator):
@@ -80,12 +91,9 @@ class Newmark(DynamicIntegrator):
         self._set_trial(tr.q + dq, tr.qd + self.c_c * dq, tr.qdd + self.c_m * dq)
 
     def form_unbalance(self) -> np.ndarray:
-        alpha = self.alpha
-        inertia = self.inertia(self.domain.trial.qdd)
-        g = sum(self.trial_forces())
-        if alpha == 0.0:
-            return self._p - inertia - g
-        return (1 + alpha) * (self._p - g) - alpha * (self._p_n - self._g_n) - inertia
+        f_d, f = self.trial_forces()
+        return _unbalance(self._p, f_d, f, self._p_n, self._g_n, self.inertia(
+            self.domain.trial.qdd), self.alpha)
 
     def form_tangent(self, kind: str = "tangent"):
         """K_eff = c_m M + (1 + alpha)(K + c_c (C + C_T))."""
