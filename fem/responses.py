@@ -65,6 +65,8 @@ class Response:
     def evaluate(self, view: StateView) -> float:
         try:
             value = self.function(view)
+            if isinstance(value, float):
+                return value
             return float(np.asarray(value, dtype=float).item())
         except Exception as exc:
             raise ResponseError(f"named response {self.name!r} at time {view.time:g}: "
