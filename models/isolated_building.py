@@ -27,6 +27,7 @@ from fem.models.bearings import paper_bearing, series_parameters
 from fem.models.buildings import BAY, TOTAL_WEIGHT, BuildingTags, G, add_superstructure
 
 from fem import Constant, Model
+from fem.algorithms import Newton
 from fem.errors import ModelError
 
 BEARING_HEIGHT = 125.0  # mm, the Figure 4 link heights 50 + 25 + 50 (spec section 5)
@@ -94,6 +95,14 @@ def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
     scale2, scale3 = (R[0] - R[1]) / R[0], (R[3] - R[2]) / R[3]
     return Bearing(ground, basemat, real.W, real.d[0] * scale2, surface(1, scale2),
                    surface(4, scale3), tag)
+
+
+def first_newton(bearing: str) -> Newton:
+    """The first algorithm of an earthquake analysis on `bearing` ("series" or "triple"):
+    Newton with a line search for the series model (measured: a quarter fewer iterations and
+    a fifth less CPU than plain Newton first, the same peaks), plain Newton for the native
+    element (the line search takes it no fewer iterations). The fallbacks stay the default."""
+    return Newton(line_search=bearing == "series")
 
 
 # The one place where a bearing model is chosen: name -> builder(model, ground, basemat,

@@ -9,8 +9,8 @@ paper's yield displacement uy = 0.01 mm, gaps G2 and G3 on rigid beams), and a r
 (33.33 kN) on a column giving the fixed-base period of 0.20 s.
 
 Stage "gravity": the 50 kN on the bearing, static. Stage "earthquake": El Centro 1940
-(`component`, PEER) x `scale` along X for `duration` s with HHT-alpha (`alpha`; Newton with a
-line search first, as `shear_building.py`): its
+(`component`, PEER) x `scale` along X for `duration` s with HHT-alpha (`alpha`; the first
+Newton algorithm as in `shear_building.py`): its
 numerical damping of high frequencies (spectral radius (1 + alpha)/(1 - alpha) = 0.82 at
 -0.1) removes the spurious oscillation that the trapezoidal rule leaves in the velocities of
 the nearly massless nodes between the links, which velocity-dependent friction would feel;
@@ -31,10 +31,10 @@ from fem.models.assembly import add_triple_fp
 from fem.models.bearings import paper_bearing, series_parameters
 from fem.models.buildings import G, add_bearing_share
 from fem.models.ground_motions import el_centro
+from fem.models.isolated_building import first_newton
 from fem.models.native_bearing import add_triple_fp_element
 
 from fem import Constant, Model
-from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.energy import record_energy
 from fem.parameter_checks import at_least, between, one_of, positive
@@ -140,7 +140,7 @@ def run(session, dt, scale, duration, component, friction, hysteresis, alpha, en
         static_gravity(model, steps=1, patterns=["gravity"], progress=progress)
     model.uniform_excitation("x", el_centro(component).scaled(scale), g=G)
     damping = Rayleigh.stiffness_proportional(0.0025, 0.20, groups=("elastic_beam_2d",))
-    analysis = TransientAnalysis(model, HHT(alpha), Newton(line_search=True), damping=damping,
+    analysis = TransientAnalysis(model, HHT(alpha), first_newton(bearing), damping=damping,
                                  recorders=recorders)
     with session.stage("earthquake", analysis, dt=dt, scale=scale, record=component) as progress:
         analysis.analyze(duration, dt, progress=progress)

@@ -12,8 +12,9 @@ Stage "gravity": the joint weights, static (50 kN per bearing); or, with ``gravi
 paper's 10 s ramp in a transient analysis (not recorded). Stage "earthquake": El Centro 1940
 (PEER) x `scale`, uniform along `direction`: ``x`` (component 180 along X), ``y`` (180 along Y)
 or ``xy`` (180 along X and 270 along Y), for `duration` s with HHT-alpha (`alpha`; why -0.1:
-`isolated_sdof.py`), Newton with a line search first (a quarter fewer iterations than plain
-Newton first, the same peaks; README "Performance").
+`isolated_sdof.py`), Newton with a line search first for the series model (a quarter fewer
+iterations than plain Newton first, the same peaks; README "Performance"), plain Newton first
+for the native element (the line search takes it no fewer iterations).
 
 `gaps`: restrainers of FP elements 2 and 3 - 2 (one on each side along the excitation axis;
 only for one axis), 4, 8, 16, ... (an N-gon, the first gap along X) or ``"circle"`` (exact);
@@ -28,9 +29,8 @@ not damped either (docs/damping.md).
 from fem.integrators.hht import HHT
 from fem.models.buildings import G
 from fem.models.ground_motions import el_centro
-from fem.models.isolated_building import build_isolated_building
+from fem.models.isolated_building import build_isolated_building, first_newton
 
-from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.errors import ModelError
 from fem.loads import Ramp
@@ -122,7 +122,7 @@ def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha,
         apply_gravity(building, gravity, dt, alpha, progress)
     for axis, component in RECORDS[direction]:
         building.model.uniform_excitation(axis, el_centro(component).scaled(scale), g=G)
-    analysis = TransientAnalysis(building.model, HHT(alpha), Newton(line_search=True),
+    analysis = TransientAnalysis(building.model, HHT(alpha), first_newton(bearing),
                                  damping=superstructure_damping(), recorders=recorders)
     with session.stage("earthquake", analysis, dt=dt, scale=scale, direction=direction,
                        gaps=str(resolve_gaps(direction, gaps))) as progress:
