@@ -80,6 +80,7 @@ class Domain:
         # analyses switch it on; see ground_acceleration), and what the driver reports about
         # the last committed step for recorders (step, time, dt, iterations, ...)
         self.excitation_active = False
+        self._last_ground_acceleration = None  # (time, excitations, value)
         self.step_info: dict = {}
         self.set_trial(self.trial.q, self.trial.qd, self.trial.qdd, 0.0)
 
@@ -152,6 +153,8 @@ class Domain:
                                               (pattern, np.zeros(len(self.prescribed))))
                 entry[1][presc_pos[a]] += value
         self.imposed_vectors = list(by_pattern.values())
+        self.up, self.vp = self.prescribed_values(0.0)  # zero: set per step when imposed
+        self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
         self.active = active
 
     def _build_loads(self) -> None:
@@ -211,8 +214,9 @@ class Domain:
         tr = self.trial
         if time is not None:
             tr.time = float(time)
-            self.up, self.vp = self.prescribed_values(tr.time)
-            self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
+            if self.imposed_vectors:  # else the prescribed values stay zero
+                self.up, self.vp = self.prescribed_values(tr.time)
+                self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
             self.context = StepContext(tr.time, tr.time - self.committed.time, float(c_v))
             for group in self.groups:
                 group.begin_step(self.context)
@@ -222,8 +226,11 @@ class Domain:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
-        self.U = self._t_f @ tr.q + self._up_full
-        self.V = self._t_f @ tr.qd + self._vp_full
+        self.U = self._t_f @ tr.q
+        self.V = self._t_f @ tr.qd
+        if self.imposed_vectors:
+            self.U += self._up_full
+            self.V += self._vp_full
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
             try:
                 group.update(self.U[idx], self.V[idx])
@@ -235,7 +242,7 @@ class Domain:
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
         None when those are zero: with it, their reduced force is K_ff q + this."""
-        if not self._linear or not np.any(self._up_full):
+        if not (self._linear and self.imposed_vectors) or not np.any(self._up_full):
             return None
         out = np.zeros(self.nfree)
         for b, g in self._blocks(self._linear):
@@ -378,7 +385,18 @@ class Domain:
         uniform excitation and outside transient analyses (absolute = relative + r a_g)."""
         if not self.excitation_active:
             return np.zeros(self.ndm)
-        return ground_acceleration(self, self.committed.time)
+        return self.ground_acceleration_at(self.committed.time)
+
+    def ground_acceleration_at(self, time: float) -> np.ndarray:
+        """`fem.groundmotion.ground_acceleration` at `time`; the last value is kept (a step
+        asks for it for its load and again when its committed state is recorded)."""
+        excitations = tuple(self.model.excitations)
+        last = self._last_ground_acceleration
+        if last is None or last[0] != time or len(last[1]) != len(excitations) or not all(
+                a is b for a, b in zip(last[1], excitations, strict=True)):
+            last = self._last_ground_acceleration = (
+                time, excitations, ground_acceleration(self, time))
+        return last[2].copy()
 
     def _blocks(self, groups):
         for b, g in enumerate(self.groups):

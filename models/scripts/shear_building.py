@@ -12,8 +12,9 @@ Stage "gravity": the joint weights, static (50 kN per bearing); or, with ``gravi
 paper's 10 s ramp in a transient analysis (not recorded). Stage "earthquake": El Centro 1940
 (PEER) x `scale`, uniform along `direction`: ``x`` (component 180 along X), ``y`` (180 along Y)
 or ``xy`` (180 along X and 270 along Y), for `duration` s with HHT-alpha (`alpha`; why -0.1:
-`isolated_sdof.py`), Newton with a line search first (a quarter fewer iterations than plain
-Newton first, the same peaks; README "Performance").
+`isolated_sdof.py`), Newton with a line search first for the series model (a quarter fewer
+iterations than plain Newton first, the same peaks; README "Performance"), plain Newton first
+for the native element (the line search takes it no fewer iterations).
 
 `gaps`: restrainers of FP elements 2 and 3 - 2 (one on each side along the excitation axis;
 only for one axis), 4, 8, 16, ... (an N-gon, the first gap along X) or ``"circle"`` (exact);
@@ -28,9 +29,8 @@ not damped either (docs/damping.md).
 from fem.integrators.hht import HHT
 from fem.models.buildings import G
 from fem.models.ground_motions import el_centro
-from fem.models.isolated_building import build_isolated_building
+from fem.models.isolated_building import build_isolated_building, first_newton
 
-from fem.algorithms import Newton
 from fem.damping import Rayleigh
 from fem.errors import ModelError
 from fem.loads import Ramp
@@ -44,7 +44,7 @@ PARAMETERS = {
     "dt": 0.005,  # s, analysis step
     "duration": 40.0,  # s of the record
     "gaps": None,  # 2, 4, 8, ... or "circle"; None: 2 along one axis, 8 with xy
-    "friction": "velocity",  # "velocity" (spec section 4) or "single" (slow values)
+    "friction": "velocity",  # "velocity" (spec section 4), "single" (slow) or "fast" values
     "bearing": "series",  # "series" or "triple" (fem.models.isolated_building.BEARING_BUILDERS)
     "alpha": -0.1,  # HHT alpha in [-1/3, 0]
     "gravity": "static",  # "static" or "ramp" (the paper's 10 s ramp, dynamic)
@@ -55,7 +55,7 @@ CHECKS = {
     "dt": between(1e-5, 0.1),
     "duration": positive(),
     "gaps": either(one_of(None, "circle"), at_least(2)),
-    "friction": one_of("velocity", "single"),
+    "friction": one_of("velocity", "single", "fast"),
     "bearing": one_of("series", "triple"),
     "alpha": between(-1 / 3, 0),
     "gravity": one_of("static", "ramp"),
@@ -122,7 +122,7 @@ def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha,
         apply_gravity(building, gravity, dt, alpha, progress)
     for axis, component in RECORDS[direction]:
         building.model.uniform_excitation(axis, el_centro(component).scaled(scale), g=G)
-    analysis = TransientAnalysis(building.model, HHT(alpha), Newton(line_search=True),
+    analysis = TransientAnalysis(building.model, HHT(alpha), first_newton(bearing),
                                  damping=superstructure_damping(), recorders=recorders)
     with session.stage("earthquake", analysis, dt=dt, scale=scale, direction=direction,
                        gaps=str(resolve_gaps(direction, gaps))) as progress:
