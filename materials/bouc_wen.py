@@ -50,7 +50,7 @@ def backward_euler_step(z_c, du, uy, A, gamma, beta, eta, max_iter: int = 50,
     return group_step(z_c, du, uy, A, gamma, beta, eta, int(max_iter), float(tol))
 
 
-@inner
+@inner(inline="always")
 def point_step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol, z, dz):
     """The step of one point: z_c, du (m,) in; writes Z into z (m,) and dZ/du into dz (m, m).
     Returns False when the root was not found or the result is not finite (an overflowing
@@ -62,14 +62,16 @@ def point_step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol, z, dz):
         b = uy * z_c[j] + A * du[j]
         z[j] = b
         bb += b * b
-        c += (gamma * np.sign(b * du[j]) + beta) * b * du[j]  # sum_j w_j b_j du_j
+        bd = b * du[j]
+        c += gamma * abs(bd) + beta * bd  # sum_j w_j b_j du_j
+    quadratic = eta == 2.0
     if bb > 0.0:
-        pb = 1.0 if eta == 2.0 else bb ** (0.5 * (eta - 2.0))  # |b|^(eta-2)
+        pb = 1.0 if quadratic else bb ** (0.5 * (eta - 2.0))  # |b|^(eta-2)
     else:
         pb = 0.0
     q = pb * c
     ok = True
-    if eta == 2.0 or not q > 0.0:
+    if quadratic or not q > 0.0:
         lam = 2.0 / (uy + np.sqrt(uy * uy + 4.0 * q))  # closed-form root for eta = 2
     else:  # monotone Newton from the right on the convex h(lam) = lam uy + q lam^eta - 1
         lam = min(1.0 / uy, q ** (-1.0 / eta))
@@ -82,12 +84,17 @@ def point_step(z_c, du, uy, A, gamma, beta, eta, max_iter, tol, z, dz):
                 ok = True
                 break
     # implicit differentiation of h(lam(du), du) = 0, then Z = lam b
-    dlam = -(lam**eta) / (uy + eta * q * lam ** (eta - 1.0))
-    extra = (eta - 2.0) * pb * c * A / bb if bb > 0.0 else 0.0
+    if quadratic:  # no pow()
+        dlam = -(lam * lam) / (uy + 2.0 * q * lam)
+        extra = 0.0
+    else:
+        dlam = -(lam**eta) / (uy + eta * q * lam ** (eta - 1.0))
+        extra = (eta - 2.0) * pb * c * A / bb if bb > 0.0 else 0.0
     total = 0.0
     for j in range(m):
         b = z[j]
-        wj = gamma * np.sign(b * du[j]) + beta
+        bd = b * du[j]
+        wj = beta + (gamma if bd > 0.0 else (-gamma if bd < 0.0 else 0.0))
         dq_j = pb * wj * (A * du[j] + b) + extra * b
         for i in range(m):
             dz[i, j] = (lam * A if i == j else 0.0) + z[i] * dlam * dq_j  # z[i] = b_i here

@@ -154,7 +154,7 @@ class TripleFPSurfaces:
 
 
 # --------------------------------------------------------------------------- kernels
-@inner
+@inner(inline="always")
 def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
                     U, W, Z, dZ, c, G, K, df_drho, mu, speed, touched):
     """Surface forces G (4, m) of one bearing at unknowns x (3, m), with K (4, m, m) =
@@ -175,63 +175,61 @@ def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_it
         ok &= point_step(Zc[i], W[i], cs[i, _UY], cs[i, _A], cs[i, _GAMMA], cs[i, _BETA],
                          cs[i, _ETA], bw_iter, bw_tol, Z[i], dZ[i])
     for i in range(4):
-        for a in range(m):
-            s = 0.0
-            for j in range(4):
-                s += T[i, j] * U[j, a]
-            c[i, a] = s
-    for i in range(4):
+        dmu = along = 0.0
         if rate_free:
             mu[i] = cs[i, _MU_SLOW]
-            dmu = 0.0
             speed[i] = 0.0
-            along = 0.0
-            size = 1.0
         else:
             zz = 0.0
-            along = 0.0
             for a in range(m):
                 zz += Z[i, a] * Z[i, a]
-            size = np.sqrt(zz) if zz > 0.0 else 1.0
+            inv = 1.0 / np.sqrt(zz) if zz > 0.0 else 1.0  # 1 / |Z|
             for a in range(m):
-                along += W[i, a] * (Z[i, a] / size)
+                along += W[i, a] * (Z[i, a] * inv)
             active = along > 0.0 and rho > 0.0
             sp = rho * along if active else 0.0
             if hold:
                 sp = speed_c[i]
                 active = False
-            decay = np.exp(-cs[i, _RATE] * sp)
+            decay = np.exp(-cs[i, _RATE] * sp) if sp != 0.0 else 1.0
             mu[i] = cs[i, _MU_FAST] - cs[i, _SPAN] * decay  # spec eq. 12
-            dmu = cs[i, _RATE] * cs[i, _SPAN] * decay if active else 0.0
+            if active:
+                dmu = cs[i, _RATE] * cs[i, _SPAN] * decay
             speed[i] = sp
         Nmu = N * mu[i]
-        for a in range(m):
-            G[i, a] = N * c[i, a] + Nmu * Z[i, a]
-            for b in range(m):
-                K[i, a, b] = Nmu * dZ[i, a, b]
-        if dmu != 0.0:
-            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
-            for b in range(m):
-                s = 0.0
-                for e in range(m):
-                    s += dZ[i, e, b] * (W[i, e] - along * Z[i, e] / size)
-                ds = rho * (Z[i, b] / size + s / size)
-                for a in range(m):
-                    K[i, a, b] += N * dmu * Z[i, a] * ds
-        for a in range(m):
-            df_drho[i, a] = N * dmu * max(along, 0.0) * Z[i, a]
         rr = 0.0
         for a in range(m):
+            t = 0.0
+            for j in range(4):
+                t += T[i, j] * U[j, a]
+            c[i, a] = t
+            G[i, a] = N * t + Nmu * Z[i, a]
+            for b in range(m):
+                K[i, a, b] = Nmu * dZ[i, a, b]
+            df_drho[i, a] = 0.0
             rr += U[i, a] * U[i, a]
+        if dmu != 0.0:
+            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
+            Ndmu = N * dmu
+            for b in range(m):
+                t = 0.0
+                for e in range(m):
+                    t += dZ[i, e, b] * (W[i, e] - along * Z[i, e] * inv)
+                ds = rho * (Z[i, b] * inv + t * inv)
+                for a in range(m):
+                    K[i, a, b] += Ndmu * Z[i, a] * ds
+            for a in range(m):
+                df_drho[i, a] = Ndmu * along * Z[i, a]
         r = np.sqrt(rr)
         touched[i] = r > cs[i, _D]
         if touched[i]:  # circular restrainer
-            ks, ratio = cs[i, _KS], cs[i, _D] / r
+            ks, ratio, inv_r = cs[i, _KS], cs[i, _D] / r, 1.0 / r
+            push = ks * (r - cs[i, _D]) * inv_r
             for a in range(m):
-                G[i, a] += ks * (r - cs[i, _D]) / r * U[i, a]
+                G[i, a] += push * U[i, a]
                 for b in range(m):
                     K[i, a, b] += ks * ((1.0 - ratio if a == b else 0.0)
-                                        + ratio * (U[i, a] / r) * (U[i, b] / r))
+                                        + ratio * (U[i, a] * inv_r) * (U[i, b] * inv_r))
     norm = 0.0
     for i in range(3):
         for a in range(m):
@@ -352,26 +350,48 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
                 for j in range(npar):
                     s += dx_dp[k, i * m + a, j] * dp[j]
                 x[i, a] = s
-        for i in range(4):
-            for j in range(4):
-                T[i, j] = _TILT[i, j] / cs[j, _R]
-        args = (u[k], rho, Nk, cs, T, U_c[k], Z_c[k], speed_c[k], hold, rate_free, bw_iter,
-                bw_tol, U[k], W, Z[k], dZ, c, G, K, df_drho, mu, speed[k], touched[k])
-        ok, res = _surface_forces(x, *args)
-        # a start at the round-off of the surface forces (restrainer forces: of k_stop |u_i|)
-        # is the solution, taken as it is: the same input gives the same result
-        size = 0.0
-        for i in range(4):
-            rr = 0.0
-            for a in range(m):
-                size = max(size, abs(G[i, a]))
-                rr += U[k, i, a] * U[k, i, a]
-            if touched[k, i]:
-                size = max(size, cs[i, _KS] * np.sqrt(rr))
-        converged = res <= max(tol * Nk, _ROUNDOFF * size) and ok
-        for _ in range(max_iter):
-            if converged:
+        for j in range(4):
+            inv_R = 1.0 / cs[j, _R]
+            for i in range(4):
+                T[i, j] = _TILT[i, j] * inv_R
+        # Newton with backtracking, written around one evaluation (inlined once): the start,
+        # a Newton step (full, or halved until the residual decreases, at most 12 times)
+        start, near, converged = True, False, False
+        res = alpha = 0.0
+        iterations = halvings = 0
+        while True:
+            ok, new = _surface_forces(x, u[k], rho, Nk, cs, T, U_c[k], Z_c[k], speed_c[k],
+                                      hold, rate_free, bw_iter, bw_tol, U[k], W, Z[k], dZ, c,
+                                      G, K, df_drho, mu, speed[k], touched[k])
+            if start:
+                # a start at the round-off of the surface forces (restrainer forces: of
+                # k_stop |u_i|) is the solution, taken as it is: the same input, the same result
+                size = 0.0
+                for i in range(4):
+                    rr = 0.0
+                    for a in range(m):
+                        size = max(size, abs(G[i, a]))
+                        rr += U[k, i, a] * U[k, i, a]
+                    if touched[k, i]:
+                        size = max(size, cs[i, _KS] * np.sqrt(rr))
+                converged = new <= max(tol * Nk, _ROUNDOFF * size) and ok
+                start = False
+            elif not (new < res or near) and halvings < 12:
+                halvings += 1
+                alpha *= 0.5
+                for i in range(3):
+                    for a in range(m):
+                        x[i, a] = x0[i, a] + alpha * step[i, a]
+                continue
+            else:
+                # quadratic convergence: a full step from near the solution lands on it to
+                # round-off
+                converged = ok and (new <= tol * Nk or (near and new <= max(1e-3 * res,
+                                                                              1e-11 * Nk)))
+            res = new
+            if converged or iterations == max_iter:
                 break
+            iterations += 1
             _jacobian(Nk, T, K, J)
             for i in range(3):
                 for a in range(m):
@@ -383,21 +403,8 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
                     x0[i, a] = x[i, a]
                     step[i, a] = rhs[i * m + a, 0]
                     x[i, a] = x0[i, a] + step[i, a]
-            ok, new = _surface_forces(x, *args)
             near = res <= basin * Nk  # full steps there (round-off below)
-            alpha = 1.0
-            for _ in range(12):  # backtracking: halve the step until the residual decreases
-                if new < res or near:
-                    break
-                alpha *= 0.5
-                for i in range(3):
-                    for a in range(m):
-                        x[i, a] = x0[i, a] + alpha * step[i, a]
-                ok, new = _surface_forces(x, *args)
-            # quadratic convergence: a full step from near the solution lands on it to round-off
-            done = new <= tol * Nk or (near and new <= max(1e-3 * res, 1e-11 * Nk))
-            res = new
-            converged = done and ok
+            alpha, halvings = 1.0, 0
         norm[k] = res
         if not converged:
             status[k] = NOT_CONVERGED
