@@ -29,8 +29,8 @@ the committed speeds are kept, so that the committed force is returned.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
-last trial state of the step moved by its sensitivity to u, v and N (the first trial of a step:
-the committed state moved in u and N only, v entering through rho) and ended by a full step
+last trial state of the step (the first trial of a step: the committed state) moved by its
+sensitivity to u, v and N, and ended by a full step
 from within a residual of 1e-8 N (quadratic convergence: the result is the solution to
 round-off, whatever the start); F = G_4.
 The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem:
@@ -125,8 +125,6 @@ class TripleFPSurfaces:
             np.copyto(getattr(self, name), getattr(self, name + "_c"))
 
     def commit_state(self):
-        m = self.m
-        self.dx_dp[:, :, m:2 * m] = 0.0  # the next step's first start: no v (see `solve`)
         for name in self._state:
             np.copyto(getattr(self, name + "_c"), getattr(self, name))
         np.copyto(self.sliding, self.sliding_trial)  # of the step just committed
