@@ -155,15 +155,17 @@ class TripleFP(TwoNodeLink):
         sf, p, rated = self.surfaces, self.p, self.rate_dependent
         self.new_outputs(rated)
         # a step of size zero (the committed time): keep the committed sliding speeds
-        if not _update(self.b, u, v, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
+        code = _update(self.b, u, v, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
                        sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
                        self.cb if rated else _NO_MATRIX, self.force, self.stiffness,
-                       self.damping_matrix if rated else _NO_MATRIX):
+                       self.damping_matrix if rated else _NO_MATRIX)
+        if code == NON_FINITE:
             bad = np.flatnonzero(~(np.isfinite(self.ub).all(1) & np.isfinite(self.vb).all(1)))
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
                                f"in element(s) {self.tags[bad[:5]].tolist()}",
                                element_type=self.type_name, tags=self.tags[bad])
-        sf.check()
+        if code == LOCAL_FAILURE:
+            raise sf.failure()
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))
@@ -230,6 +232,7 @@ class TripleFP(TwoNodeLink):
 
 
 _NO_MATRIX = np.zeros((0, 0, 0))  # cb and damping of a rate-independent group (not written)
+OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`
 
 
 @kernel
@@ -240,8 +243,8 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
     between (`solve`: `state` and `trial` of `TripleFPSurfaces`), basic forces qb (n, nb),
     stiffness kb and damping cb (n, nb, nb) (order: axial, shears, rotations), and the global
     force (n, nedof), stiffness and damping (n, nedof, nedof), in place (cb and damping only
-    when they are not empty). False (nothing computed after ub, vb) when ub or vb is not
-    finite."""
+    when they are not empty). Returns OK, NON_FINITE (ub or vb not finite: nothing computed
+    after them) or LOCAL_FAILURE (some local solve failed: `TripleFPSurfaces.failure`)."""
     n, nb, nedof = b.shape
     F, dF_dp = trial[0], trial[1]
     m = F.shape[1]
@@ -252,10 +255,11 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
         for j in range(nb):
             finite &= np.isfinite(ub[k, j]) and np.isfinite(vb[k, j])
     if not finite:
-        return False
+        return NON_FINITE
     for k in range(n):
         N[k] = kv[k] * max(-ub[k, 0], 0.0)
-    solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *trial)
+    if not solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *trial):
+        return LOCAL_FAILURE
     rated = cb.shape[0] > 0
     work = np.empty((nb, nedof))
     for k in range(n):
@@ -281,4 +285,4 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
                 for c in range(m):
                     cb[k, 1 + a, 1 + c] = dF_dp[k, a, m + c]
             global_matrix(b[k], cb[k], work, damping[k])
-    return True
+    return OK

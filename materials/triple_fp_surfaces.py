@@ -66,7 +66,7 @@ class TripleFPSurfaces:
     A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
     plan displacement and velocity; N ``(n,)``: axial compression, force; `hold`: True at the
     committed time, keep the committed sliding speeds) with `kernel_state` and `trial`, the
-    trial arrays it overwrites in place (`check` then raises for a failed solve): F
+    trial arrays it overwrites in place (`failure`: the error of a failed solve): F
     ``(n, ndim)``, dF/dp ``(n, ndim, 2 ndim + 1)`` (p = u, v, N), `U`, `Z` ``(n, 4, ndim)``,
     `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed` ``(n, 4)``. Where
     N <= 0 (uplift) F = 0, the surfaces keep their committed displacements except surface 4,
@@ -135,20 +135,18 @@ class TripleFPSurfaces:
         return (self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
                 int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
 
-    def check(self) -> None:
-        """ElementError naming the bearings whose local solve (the last `solve`) failed; the
-        trial state is reverted then."""
-        if not self.status.any():
-            return
+    def failure(self) -> ElementError:
+        """The error naming the bearings whose last local solve failed (`status`); the trial
+        state is reverted."""
         bad, m = np.flatnonzero(self.status), self.m
         state = "; ".join(
             f"{self.tags[i]}: u={self.p[i, :m].tolist()}, N={self.p[i, 2 * m]:.6g}, "
             f"committed surfaces={self.U_c[i].tolist()}, residual={self.norm[i]:.3g}"
             for i in bad[:5])
         self.revert_to_last_commit()
-        raise ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
-                           f"converge in {self.max_iter} iterations for element(s) {state}",
-                           element_type=self.owner, tags=self.tags[bad])
+        return ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
+                            f"converge in {self.max_iter} iterations for element(s) {state}",
+                            element_type=self.owner, tags=self.tags[bad])
 
 
 # --------------------------------------------------------------------------- kernels
@@ -290,10 +288,10 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
     (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; overwrites the trial arrays
     (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, 2m+1), U, Z (n, 4, m), dx/dp
     (n, 3m, 2m+1), p (n, 2m+1), touched, sliding, speed (n, 4), status (n,) (OK or
-    NOT_CONVERGED) and the final max |R| (n,). The Newton iteration starts from the trial
-    state (U, dx/dp, p: the last solve of this step, or the committed state) moved by its
-    sensitivity to the input (converged to round-off, the result does not depend on the
-    start)."""
+    NOT_CONVERGED) and the final max |R| (n,); returns whether every bearing converged. The
+    Newton iteration starts from the trial state (U, dx/dp, p: the last solve of this step,
+    or the committed state) moved by its sensitivity to the input (converged to round-off,
+    the result does not depend on the start)."""
     n, m = u.shape
     n3, npar = 3 * m, 2 * m + 1
     x, x0, step = np.empty((3, m)), np.empty((3, m)), np.empty((3, m))
@@ -302,6 +300,7 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
     df_drho, mu, T = np.empty((4, m)), np.empty(4), np.empty((4, 4))
     J, rhs, sens = np.empty((n3, n3)), np.empty((n3, 1)), np.empty((n3, npar))
     drho_du, drho_dv, dp, u_c = np.empty(m), np.empty(m), np.empty(npar), np.empty(m)
+    converged_all = True
     for k in range(n):
         for a in range(m):
             dp[a], dp[m + a] = u[k, a] - p[k, a], v[k, a] - p[k, m + a]
@@ -406,6 +405,7 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
         norm[k] = res
         if not converged:
             status[k] = NOT_CONVERGED
+            converged_all = False
             continue
         # tangent: dx/dp = -(dR/dx)^-1 dR/dp, dG_i/dp: u through u4 and rho, v through rho
         _jacobian(Nk, T, K, J)
@@ -419,6 +419,7 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
                 sens[row, 2 * m] = -(c[i, a] + mu[i] * Z[k, i, a] - c[3, a] - mu[3] * Z[k, 3, a])
         if not _solve(J, sens, n3):
             status[k] = NOT_CONVERGED
+            converged_all = False
             continue
         for a in range(m):
             F[k, a] = G[3, a]
@@ -449,3 +450,4 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
                 zw += W[i, a] * Z[k, i, a]
             sliding[k, i] = (np.sqrt(zz) >= 0.99 * cs[i, _BOUND] and zw > 0.0
                              and np.sqrt(ww) > 1e-3 * np.sqrt(total))
+    return converged_all
