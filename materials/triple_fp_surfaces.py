@@ -30,9 +30,9 @@ the committed speeds are kept, so that the committed force is returned.
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
 last trial state of the step (the first trial of a step: the committed state) moved by its
-sensitivity to u, v and N, and ended by a full step
-from within a residual of 1e-8 N (quadratic convergence: the result is the solution to
-round-off, whatever the start); F = G_4.
+sensitivity to u, v and N, and ended by a full step from within a residual of 1e-8 N
+(quadratic convergence: the result is the solution to round-off, whatever the start) or by a
+start whose residual is already at round-off; F = G_4.
 The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem:
 dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N). With G_i = N c_i + f_i + r_i and K_i = d(f_i +
 r_i)/du_i (a block per surface), dG_i/du_j = N T_ij I + K_i delta_ij, T = the coupling above.
@@ -123,6 +123,7 @@ class TripleFPSurfaces:
     def revert_to_last_commit(self):
         for name in self._state:
             np.copyto(getattr(self, name), getattr(self, name + "_c"))
+        self.sliding_trial.fill(False)  # no motion in the step yet
 
     def commit_state(self):
         for name in self._state:
