@@ -33,6 +33,12 @@ FACTOR_OPTIONS = (
     dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.01, options={"SymmetricMode": True}),
     dict(),
 )
+# Up to this many equations the domain's own (bandwidth-reducing) numbering is kept as the
+# elimination order: SuperLU then skips its ordering, most of its cost at a few hundred
+# equations (600 equations of the 6 x 6-bay building: 0.28 ms against 0.92 ms, less fill).
+NATURAL_LIMIT = 2000
+NATURAL_OPTIONS = dict(permc_spec="NATURAL", diag_pivot_thresh=0.01,
+                       options={"SymmetricMode": True})
 
 
 class _DenseLU:
@@ -55,6 +61,20 @@ def _pivots_sound(lu, scale, tol):
     for j in range(lu.shape[0]):
         if not (scale[j] > 0.0 and abs(lu[j, j]) > tol * scale[j]):
             return False
+    return True
+
+
+@kernel
+def _column_scale(indices, data, scale):
+    """The largest |entry| of each column of a CSR matrix into `scale`; False if an entry is
+    not finite."""
+    scale[:] = 0.0
+    for p in range(len(data)):
+        v = abs(data[p])
+        if not np.isfinite(v):
+            return False
+        if v > scale[indices[p]]:
+            scale[indices[p]] = v
     return True
 
 
@@ -111,11 +131,12 @@ class LinearSolver:
                 self._accept(lu, k)
                 return
             self._raise_singular(k, "a pivot vanishes")
-        if not np.isfinite(k.data).all():
+        scale = np.empty(k.shape[0])
+        if not _column_scale(k.indices, np.asarray(k.data, dtype=float), scale):
             self._raise_not_finite(k)
-        scale = abs(k).max(axis=0).toarray().ravel()
         kc = k.tocsc()
-        for options in FACTOR_OPTIONS:
+        first = (NATURAL_OPTIONS,) if k.shape[0] <= NATURAL_LIMIT else ()
+        for options in first + FACTOR_OPTIONS:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("error", spla.MatrixRankWarning)
