@@ -54,11 +54,14 @@ class _CompileNotice(event.Listener):
 event.register("numba:compile", _CompileNotice())
 
 
-def _kernel_sources_digest() -> str:
-    """Hash of numba's version, this module and every module of the package that imports it
-    (installed: all under fem/; editable install: fem/ and its sibling source folders)."""
-    here = Path(__file__).resolve().parent
-    folders = [here] + [here.parent / name for name in ("elements", "materials", "integrators")]
+def _kernel_sources_digest(folders=None) -> str:
+    """Hash of numba's version, this module and every module under `folders` that imports it
+    (default: the package - installed, all under fem/; editable, fem/ and its sibling source
+    folders)."""
+    if folders is None:
+        here = Path(__file__).resolve().parent
+        folders = [here] + [here.parent / name for name in ("elements", "materials",
+                                                            "integrators")]
     digest = hashlib.sha1(numba.__version__.encode() + Path(__file__).read_bytes())
     for folder in folders:
         for path in sorted(folder.rglob("*.py")) if folder.is_dir() else ():

@@ -94,3 +94,21 @@ def test_uniform_excitation_declarations():
     assert float(exc.series(2.15)) == pytest.approx(-0.3128806 * 2.15 * G_MM)
     with pytest.raises(ModelError, match="along x is already declared"):
         m.uniform_excitation("x", gm, g=G_MM)
+
+
+def test_ground_acceleration_kept_per_time_follows_new_excitations():
+    """The domain keeps the last ground acceleration (asked for twice per step); an excitation
+    declared afterwards at the same time must not be served the old value."""
+    m = Model(ndm=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, 0.0, 100.0)
+    m.fix(1)
+    m.element("truss", 1, (1, 2), E=1.0, A=1.0)
+    m.mass(2, 1.0)
+    d = m.domain()
+    m.uniform_excitation("x", Sine(1.0), factor=3.0)
+    x_only = d.ground_acceleration_at(0.25)
+    assert x_only == pytest.approx([3.0, 0.0], abs=1e-12)
+    assert d.ground_acceleration_at(0.25) == pytest.approx(x_only, abs=0)
+    m.uniform_excitation("y", Sine(1.0), factor=-2.0)
+    assert d.ground_acceleration_at(0.25) == pytest.approx([3.0, -2.0], abs=1e-12)

@@ -69,6 +69,23 @@ def test_assembled_matrix_equals_dense_transformation():
     assert np.allclose(k @ q, d.resisting_force(), rtol=1e-10, atol=1e-8)
 
 
+def test_linear_force_with_imposed_displacements_is_the_element_sum():
+    """The domain takes the linear groups' reduced force as K q plus their force from the
+    prescribed values; with a node pushed (an imposed pattern) it must still equal T_f^T of
+    the element forces summed element by element."""
+    m = frame_model(lambda i: i + 1)
+    m.pattern("push", Linear()).impose(7, ux=0.5)  # the floor master, pushed
+    d = m.domain()
+    q = np.random.default_rng(2).standard_normal(d.nfree)
+    d.set_trial(q, time=0.7)
+    f_full = np.zeros(d.nall)
+    for g, idx in zip(d.groups, d.group_dofs, strict=True):
+        np.add.at(f_full, idx, g.resisting_force())
+    reference = d.dofmap.T_f.T @ f_full
+    assert np.abs(reference).max() > 1.0  # the push loads the frame
+    assert np.allclose(d.resisting_force(), reference, rtol=1e-12, atol=1e-9)
+
+
 def test_reverse_cuthill_mckee_reduces_bandwidth():
     """A chain whose tags are shuffled: numbering by tag would give a wide band."""
     m = Model(ndm=2)

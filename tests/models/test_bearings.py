@@ -20,6 +20,17 @@ def bearing(mu=(0.02, 0.01, 0.01, 0.06), d=(64, 19, 19, 64), R_eff=(435, 53, 53,
     return TripleFPBearing(R_eff, tuple(SurfaceFriction.single(m) for m in mu), d, W)
 
 
+def test_constant_friction_variants_take_the_slow_or_the_fast_values():
+    """friction="single": the slow values of spec section 4 as constants; "fast": the fast."""
+    velocity = paper_bearing("velocity").friction
+    for kind, level in (("single", "mu_slow"), ("fast", "mu_fast")):
+        constant = paper_bearing(kind).friction
+        assert all(f.is_single_valued for f in constant)
+        assert [f.mu_slow for f in constant] == [getattr(f, level) for f in velocity]
+    with pytest.raises(BearingError, match="'single', 'fast' or 'velocity'"):
+        paper_bearing("slow")
+
+
 def test_paper_series_parameters_reproduce_table_3():
     """Spec section 4: Rbar 106/382/382 mm, dbar2 = dbar3 = 56.2 mm, abar 0.05/0.114/0.114."""
     el1, el2, el3 = series_parameters(paper_bearing("velocity")).elements
