@@ -1,6 +1,7 @@
-"""Benchmark runner (by hand): CPU and wall time of the Figure 4 assembly models, one table.
+"""Benchmark runner (by hand): CPU and wall time of the building models, one table.
 
     .venv/bin/python bench/run.py [--quick] [--repeats N] [--duration S] [--only NAME ...]
+                                  [--reference]
 
 Cases (a case whose script or element type is missing on this branch is skipped and listed):
 
@@ -142,22 +143,7 @@ def missing(name: str) -> str | None:
     return None
 
 
-def line_search_first() -> None:
-    """Make Newton with a line search the default algorithm of `TransientAnalysis` in this
-    process (the fallbacks stay the default ones), to measure that choice on the scripts."""
-    import fem.transient
-    from fem.algorithms import Newton
-
-    init = fem.transient.TransientAnalysis.__init__
-
-    def patched(self, model, integrator=None, algorithm=None, *args, **kwargs):
-        init(self, model, integrator, algorithm or Newton(line_search=True), *args, **kwargs)
-
-    fem.transient.TransientAnalysis.__init__ = patched
-
-
-def worker(name: str, duration: float | None, profile: str | None,
-           line_search: bool = False) -> dict:
+def worker(name: str, duration: float | None, profile: str | None) -> dict:
     """One run of case `name` in this process; the measurements as a dict."""
     if name in OPENSEES:
         from opensees_building import run
@@ -165,9 +151,6 @@ def worker(name: str, duration: float | None, profile: str | None,
         out = run(OPENSEES[name], duration=40.0 if duration is None else float(duration))
         return out | {"case": name, "maxrss_mb": _maxrss_mb()}
     from fem.script import load_script
-
-    if line_search:
-        line_search_first()
 
     script_name, params, peak_names, _ = CASES[name]
     script = load_script(SCRIPTS / script_name)
@@ -209,12 +192,10 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(name: str, duration: float | None, line_search: bool) -> dict:
+def run_case(name: str, duration: float | None) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", name]
     if duration is not None:
         cmd += ["--duration", repr(duration)]
-    if line_search:
-        cmd += ["--line-search-first"]
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
     if out.returncode != 0 or not lines:
@@ -274,9 +255,6 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=None, help="repeats per case (default 5)")
     ap.add_argument("--duration", type=float, default=None, help="seconds of record")
     ap.add_argument("--only", nargs="*", default=None, help="case names to run")
-    ap.add_argument("--line-search-first", action="store_true",
-                    help="Newton with a line search as the transient default (fallbacks as "
-                         "they are)")
     ap.add_argument("--reference", action="store_true",
                     help=f"also run `reference` once (dt = {REFERENCE_DT} s) and print "
                          "abs(peak - ref)")
@@ -284,8 +262,7 @@ def main(argv=None) -> int:
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(args.worker, args.duration, args.profile,
-                                args.line_search_first)))
+        print(json.dumps(worker(args.worker, args.duration, args.profile)))
         return 0
     duration = args.duration if args.duration is not None else (5.0 if args.quick else None)
     repeats = args.repeats or (3 if args.quick else 5)
@@ -299,7 +276,7 @@ def main(argv=None) -> int:
     results: dict[str, list[dict]] = {n: [] for n in runnable}
     reference = None
     if args.reference:
-        ref = run_case("reference", duration, args.line_search_first)
+        ref = run_case("reference", duration)
         if "error" in ref:
             print(f"reference (dt = {REFERENCE_DT} s) did not run to the end: {ref['error']}")
         else:
@@ -310,15 +287,14 @@ def main(argv=None) -> int:
         for name in runnable:
             if results[name] and "error" in results[name][0]:
                 continue  # a case that failed is reported once, not repeated
-            result = run_case(name, duration, args.line_search_first)
+            result = run_case(name, duration)
             results[name].append(result)
             print(f"round {k + 1}/{repeats} {name}: "
                   + (f"CPU {result['cpu']:.2f} s" if "cpu" in result else result["error"]),
                   file=sys.stderr)
     load = ", ".join(f"{x:.1f}" for x in _loadavg())
     print(f"python {sys.version.split()[0]}; {repeats} repeats (median), record "
-          f"{'full' if duration is None else f'{duration:g} s'}; load average {load}"
-          + ("; Newton with line search first" if args.line_search_first else ""))
+          f"{'full' if duration is None else f'{duration:g} s'}; load average {load}")
     print(table(results, reference))
     if reference is not None:
         print(f"ref: peak isolation displacement of `reference` (dt = {REFERENCE_DT} s) "

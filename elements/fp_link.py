@@ -82,6 +82,7 @@ from fem.elements.base import Param, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
+    NO_MATRIX,
     TwoNodeLink,
     basic_values,
     bearing_link_dofs,
@@ -112,7 +113,6 @@ def _coefficient(x) -> str | None:
 # columns of FPLink.constants, the per-element parameters the kernel reads
 (KV, RADIUS, K_EFF, K_ROT, MU_FAST, SPAN, RATE, SLIDING_BOUND, UY, A, GAMMA, BETA, ETA,
  K_ELASTIC) = range(14)
-_NO_MATRIX = np.zeros((0, 0, 0))  # cb and damping of a rate-independent group (not written)
 
 
 @kernel
@@ -348,9 +348,9 @@ class FPLink(TwoNodeLink):
         code = fp_link_update(self.b, u, v, self.constants, self.plastic_mask, self.row, rated,
                               bw.max_iter, bw.tol, bw.z_c, bw.u_c, bw.z, bw.u, pl.up_c, pl.up,
                               self.ub, self.vb, self.qb, self.kb,
-                              self.cb if rated else _NO_MATRIX, self.z, self.f, self.N,
+                              self.cb if rated else NO_MATRIX, self.z, self.f, self.N,
                               self.sliding, self.force, self.stiffness,
-                              self.damping_matrix if rated else _NO_MATRIX, self._status)
+                              self.damping_matrix if rated else NO_MATRIX, self._status)
         if code == 1:
             bad = np.flatnonzero(self._status == 1)
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "

@@ -119,6 +119,10 @@ def bearing_link_dofs(name: str, ndm: int, ndf: int) -> tuple[int, ...]:
     return tuple(range(ndf))
 
 
+# stands for cb and the damping matrix in the kernel call of a rate-independent group (not written)
+NO_MATRIX = np.zeros((0, 0, 0))
+
+
 @inner
 def basic_values(b, x, out):
     """out = B x of one element: b (nb, nedof), x (nedof,), out (nb,)."""

@@ -56,6 +56,7 @@ from fem.elements.base import Param, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
+    NO_MATRIX,
     TwoNodeLink,
     basic_values,
     bearing_link_dofs,
@@ -157,8 +158,8 @@ class TripleFP(TwoNodeLink):
         # a step of size zero (the committed time): keep the committed sliding speeds
         code = _update(self.b, u, v, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
                        sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
-                       self.cb if rated else _NO_MATRIX, self.force, self.stiffness,
-                       self.damping_matrix if rated else _NO_MATRIX)
+                       self.cb if rated else NO_MATRIX, self.force, self.stiffness,
+                       self.damping_matrix if rated else NO_MATRIX)
         if code == NON_FINITE:
             bad = np.flatnonzero(~(np.isfinite(self.ub).all(1) & np.isfinite(self.vb).all(1)))
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
@@ -231,7 +232,6 @@ class TripleFP(TwoNodeLink):
         return super().get_response(name)
 
 
-_NO_MATRIX = np.zeros((0, 0, 0))  # cb and damping of a rate-independent group (not written)
 OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`
 
 

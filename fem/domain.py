@@ -217,6 +217,7 @@ class Domain:
             if self.imposed_vectors:  # else the prescribed values stay zero
                 self.up, self.vp = self.prescribed_values(tr.time)
                 self._up_full, self._vp_full = self._t_p @ self.up, self._t_p @ self.vp
+            self._f_linear_prescribed = self._linear_prescribed_force()
             self.context = StepContext(tr.time, tr.time - self.committed.time, float(c_v))
             for group in self.groups:
                 group.begin_step(self.context)
@@ -236,8 +237,6 @@ class Domain:
                 group.update(self.U[idx], self.V[idx])
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(group, "update", exc) from exc
-        if time is not None:
-            self._f_linear_prescribed = self._linear_prescribed_force()
 
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
