@@ -98,10 +98,16 @@ class CircularGap(TwoNodeLink):
         eye = np.eye(m)
         return np.broadcast_to(np.concatenate([-eye, eye], axis=1), (self.n, m, 2 * m)).copy()
 
-    def update(self, u, v):
+    def compiled_update(self):
+        """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         self.new_outputs(False)
-        circular_gap_update(self.b, u, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
-                            self.closed, self.radial, self.energy, self.force, self.stiffness)
+        args = (self.b, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb, self.closed,
+                self.radial, self.energy, self.force, self.stiffness)
+        return _update_args, args, self.force, self.stiffness, None
+
+    def update(self, u, v):
+        kernel, args, *_ = self.compiled_update()
+        kernel(u, v, args)
 
     def elastic_energy(self) -> np.ndarray:
         """Energy stored in the closed gaps (n,), for the energy balance."""
@@ -130,3 +136,10 @@ class CircularGap(TwoNodeLink):
         if name == "closed":
             return self.closed[:, None].astype(float)
         return super().get_response(name)
+
+
+@kernel
+def _update_args(u, v, a):
+    """`circular_gap_update` with the arguments of `CircularGap.compiled_update`; always 0."""
+    circular_gap_update(a[0], u, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10])
+    return 0

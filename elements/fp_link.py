@@ -342,15 +342,21 @@ class FPLink(TwoNodeLink):
             self.cb = np.zeros_like(self.kb)
 
     # --------------------------------------------------------------------------- state
-    def update(self, u, v):
+    def compiled_update(self):
+        """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         bw, pl, rated = self.bouc_wen, self.plastic, self.rate_dependent
         self.new_outputs(rated)
-        code = fp_link_update(self.b, u, v, self.constants, self.plastic_mask, self.row, rated,
-                              bw.max_iter, bw.tol, bw.z_c, bw.u_c, bw.z, bw.u, pl.up_c, pl.up,
-                              self.ub, self.vb, self.qb, self.kb,
-                              self.cb if rated else NO_MATRIX, self.z, self.f, self.N,
-                              self.sliding, self.force, self.stiffness,
-                              self.damping_matrix if rated else NO_MATRIX, self._status)
+        args = (self.b, self.constants, self.plastic_mask, self.row, rated, bw.max_iter, bw.tol,
+                bw.z_c, bw.u_c, bw.z, bw.u, pl.up_c, pl.up, self.ub, self.vb, self.qb, self.kb,
+                self.cb if rated else NO_MATRIX, self.z, self.f, self.N, self.sliding,
+                self.force, self.stiffness, self.damping_matrix if rated else NO_MATRIX,
+                self._status)
+        return _update_args, args, self.force, self.stiffness, self.damping_matrix
+
+    def update(self, u, v):
+        bw = self.bouc_wen
+        kernel, args, *_ = self.compiled_update()
+        code = kernel(u, v, args)
         if code == 1:
             bad = np.flatnonzero(self._status == 1)
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
@@ -428,3 +434,11 @@ class FPLink(TwoNodeLink):
         if name in values:
             return values[name]().copy()
         return super().get_response(name)
+
+
+@kernel
+def _update_args(u, v, a):
+    """`fp_link_update` with the arguments of `FPLink.compiled_update`."""
+    return fp_link_update(a[0], u, v, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9],
+                          a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19],
+                          a[20], a[21], a[22], a[23], a[24], a[25])

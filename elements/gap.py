@@ -83,10 +83,16 @@ class Gap(TwoNodeLink):
         axis, _ = transforms.element_axis(self.coords)
         return axial_basic_matrix(axis)
 
-    def update(self, u, v):
+    def compiled_update(self):
+        """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         self.new_outputs(False)
-        gap_update(self.b, u, self.sign, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
-                   self.closed, self._penetration, self.force, self.stiffness)
+        args = (self.b, self.sign, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
+                self.closed, self._penetration, self.force, self.stiffness)
+        return _update_args, args, self.force, self.stiffness, None
+
+    def update(self, u, v):
+        kernel, args, *_ = self.compiled_update()
+        kernel(u, v, args)
 
     def elastic_energy(self) -> np.ndarray:
         """Energy stored in the closed gaps (n,), for the energy balance."""
@@ -114,3 +120,10 @@ class Gap(TwoNodeLink):
         if name == "closed":
             return self.closed[:, None].astype(float)
         return super().get_response(name)
+
+
+@kernel
+def _update_args(u, v, a):
+    """`gap_update` with the arguments of `Gap.compiled_update`; always 0 (cannot fail)."""
+    gap_update(a[0], u, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10])
+    return 0

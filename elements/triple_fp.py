@@ -152,21 +152,27 @@ class TripleFP(TwoNodeLink):
         self.cb = np.zeros_like(self.kb) if self.rate_dependent else None
 
     # --------------------------------------------------------------------------- state
-    def update(self, u, v):
+    def compiled_update(self):
+        """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         sf, p, rated = self.surfaces, self.p, self.rate_dependent
         self.new_outputs(rated)
         # a step of size zero (the committed time): keep the committed sliding speeds
-        code = _update(self.b, u, v, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
-                       sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
-                       self.cb if rated else NO_MATRIX, self.force, self.stiffness,
-                       self.damping_matrix if rated else NO_MATRIX)
+        args = (self.b, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
+                sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
+                self.cb if rated else NO_MATRIX, self.force, self.stiffness,
+                self.damping_matrix if rated else NO_MATRIX)
+        return _update_args, args, self.force, self.stiffness, self.damping_matrix
+
+    def update(self, u, v):
+        kernel, args, *_ = self.compiled_update()
+        code = kernel(u, v, args)
         if code == NON_FINITE:
             bad = np.flatnonzero(~(np.isfinite(self.ub).all(1) & np.isfinite(self.vb).all(1)))
             raise ElementError(f"{self.type_name}: non-finite trial deformation or velocity "
                                f"in element(s) {self.tags[bad[:5]].tolist()}",
                                element_type=self.type_name, tags=self.tags[bad])
         if code == LOCAL_FAILURE:
-            raise sf.failure()
+            raise self.surfaces.failure()
 
     def initial_basic_stiffness(self):
         k = np.zeros((self.n, self.nb, self.nb))
@@ -233,6 +239,13 @@ class TripleFP(TwoNodeLink):
 
 
 OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`
+
+
+@kernel
+def _update_args(u, v, a):
+    """`_update` with the arguments of `TripleFP.compiled_update`."""
+    return _update(a[0], u, v, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
+                   a[11], a[12], a[13], a[14], a[15])
 
 
 @kernel

@@ -18,8 +18,11 @@ import math
 
 import numpy as np
 
-from fem.convergence import ConvergenceTest, NormDispIncr
+from fem import compiled_newton
+from fem.convergence import ConvergenceTest, EnergyIncr, NormDispIncr, NormUnbalance
+from fem.damping import LowRankSolver
 from fem.errors import ConvergenceError
+from fem.linsolve import LinearSolver
 
 
 class LineSearch:
@@ -133,17 +136,21 @@ class Newton:
     ``modified=True``: the tangent of the first iteration is kept (and its factorization
     reused). ``tangent="initial"``: the integrator's effective tangent built from the elements'
     initial stiffness (initial-tangent Newton, robust where the tangent misleads). `line_search`
-    (True or a `LineSearch`) scales each increment.
+    (True or a `LineSearch`) scales each increment. `compiled`: let `step` run a step as one
+    compiled call where the model allows it (`fem.compiled_newton`; the same iterations, to
+    round-off); False: always the Python iterations on the integrator's hooks.
     """
 
     def __init__(self, test: ConvergenceTest | None = None, modified: bool = False,
-                 tangent: str = "tangent", line_search: LineSearch | bool | None = None):
+                 tangent: str = "tangent", line_search: LineSearch | bool | None = None,
+                 compiled: bool = True):
         if tangent not in ("tangent", "initial"):
             raise ValueError(f"Newton tangent must be 'tangent' or 'initial', got {tangent!r}")
         self.test = test or NormDispIncr(1e-8, 25)
         self.modified = modified
         self.tangent = tangent
         self.line_search = LineSearch() if line_search is True else (line_search or None)
+        self.compiled = compiled
         self.iterations = 0  # of the last solve
         self.iterations_total = 0  # of every solve, failed ones included (benchmarks)
         self.failures = 0  # solves that raised (non-convergence, element or solver error)
@@ -158,6 +165,30 @@ class Newton:
         if self.tangent == "initial":
             return integrator.form_tangent("initial")
         return integrator.form_tangent()
+
+    def step(self, integrator, solver, dt: float) -> int:
+        """The integrator's new step of `dt`, then `solve`: as one compiled call when this
+        Newton, the integrator, the solver and the model allow (`fem.compiled_newton`), else
+        (and to report a step the compiled loop could not finish) on the Python hooks."""
+        if self._compilable(integrator, solver):
+            integrator.new_step(dt, update_elements=False)
+            its = compiled_newton.run_step(self, integrator, integrator.compiled_terms())
+            if its is not None:
+                self.iterations = its
+                self.iterations_total += its
+                return its
+            integrator.revert()
+        integrator.new_step(dt)
+        return self.solve(integrator, solver)
+
+    def _compilable(self, integrator, solver) -> bool:
+        search = self.line_search
+        return (self.compiled and not self.modified and self.tangent == "tangent"
+                and type(self.test) in (NormDispIncr, NormUnbalance, EnergyIncr)
+                and (search is None or type(search) is LineSearch)
+                and type(solver) is LowRankSolver and type(solver.base) is LinearSolver
+                and getattr(integrator, "compiles", lambda: False)()
+                and compiled_newton.DenseSystem.for_domain(integrator.domain) is not None)
 
     def solve(self, integrator, solver) -> int:
         """Iterate until the test converges; returns the iterations used."""

@@ -111,7 +111,7 @@ class Domain:
             self.group_dofs.append(idx)
         self.group_by_type = {g.type_name: g for g in self.groups}
         # the linear groups' reduced force is K q (+ prescribed part): no per-iteration assembly
-        self._linear = [g for g in self.groups if g.linear]
+        self.linear_groups = [g for g in self.groups if g.linear]
         self._nonlinear_blocks = [(b, g) for b, g in enumerate(self.groups) if not g.linear]
         self._k_linear = self._f_linear_prescribed = None
 
@@ -205,11 +205,13 @@ class Domain:
 
     # ------------------------------------------------------------------ state
     def set_trial(self, q, qd=None, qdd=None, time: float | None = None, *,
-                  c_v: float = 0.0) -> None:
+                  c_v: float = 0.0, groups=None) -> None:
         """Set the trial state and update every element from it (committed state + trial).
 
         Giving `time` starts a step: every group receives ``StepContext(time, time - committed
         time, c_v)``, `c_v` being the integrator's d(velocity)/d(displacement) coefficient.
+        `groups`: the groups to update (default every group; `fem.compiled_newton` updates the
+        nonlinear ones itself).
         """
         tr = self.trial
         if time is not None:
@@ -233,6 +235,8 @@ class Domain:
             self.U += self._up_full
             self.V += self._vp_full
         for group, idx in zip(self.groups, self.group_dofs, strict=True):
+            if groups is not None and group not in groups:
+                continue
             try:
                 group.update(self.U[idx], self.V[idx])
             except NUMERIC_ERRORS as exc:
@@ -241,10 +245,10 @@ class Domain:
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
         None when those are zero: with it, their reduced force is K_ff q + this."""
-        if not (self._linear and self.imposed_vectors) or not np.any(self._up_full):
+        if not (self.linear_groups and self.imposed_vectors) or not np.any(self._up_full):
             return None
         out = np.zeros(self.nfree)
-        for b, g in self._blocks(self._linear):
+        for b, g in self._blocks(self.linear_groups):
             u_p = self._up_full[self.group_dofs[b]]
             self.assembler.vector(b, np.einsum("nij,nj->ni", g.tangent_stiffness(), u_p), out)
         return out
@@ -294,7 +298,7 @@ class Domain:
             for b, g in self._blocks(groups):
                 self.assembler.vector(b, _checked_force(g), out)
             return out
-        if self._linear:
+        if self.linear_groups:
             if self._k_linear is None:
                 self._k_linear = operator(self.matrix(self.linear_stiffness_data()))
             out = self._k_linear @ self.trial.q

@@ -172,6 +172,9 @@ class TransientAnalysis:
         attempts, cause = 0, None
         for algorithm in [self.algorithm, *self.fallbacks]:
             try:
+                step = getattr(algorithm, "step", None)
+                if step is not None:
+                    return step(integ, self.solver, h), attempts
                 integ.new_step(h)
                 return algorithm.solve(integ, self.solver), attempts
             except STEP_FAILURES as exc:

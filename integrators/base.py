@@ -96,9 +96,14 @@ class DynamicIntegrator(Integrator):
         d = self.domain
         return d.external_force(time) + effective_force(d, time)
 
-    def _set_trial(self, q, qd=None, qdd=None, time=None) -> None:
+    def _set_trial(self, q, qd=None, qdd=None, time=None, groups=None) -> None:
         self._trial_forces = None
-        self.domain.set_trial(q, qd, qdd, time, c_v=self.c_c)
+        self.domain.set_trial(q, qd, qdd, time, c_v=self.c_c, groups=groups)
+
+    def set_trial_forces(self, f_d: np.ndarray, f: np.ndarray) -> None:
+        """The damping and element forces of the trial state, found by whoever set it
+        (`fem.compiled_newton`), so that `trial_forces` need not assemble them."""
+        self._trial_forces = (f_d, f)
 
     def inertia(self, a: np.ndarray) -> np.ndarray:
         """M a (reduced)."""

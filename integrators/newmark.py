@@ -72,7 +72,9 @@ class Newmark(DynamicIntegrator):
         return f"{type(self).__name__}(beta={self.beta:g}, gamma={self.gamma:g})"
 
     # ------------------------------------------------------------------ step
-    def new_step(self, dt: float) -> None:
+    def new_step(self, dt: float, *, update_elements: bool = True) -> None:
+        """Predictor and load of a step of `dt`. ``update_elements=False``: the element
+        groups are not updated at the predicted state (a compiled Newton step does it)."""
         if not self.started:
             self.start()
         dt = float(dt)
@@ -84,7 +86,25 @@ class Newmark(DynamicIntegrator):
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._p = self.external(c.time + dt)
         q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
-        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
+        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt,
+                        None if update_elements else ())
+
+    def compiles(self) -> bool:
+        """Whether `fem.compiled_newton` may solve this integrator's steps: its equations are
+        this class's (no subclass changes them) and the damping force is C v with C a matrix
+        (`Rayleigh`; not the low-rank modal damping)."""
+        if any(getattr(type(self), name) is not getattr(Newmark, name)
+               for name in ("new_step", "update", "form_unbalance", "form_tangent", "commit")):
+            return False
+        d = self.damping
+        return d is None or (getattr(d, "low_rank", None) is None
+                             and getattr(d, "matrix", None) is not None)
+
+    def compiled_terms(self) -> tuple:
+        """(dt, c_c, c_m, alpha, P, P_n, G_n, C or None) of the step `new_step` predicted,
+        for `fem.compiled_newton` (see `compiles`)."""
+        matrix = self.damping.matrix if self.damping is not None else None
+        return (self.dt, self.c_c, self.c_m, self.alpha, self._p, self._p_n, self._g_n, matrix)
 
     def update(self, dq: np.ndarray) -> None:
         tr = self.domain.trial
