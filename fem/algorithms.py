@@ -151,6 +151,7 @@ class Newton:
         self.tangent = tangent
         self.line_search = LineSearch() if line_search is True else (line_search or None)
         self.compiled = compiled
+        self._compile_check = None  # (integrator, solver, ...) -> whether `step` compiles
         self.iterations = 0  # of the last solve
         self.iterations_total = 0  # of every solve, failed ones included (benchmarks)
         self.failures = 0  # solves that raised (non-convergence, element or solver error)
@@ -182,6 +183,15 @@ class Newton:
         return self.solve(integrator, solver)
 
     def _compilable(self, integrator, solver) -> bool:
+        key = (integrator, solver, self.test, self.line_search, self.compiled, self.modified,
+               self.tangent)
+        last = self._compile_check
+        if last is None or len(last[0]) != len(key) or not all(
+                a is b for a, b in zip(last[0], key, strict=True)):
+            self._compile_check = last = (key, self._qualifies(integrator, solver))
+        return last[1]
+
+    def _qualifies(self, integrator, solver) -> bool:
         search = self.line_search
         return (self.compiled and not self.modified and self.tangent == "tangent"
                 and type(self.test) in (NormDispIncr, NormUnbalance, EnergyIncr)

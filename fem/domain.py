@@ -211,7 +211,7 @@ class Domain:
         Giving `time` starts a step: every group receives ``StepContext(time, time - committed
         time, c_v)``, `c_v` being the integrator's d(velocity)/d(displacement) coefficient.
         `groups`: the groups to update (default every group; `fem.compiled_newton` updates the
-        nonlinear ones itself).
+        nonlinear ones itself); none: the full vectors U, V are not formed either.
         """
         tr = self.trial
         if time is not None:
@@ -229,6 +229,8 @@ class Domain:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
+        if groups is not None and not groups:
+            return  # U, V follow with the next update
         self.U = self._t_f @ tr.q
         self.V = self._t_f @ tr.qd
         if self.imposed_vectors:
