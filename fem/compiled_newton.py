@@ -23,7 +23,10 @@ nonzero code when it cannot (the Python path then raises the group's error).
 
 The loop calls the kernels of a model's groups directly: numba cannot cache a function that
 receives kernels from Python, so a small module calling these kernels is generated once per
-combination of kernels, into the kernel cache folder (`fem.jit`), and cached like every kernel.
+combination of kernels, into the kernel cache folder (`fem.jit`), and cached like every kernel
+(its first compilation takes ~10 s, most of it LLVM optimizing the linked element kernels).
+The loop functions that receive the generated ones are inlined into the generated step: passed
+on to a function compiled on its own, a kernel becomes a run-time value that numba cannot cache.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import math
+import os
 import sys
 import tempfile
 import weakref
@@ -342,7 +346,7 @@ def step_function(kernels: tuple):
     name = "fem_step_" + hashlib.sha1(source.encode()).hexdigest()[:16]
     path = _generated_folder() / f"{name}.py"
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        tmp = path.with_suffix(f".{id(key)}.tmp")
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(source, encoding="utf-8")
         tmp.replace(path)  # atomic: parallel study workers may write it at the same time
     spec = importlib.util.spec_from_file_location(name, path)

@@ -42,7 +42,7 @@ class _CompileNotice(event.Listener):
             return
         dispatcher = (ev.data or {}).get("dispatcher")
         module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        if module.startswith("fem."):
+        if module.startswith(("fem.", "fem_step_")):  # fem_step_*: fem.compiled_newton
             type(self).shown = True
             print("fem: compiling element kernels (first run only; cached afterwards) ...",
                   file=sys.stderr, flush=True)
