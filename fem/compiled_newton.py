@@ -389,16 +389,22 @@ class DenseSystem:
             g_map.sort_indices()
             self.maps.append((g_map.indptr.astype(np.int64), g_map.indices.astype(np.int64),
                               g_map.data.astype(float), np.empty(idx.shape), np.empty(idx.shape)))
-        self.work = [np.empty(n) for _ in range(5)]  # f_el, r, r_new, r_trial, dq
-        self.k = np.empty((n, n))
-        self.scale = np.empty(n)
+        # K, scale, f_el, r, r_new, r_trial, dq
+        self.work = (np.empty((n, n)), *(np.empty(n) for _ in range(6)))
+        self._norms = np.empty(0)
         self._constant_key = None
+
+    def norms(self, max_iter: int) -> np.ndarray:
+        """The buffer of a solve's norms (`max_iter` long)."""
+        if len(self._norms) != max_iter:
+            self._norms = np.empty(max_iter)
+        return self._norms
 
     @staticmethod
     def for_domain(domain):
         cached = _systems.get(domain)
         if cached is None:
-            cached = _systems[domain] = _DenseSystemOrReason(domain)
+            cached = _systems[domain] = _Qualification(domain)
         return cached.system
 
     def constant(self, c_m: float, s: float, c_c: float, damping) -> tuple:
@@ -414,18 +420,31 @@ class DenseSystem:
         return self._constant
 
 
-class _DenseSystemOrReason:
+class _Qualification:
+    """A domain's `DenseSystem`, or None and the reason (`reason`)."""
+
     def __init__(self, domain):
-        self.system = None
-        if domain.nfree == 0 or domain.nfree > DENSE_LIMIT or domain.imposed_vectors:
-            return
-        linear = [g for g in domain.groups if g.linear]
-        if any(g.damping() is not None for g in linear):
-            return
+        self.system, self.reason = None, None
         nonlinear = [g for g in domain.groups if not g.linear]
-        if not all(callable(getattr(g, "compiled_update", None)) for g in nonlinear):
-            return
-        self.system = DenseSystem(domain, nonlinear)
+        without = [g.type_name for g in nonlinear
+                   if not callable(getattr(g, "compiled_update", None))]
+        if domain.imposed_vectors:
+            self.reason = "imposed displacements"
+        elif domain.nfree == 0 or domain.nfree > DENSE_LIMIT:
+            self.reason = f"{domain.nfree} free DOFs (compiled: 1 to {DENSE_LIMIT})"
+        elif any(g.damping() is not None for g in domain.groups if g.linear):
+            self.reason = "a linear element type with a velocity-dependent force"
+        elif without:
+            self.reason = f"element type {without[0]!r} has no compiled_update"
+        else:
+            self.system = DenseSystem(domain, nonlinear)
+
+
+def reason_not_compiled(domain) -> str | None:
+    """Why the steps of `domain` cannot run compiled whatever the algorithm (None: they can,
+    with `Newmark`/`HHT`, Rayleigh or no damping and plain Newton)."""
+    DenseSystem.for_domain(domain)
+    return _systems[domain].reason
 
 
 _systems: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -439,32 +458,30 @@ def run_step(newton, integrator, terms) -> int | None:
     system = DenseSystem.for_domain(domain)
     if system is None:
         return None
-    updates = [g.compiled_update() for g in system.groups]
-    if any(u is None for u in updates):
-        return None
-    step = step_function(tuple(u[0] for u in updates))
+    groups, kernels = [], []
+    for g, g_map in zip(system.groups, system.maps, strict=True):
+        update = g.compiled_update()
+        if update is None:
+            return None
+        kernel, args, force, stiffness, damping = update
+        kernels.append(kernel)
+        groups.append((*g_map, args, force, stiffness,
+                       _NO_DAMPING if damping is None else damping))
+    step = step_function(tuple(kernels))
     if step is None:
         return None
     dt, c_c, c_m, alpha, p, p_n, g_n, damping = terms
-    s = 1.0 + alpha
-    a0, c = system.constant(c_m, s, c_c, damping)
-    groups = tuple((*system.maps[i], args, force, stiffness,
-                    damp if damp is not None else _NO_DAMPING)
-                   for i, (_, args, force, stiffness, damp) in enumerate(updates))
+    a0, c = system.constant(c_m, 1.0 + alpha, c_c, damping)
     tr = domain.trial
     test, search = newton.test, newton.line_search
-    n = domain.nfree
-    f_d, f = np.empty(n), np.empty(n)
-    norms = np.empty(test.max_iter)
-    arrays = (system.mass, system.k_linear, c, a0, p, p_n, g_n, tr.q, tr.qd, tr.qdd, f_d, f,
-              norms, system.k, system.scale, *system.work)
-    if search is None:
-        fs = (dt, c_c, c_m, alpha, test.tol, 0.5, 0.1, 10.0, 0.0, PIVOT_TOLERANCE)
-    else:
-        fs = (dt, c_c, c_m, alpha, test.tol, search.tolerance, search.min_eta, search.max_eta,
-              float(search.max_iter), PIVOT_TOLERANCE)
-    ints = (TESTS[type(test).__name__], test.max_iter, search is not None)
-    status, its = step(groups, arrays, fs, ints)
+    f_d, f = np.empty(domain.nfree), np.empty(domain.nfree)
+    norms = system.norms(test.max_iter)
+    searched = (0.5, 0.1, 10.0, 0.0) if search is None else (
+        search.tolerance, search.min_eta, search.max_eta, float(search.max_iter))
+    status, its = step(tuple(groups), (system.mass, system.k_linear, c, a0, p, p_n, g_n, tr.q,
+                                       tr.qd, tr.qdd, f_d, f, norms, *system.work),
+                       (dt, c_c, c_m, alpha, test.tol, *searched, PIVOT_TOLERANCE),
+                       (TESTS[type(test).__name__], test.max_iter, search is not None))
     if status != CONVERGED:
         return None
     test.norms = norms[:its].tolist()

@@ -17,13 +17,14 @@ from fem.models.buildings import G
 from fem.models.ground_motions import el_centro
 from fem.models.isolated_building import build_isolated_building, first_newton
 
-from fem import compiled_newton
+from fem import Sine, compiled_newton
 from fem.algorithms import Newton
 from fem.convergence import EnergyIncr, NormDispIncr, NormUnbalance
 from fem.damping import ModalDamping, Rayleigh
 from fem.errors import AnalysisError
 from fem.linsolve import PIVOT_TOLERANCE
 from fem.transient import TransientAnalysis, static_gravity
+from tests.sdof import line_model
 
 
 class States:
@@ -86,10 +87,20 @@ def test_a_step_the_compiled_loop_cannot_finish_fails_as_on_the_python_path():
 
 
 def test_models_it_does_not_cover_stay_on_the_python_path():
-    """Modal damping (low-rank), and an integrator whose equations are not Newmark's."""
+    """Modal damping (low-rank), an integrator whose equations are not Newmark's, a model
+    with imposed displacements (the cyclic test) or a plug-in type without a kernel."""
     b = build_isolated_building(friction="fast", bearing="triple")
     analysis = TransientAnalysis(b.model, Newmark(), Newton(), damping=ModalDamping([0.02]))
     assert not analysis.integrator.compiles()
+    assert compiled_newton.reason_not_compiled(analysis.domain) is None
+    pushed = line_model(1.0)
+    pushed.element("gap", 1, (1, 2), gap=1.0, k=10.0)
+    pushed.pattern("push", Sine(1.0)).impose(2, ux=1.0)
+    assert compiled_newton.reason_not_compiled(pushed.domain()) == "imposed displacements"
+    block = line_model(1.0)
+    block.element("test_friction_spring", 1, (1, 2), k=1.0e4, fy=1.0)
+    assert compiled_newton.reason_not_compiled(block.domain()) == (
+        "element type 'test_friction_spring' has no compiled_update")
 
     class Other(Newmark):
         def form_unbalance(self):
