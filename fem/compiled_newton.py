@@ -100,19 +100,25 @@ def scatter_matrix(indptr, indices, coef, k, c, c_k, c_c, out):
 
 
 @inner
-def lu_solve(a, b, scale, tol, x):
-    """x = a^-1 b by LU with partial pivoting (a overwritten). 0: solved; 1: an entry of a is
-    not finite; 2: a pivot |U_jj| is not above `tol` times the largest |entry| of column j
-    (the test of `fem.linsolve`); 3: x is not finite."""
+def lu_solve(a, b, scale, tol, x, last):
+    """x = a^-1 b by LU with partial pivoting (a overwritten), skipping the zeros right of
+    each row's last nonzero (`last`, int64 work array): structural tangents in a banded
+    numbering stay banded. 0: solved; 1: an entry of a is not finite; 2: a pivot |U_jj| is not
+    above `tol` times the largest |entry| of column j (the test of `fem.linsolve`); 3: x is
+    not finite."""
     n = a.shape[0]
     scale[:] = 0.0
+    nan = 0.0  # v - v is nan for v = inf or nan: one test after the branch-free scan
     for i in range(n):
+        end = i
         for j in range(n):
             v = abs(a[i, j])
-            if not np.isfinite(v):
-                return 1
-            if v > scale[j]:
-                scale[j] = v
+            nan += v - v
+            scale[j] = max(scale[j], v)
+            end = j if v != 0.0 else end
+        last[i] = max(end, i)
+    if nan != 0.0:
+        return 1
     x[:] = b
     for k in range(n):
         p, m = k, abs(a[k, k])
@@ -122,19 +128,22 @@ def lu_solve(a, b, scale, tol, x):
         if not (scale[k] > 0.0 and m > tol * scale[k]):
             return 2
         if p != k:
-            for j in range(n):
+            for j in range(k, max(last[k], last[p]) + 1):
                 a[k, j], a[p, j] = a[p, j], a[k, j]
             x[k], x[p] = x[p], x[k]
-        pivot = a[k, k]
+            last[k], last[p] = last[p], last[k]
+        inverse, end = 1.0 / a[k, k], last[k] + 1  # LAPACK's getf2 scales by 1 / pivot too
         for i in range(k + 1, n):
-            f = a[i, k] / pivot
-            if f != 0.0:
-                for j in range(k + 1, n):
+            if a[i, k] != 0.0:
+                f = a[i, k] * inverse
+                for j in range(k + 1, end):
                     a[i, j] -= f * a[k, j]
                 x[i] -= f * x[k]
+                if end - 1 > last[i]:
+                    last[i] = end - 1
     for k in range(n - 1, -1, -1):
         s = x[k]
-        for j in range(k + 1, n):
+        for j in range(k + 1, last[k] + 1):
             s -= a[k, j] * x[j]
         x[k] = s / a[k, k]
     for k in range(n):
@@ -253,8 +262,8 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
     """Newton iterations of a Newmark/HHT step from the trial state in `arrays`.
 
     arrays: (M, K_lin, C (or empty), A0 = c_m M + s (K_lin + c_c C), P, P_n, G_n, q, v, a,
-    f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq); q, v, a are updated in place and
-    f_d, F are those of the final state. fs: (dt, c_c, c_m, alpha, tol, ls_tol, ls_min_eta,
+    f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq, LU row ends); q, v, a are updated
+    in place and f_d, F are those of the final state. fs: (dt, c_c, c_m, alpha, tol, ls_tol, ls_min_eta,
     ls_max_eta, ls_max_iter, pivot_tol); ints: (test kind of `TESTS`, max_iter, line
     search). Returns (status, iterations).
     """
@@ -262,6 +271,7 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
     kind, max_iter, search = ints[0], ints[1], ints[2]
     a0, norms, k, scale = arrays[3], arrays[12], arrays[13], arrays[14]
     f_el, r, r_new, r_trial, dq = arrays[15], arrays[16], arrays[17], arrays[18], arrays[19]
+    last = arrays[20]
     damped = arrays[2].shape[0] > 0
     s = 1.0 + alpha
     if _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r) != 0:
@@ -269,7 +279,7 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
     for it in range(1, max_iter + 1):
         k[:, :] = a0
         assemble(groups, s, s * c_c, k)
-        if lu_solve(k, r, scale, pivot_tol, dq) != 0:
+        if lu_solve(k, r, scale, pivot_tol, dq, last) != 0:
             return SINGULAR, it
         _move(arrays, dq, 1.0, c_c, c_m)
         if _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r_new) != 0:
@@ -389,8 +399,9 @@ class DenseSystem:
             g_map.sort_indices()
             self.maps.append((g_map.indptr.astype(np.int64), g_map.indices.astype(np.int64),
                               g_map.data.astype(float), np.empty(idx.shape), np.empty(idx.shape)))
-        # K, scale, f_el, r, r_new, r_trial, dq
-        self.work = (np.empty((n, n)), *(np.empty(n) for _ in range(6)))
+        # K, scale, f_el, r, r_new, r_trial, dq, and the LU's row ends
+        self.work = (np.empty((n, n)), *(np.empty(n) for _ in range(6)),
+                     np.empty(n, np.int64))
         self._norms = np.empty(0)
         self._constant_key = None
 
