@@ -263,9 +263,9 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
 
     arrays: (M, K_lin, C (or empty), A0 = c_m M + s (K_lin + c_c C), P, P_n, G_n, q, v, a,
     f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq, LU row ends); q, v, a are updated
-    in place and f_d, F are those of the final state. fs: (dt, c_c, c_m, alpha, tol, ls_tol, ls_min_eta,
-    ls_max_eta, ls_max_iter, pivot_tol); ints: (test kind of `TESTS`, max_iter, line
-    search). Returns (status, iterations).
+    in place and f_d, F are those of the final state. fs: (dt, c_c, c_m, alpha, tol, ls_tol,
+    ls_min_eta, ls_max_eta, ls_max_iter, pivot_tol); ints: (test kind of `TESTS`, max_iter,
+    line search). Returns (status, iterations).
     """
     c_c, c_m, alpha, tol, pivot_tol = fs[1], fs[2], fs[3], fs[4], fs[9]
     kind, max_iter, search = ints[0], ints[1], ints[2]
@@ -320,8 +320,12 @@ def step(groups, arrays, fs, ints):
 
 def _source(kernels) -> str:
     lines = [_HEAD]
-    lines += [f"from {k.py_func.__module__} import {k.py_func.__name__} as kernel_{i}"
-              for i, k in enumerate(kernels)]
+    for i, k in enumerate(kernels):
+        module = k.py_func.__module__
+        # the step links the kernels' code in and numba checks only this file's time stamp:
+        # a changed kernel module (a plug-in's, say) must give another file
+        lines += [f"# {module}: {_file_digest(sys.modules[module])}",
+                  f"from {module} import {k.py_func.__name__} as kernel_{i}"]
     lines += ["", "", "@inner", "def evaluate(groups, q, v, f_el):"]
     for i in range(len(kernels)):
         lines += [f"    g = groups[{i}]",
@@ -335,6 +339,14 @@ def _source(kernels) -> str:
         lines += [f"    g = groups[{i}]",
                   "    scatter_matrix(g[0], g[1], g[2], g[7], g[8], c_k, c_c, out)"]
     return "\n".join(lines + ["    return"]) + "\n" + _STEP
+
+
+def _file_digest(module) -> str:
+    path = getattr(module, "__file__", None)
+    try:
+        return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
+    except (TypeError, OSError):
+        return "unknown"
 
 
 _modules: dict = {}

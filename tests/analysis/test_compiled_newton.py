@@ -143,3 +143,18 @@ def test_gather_and_scatter_are_the_map_and_its_transpose():
     compiled_newton.scatter_matrix(indptr, indices, coef, k, c, 2.0, 0.5, mat)
     block = sp.block_diag([2.0 * k[e] + 0.5 * c[e] for e in range(2)]).toarray()
     np.testing.assert_allclose(mat, g.T @ block @ g, rtol=1e-12, atol=1e-14)
+
+
+def test_the_generated_step_follows_its_kernels_sources(tmp_path, monkeypatch):
+    """numba checks only the generated file's time stamp, and the step links the kernels'
+    code in: a changed kernel module (a plug-in's) must give another generated file."""
+    import importlib
+
+    source = "from fem.jit import kernel\n\n\n@kernel\ndef k(u, v, a):\n    return {}\n"
+    (tmp_path / "plugin_kernel.py").write_text(source.format(0))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("plugin_kernel")
+    first = compiled_newton._source((module.k,))
+    (tmp_path / "plugin_kernel.py").write_text(source.format(1))
+    assert compiled_newton._source((module.k,)) != first
+    assert "from plugin_kernel import k as kernel_0" in first
