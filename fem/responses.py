@@ -114,7 +114,9 @@ class ResponseSet:
 
 
 _element_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_nodal_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # see StateView.nodal
+# domain -> where a nodal or element value lies: (tags, dof) -> index into the full nodal
+# vector, (tag, response, component) -> (group, row, column); see StateView.nodal, element
+_lookups: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def element_locations(domain) -> dict[int, tuple[object, int]]:
@@ -131,6 +133,7 @@ class StateView:
 
     Nodal accessors take one node tag (returning a float, or the node's ndf values without
     `dof`) or a sequence of tags (returning an array). DOF names are the model's (``"ux"``...).
+    Where a node's DOF or an element's component lies is found once per domain and kept.
     """
 
     def __init__(self, domain):
@@ -138,7 +141,17 @@ class StateView:
         self.time = float(domain.committed.time)
         self.step_info = dict(domain.step_info)
         self._cache: dict = {}
-        self._nodal_index = _nodal_index.setdefault(domain, {})
+        self._shared: dict = {}
+        self._lookup = _lookups.setdefault(domain, {})
+
+    def shared(self, key, function: Callable):
+        """``function(self)``, evaluated once per view under the hashable `key`: for named
+        responses that need the same value (e.g. the components of a plan resultant)."""
+        try:
+            return self._shared[key]
+        except KeyError:
+            out = self._shared[key] = function(self)
+            return out
 
     # ------------------------------------------------------------------ full vectors (nall,)
     def full(self, quantity: str) -> np.ndarray:
@@ -152,9 +165,11 @@ class StateView:
     def _compute(self, quantity: str) -> np.ndarray:
         d, c = self.domain, self.domain.committed
         if quantity in ("displacement", "velocity"):
-            up, vp = self._prescribed()
-            return d.full_vector(c.q if quantity == "displacement" else c.qd,
-                                 up if quantity == "displacement" else vp)
+            reduced = c.q if quantity == "displacement" else c.qd
+            if not d.imposed_vectors:  # the prescribed values are zero
+                return d.full_vector(reduced)
+            up, vp = d.prescribed_values(self.time)
+            return d.full_vector(reduced, up if quantity == "displacement" else vp)
         if quantity == "acceleration":
             return d.full_vector(c.qdd)
         if quantity == "absolute_acceleration":
@@ -166,11 +181,6 @@ class StateView:
         if quantity == "reaction":
             return d.reactions()
         raise ModelError(f"unknown nodal quantity {quantity!r} (use {', '.join(NODAL)})")
-
-    def _prescribed(self):
-        if "_prescribed" not in self._cache:
-            self._cache["_prescribed"] = self.domain.prescribed_values(self.time)
-        return self._cache["_prescribed"]
 
     # ------------------------------------------------------------------ nodal values
     def node_rows(self, tags: Sequence[int]) -> np.ndarray:
@@ -187,19 +197,31 @@ class StateView:
 
     def nodal(self, quantity: str, tags, dof: str | None = None):
         """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""
-        values = self.full(quantity).reshape(-1, self.domain.ndf)
+        values = self.full(quantity)
+        try:
+            where = self._lookup[tags, dof]
+        except (KeyError, TypeError):  # first use, or unhashable tags (a list, an array)
+            where = self._locate_nodal(tags, dof)
+        out = values[where]  # a new array unless `where` is one index
+        return float(out) if isinstance(where, int) else out
+
+    def _locate_nodal(self, tags, dof):
+        """Index into the full vector of DOF `dof` (or every DOF) of node(s) `tags`: an int
+        for one node's DOF, else an array of the shape the accessor returns."""
         single = isinstance(tags, int | np.integer) or np.ndim(tags) == 0
-        key = (tags if single else tuple(tags), dof)
-        index = self._nodal_index
-        where = index.get(key)
-        if where is None:  # rows and column of these nodes and DOF, once per domain
-            rows = self.node_rows([tags] if single else tags)
-            where = index[key] = rows, None if dof is None else self.dof_columns([dof])[0]
-        rows, col = where
-        out = values[rows] if col is None else values[rows, col]
-        if single:
-            return out[0].copy() if col is None else float(out[0])
-        return out.copy()
+        key = (np.asarray(tags).item() if single else tuple(tags), dof)
+        where = self._lookup.get(key)
+        if where is None:
+            ndf = self.domain.ndf
+            starts = self.node_rows(key[:1] if single else key[0]) * ndf
+            if dof is None:
+                where = starts[:, None] + np.arange(ndf)
+            else:
+                where = starts + self.dof_columns([dof])[0]
+            if single:
+                where = where[0] if dof is None else int(where[0])
+            self._lookup[key] = where
+        return where
 
     def disp(self, tags, dof: str | None = None):
         return self.nodal("displacement", tags, dof)
@@ -225,6 +247,15 @@ class StateView:
     def element(self, tag: int, response: str, component: str | None = None):
         """Response `response` of element `tag`: its component values, or one by name."""
         try:
+            group, row, col = self._lookup[tag, response, component]
+        except (KeyError, TypeError):  # first use
+            group, row, col = self._locate_element(tag, response, component)
+        values = self.group_response(group, response)
+        return values[row].copy() if col is None else float(values[row, col])
+
+    def _locate_element(self, tag, response: str, component: str | None):
+        """(group, row, column of `component` or None) of element `tag`'s `response`."""
+        try:
             group, row = element_locations(self.domain)[int(tag)]
         except KeyError:
             raise ModelError(f"element {tag} does not exist") from None
@@ -232,14 +263,15 @@ class StateView:
         if response not in components:
             raise ModelError(f"element {tag} ({group.type_name}) has no response {response!r} "
                              f"(it reports {', '.join(components)})")
-        values = self.group_response(group, response)[row]
-        if component is None:
-            return values.copy()
-        names = components[response]
-        if component not in names:
-            raise ModelError(f"element {tag} response {response!r} has no component "
-                             f"{component!r} (components: {', '.join(names)})")
-        return float(values[names.index(component)])
+        col = None
+        if component is not None:
+            names = components[response]
+            if component not in names:
+                raise ModelError(f"element {tag} response {response!r} has no component "
+                                 f"{component!r} (components: {', '.join(names)})")
+            col = names.index(component)
+        where = self._lookup[int(tag), response, component] = group, row, col
+        return where
 
 
 NODAL = ("displacement", "velocity", "acceleration", "absolute_acceleration", "reaction")

@@ -87,9 +87,11 @@ def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
     R = real.R_eff
 
     def surface(i, scale):
+        components = (f"u{i}y", f"u{i}z")
+
         def across(s):  # basic shears y, z of a vertical link act along global X, Y
-            return scale * np.array([s.element(tag, "surface_displacement", f"u{i}{c}")
-                                     for c in "yz"])
+            return scale * np.array([s.element(tag, "surface_displacement", c)
+                                     for c in components])
         return across
 
     scale2, scale3 = (R[0] - R[1]) / R[0], (R[3] - R[2]) / R[3]
@@ -155,9 +157,16 @@ def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float =
 
 
 def _plan(name_x, name_y, fx, fy, units, what):
-    """(name, function, units, description) of a plan pair and its resultant."""
-    return [(name_x, fx, units, what + ", X"), (name_y, fy, units, what + ", Y"),
-            (name_x[:-2], lambda s: math.hypot(fx(s), fy(s)), units, what + ", plan resultant")]
+    """(name, function, units, description) of a plan pair and its resultant (which takes the
+    components of the same state view, not evaluated again)."""
+    def x(s):
+        return s.shared(name_x, fx)
+
+    def y(s):
+        return s.shared(name_y, fy)
+
+    return [(name_x, x, units, what + ", X"), (name_y, y, units, what + ", Y"),
+            (name_x[:-2], lambda s: math.hypot(x(s), y(s)), units, what + ", plan resultant")]
 
 
 def declare_responses(building: IsolatedBuilding) -> None:
@@ -184,7 +193,8 @@ def declare_responses(building: IsolatedBuilding) -> None:
                    "superstructure drift (roof relative to basemat)")
     for k, across in ((2, b1.fp2), (3, b1.fp3)):
         items += _plan(f"fp{k}_displacement_x", f"fp{k}_displacement_y",
-                       lambda s, a=across: a(s)[0], lambda s, a=across: a(s)[1], "mm",
+                       lambda s, a=across: s.shared(a, a)[0],
+                       lambda s, a=across: s.shared(a, a)[1], "mm",
                        f"relative displacement across FP element {k} of bearing 1")
     for i, g in enumerate(ground, 1):
         items.append((f"bearing_axial_force_{i}", lambda s, g=g: s.reaction(g, "uz"), "kN",
