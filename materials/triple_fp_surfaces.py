@@ -100,35 +100,34 @@ class TripleFPSurfaces:
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
         n, m = self.n, self.m
-        shapes = {"U": (n, 4, m), "Z": (n, 4, m), "dx_dp": (n, 3 * m, 2 * m + 1),
-                  "p": (n, 2 * m + 1), "speed": (n, 4), "touched": (n, 4)}
-        for name, shape in shapes.items():  # trial and committed (suffix _c)
-            dtype = bool if name == "touched" else float
-            setattr(self, name, np.zeros(shape, dtype))
-            setattr(self, name + "_c", np.zeros(shape, dtype))
-        self._state = tuple(shapes)
+        # trial and committed (suffix _c) state, each a view of one block that commit and
+        # revert copy at once; the flags block pairs touched with sliding_trial (trial) and
+        # touched_c with sliding (committed: the flags of the step last committed)
+        shapes = [(n, 4, m), (n, 4, m), (n, 3 * m, 2 * m + 1), (n, 2 * m + 1), (n, 4)]
+        self.U, self.Z, self.dx_dp, self.p, self.speed, self._floats = _views(shapes, float)
+        (self.U_c, self.Z_c, self.dx_dp_c, self.p_c, self.speed_c,
+         self._floats_c) = _views(shapes, float)
+        self.touched, self.sliding_trial, self._flags = _views([(n, 4)] * 2, bool)
+        self.touched_c, self.sliding, self._flags_c = _views([(n, 4)] * 2, bool)
         self.F, self.dF_dp = np.zeros((n, m)), np.zeros((n, m, 2 * m + 1))
-        self.sliding, self.sliding_trial = np.zeros((n, 4), bool), np.zeros((n, 4), bool)
         self.status, self.norm = np.zeros(n, np.int64), np.zeros(n)
         self.trial = (self.F, self.dF_dp, self.U, self.Z, self.dx_dp, self.p, self.touched,
                       self.sliding_trial, self.speed, self.status, self.norm)
 
     # ----------------------------------------------------------------------- state
     def revert_to_start(self):
-        for name in self._state:
-            getattr(self, name + "_c").fill(0)
-        self.sliding.fill(False)
+        self._floats_c.fill(0.0)
+        self._flags_c.fill(False)
         self.revert_to_last_commit()
 
     def revert_to_last_commit(self):
-        for name in self._state:
-            np.copyto(getattr(self, name), getattr(self, name + "_c"))
+        np.copyto(self._floats, self._floats_c)
+        np.copyto(self.touched, self.touched_c)
         self.sliding_trial.fill(False)  # no motion in the step yet
 
     def commit_state(self):
-        for name in self._state:
-            np.copyto(getattr(self, name + "_c"), getattr(self, name))
-        np.copyto(self.sliding, self.sliding_trial)  # of the step just committed
+        np.copyto(self._floats_c, self._floats)
+        np.copyto(self._flags_c, self._flags)  # sliding: the flags of the step just committed
 
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
@@ -148,6 +147,15 @@ class TripleFPSurfaces:
         return ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
                             f"converge in {self.max_iter} iterations for element(s) {state}",
                             element_type=self.owner, tags=self.tags[bad])
+
+
+def _views(shapes, dtype) -> list[np.ndarray]:
+    """Zeroed C-ordered arrays of `shapes`, views of one block, followed by the block."""
+    sizes = [int(np.prod(shape)) for shape in shapes]
+    block = np.zeros(sum(sizes), dtype)
+    ends = np.cumsum(sizes)
+    return [block[end - size:end].reshape(shape)
+            for shape, size, end in zip(shapes, sizes, ends, strict=True)] + [block]
 
 
 # --------------------------------------------------------------------------- kernels
