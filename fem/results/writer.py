@@ -181,11 +181,19 @@ class _Table:
             return
         if reserve and self.reserve is not None:
             self.reserve(self.pending_bytes)
-        end = self.written + self.n
         for name, ds in self.datasets.items():
-            ds.resize(end, axis=0)
-            ds[self.written:end] = self.buffers[name][: self.n]
-        self.written, self.n = end, 0
+            _write_rows(ds, self.written, self.buffers[name][: self.n])
+        self.written, self.n = self.written + self.n, 0
+
+
+def _write_rows(ds, start: int, rows: np.ndarray) -> None:
+    """Grow the chunked dataset `ds` to ``start + len(rows)`` rows and write `rows` (C-ordered,
+    of its dtype) from row `start`, through h5py's low-level interface (half the cost of
+    ``ds.resize``, ``ds[a:b] = rows``, whose selection and checks run in Python)."""
+    ds.id.set_extent((start + len(rows), *rows.shape[1:]))
+    space = ds.id.get_space()
+    space.select_hyperslab((start,) + (0,) * (rows.ndim - 1), rows.shape)
+    ds.id.write(h5py.h5s.create_simple(rows.shape), space, rows)
 
 
 class ResultsWriter:
