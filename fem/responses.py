@@ -25,9 +25,11 @@ import re
 import weakref
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from fem.assembler import operator
 from fem.errors import FEMError, ModelError
 
 
@@ -117,6 +119,7 @@ _element_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # domain -> where a nodal or element value lies: (tags, dof) -> index into the full nodal
 # vector, (tag, response, component) -> (group, row, column); see StateView.nodal, element
 _lookups: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_MISSING = object()
 
 
 def element_locations(domain) -> dict[int, tuple[object, int]]:
@@ -126,6 +129,29 @@ def element_locations(domain) -> dict[int, tuple[object, int]]:
         index = {int(t): (g, i) for g in domain.groups for i, t in enumerate(g.tags)}
         _element_index[domain] = index
     return index
+
+
+ENTRY_LIMIT = 8
+"""Single nodal values a view computes from the reduced state before it computes full nodal
+vectors (and takes the values from them): a few values cost less that way."""
+_REDUCED = ("displacement", "velocity", "acceleration", "absolute_acceleration")
+
+
+class _Entry(NamedTuple):
+    """One DOF of the full nodal vector: its `index`, and the (coefficient, column) terms of
+    its rows of T_f and T_p, in the order of the product (U = T_f q + T_p u_p)."""
+
+    index: int
+    free: tuple
+    prescribed: tuple
+
+
+def _entry_of(domain, a: int) -> _Entry:
+    rows = []
+    for t in (domain.dofmap.T_f, domain.dofmap.T_p):
+        row = operator(t[a])  # the product's own CSR order (duplicates summed, sorted)
+        rows.append(tuple(zip(row.data.tolist(), row.indices.tolist(), strict=True)))
+    return _Entry(a, *rows)
 
 
 class StateView:
@@ -143,15 +169,15 @@ class StateView:
         self._cache: dict = {}
         self._shared: dict = {}
         self._lookup = _lookups.setdefault(domain, {})
+        self._entries = 0  # single values computed from the reduced state (see nodal)
 
     def shared(self, key, function: Callable):
         """``function(self)``, evaluated once per view under the hashable `key`: for named
         responses that need the same value (e.g. the components of a plan resultant)."""
-        try:
-            return self._shared[key]
-        except KeyError:
+        out = self._shared.get(key, _MISSING)
+        if out is _MISSING:
             out = self._shared[key] = function(self)
-            return out
+        return out
 
     # ------------------------------------------------------------------ full vectors (nall,)
     def full(self, quantity: str) -> np.ndarray:
@@ -197,17 +223,45 @@ class StateView:
 
     def nodal(self, quantity: str, tags, dof: str | None = None):
         """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""
-        values = self.full(quantity)
         try:
-            where = self._lookup[tags, dof]
-        except (KeyError, TypeError):  # first use, or unhashable tags (a list, an array)
+            where = self._lookup.get((tags, dof))
+        except TypeError:  # unhashable tags (a list, an array)
+            where = None
+        if where is None:
             where = self._locate_nodal(tags, dof)
-        out = values[where]  # a new array unless `where` is one index
-        return float(out) if isinstance(where, int) else out
+        if type(where) is not _Entry:
+            return self.full(quantity)[where]  # a new array
+        if (quantity in _REDUCED and quantity not in self._cache
+                and self._entries < ENTRY_LIMIT):
+            self._entries += 1
+            return self._entry(quantity, where)
+        return float(self.full(quantity)[where.index])
+
+    def _entry(self, quantity: str, entry: _Entry) -> float:
+        """Entry `entry` of the full vector of `quantity` from the few reduced values it
+        depends on, summed as the full product sums them (`fem.assembler.SparseMap`, row by
+        row from 0.0, prescribed part added after), so the same number."""
+        d, c = self.domain, self.domain.committed
+        reduced = c.q if quantity == "displacement" else c.qd if quantity == "velocity" \
+            else c.qdd
+        value = 0.0
+        for coef, j in entry.free:
+            value += coef * reduced.item(j)
+        if quantity in ("displacement", "velocity") and d.imposed_vectors and entry.prescribed:
+            values = d.prescribed_values(self.time)[quantity == "velocity"]
+            part = 0.0
+            for coef, j in entry.prescribed:
+                part += coef * values.item(j)
+            value += part
+        elif quantity == "absolute_acceleration" and entry.index % d.ndf < d.ndm:
+            ag = getattr(d, "ground_acceleration", None)
+            if ag is not None:
+                value += float(ag[entry.index % d.ndf])
+        return value
 
     def _locate_nodal(self, tags, dof):
-        """Index into the full vector of DOF `dof` (or every DOF) of node(s) `tags`: an int
-        for one node's DOF, else an array of the shape the accessor returns."""
+        """Where DOF `dof` (or every DOF) of node(s) `tags` lies: an `_Entry` for one node's
+        DOF, else an array of indices into the full vector, of the accessor's shape."""
         single = isinstance(tags, int | np.integer) or np.ndim(tags) == 0
         key = (np.asarray(tags).item() if single else tuple(tags), dof)
         where = self._lookup.get(key)
@@ -219,7 +273,7 @@ class StateView:
             else:
                 where = starts + self.dof_columns([dof])[0]
             if single:
-                where = where[0] if dof is None else int(where[0])
+                where = where[0] if dof is None else _entry_of(self.domain, int(where[0]))
             self._lookup[key] = where
         return where
 

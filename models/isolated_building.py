@@ -172,7 +172,7 @@ def _plan(name_x, name_y, fx, fy, units, what):
 def declare_responses(building: IsolatedBuilding) -> None:
     """The named responses of `shear_building.py` (interfaces.md), on `building.model`."""
     m, frame, W = building.model, building.frame, building.W
-    base, roof, ground = frame.base_master, frame.roof_master, building.ground
+    base, roof, ground = frame.base_master, frame.roof_master, tuple(building.ground)
     b1 = building.bearings[0]
     items = []
     items += _plan("isolator_displacement_x", "isolator_displacement_y",

@@ -84,6 +84,66 @@ def test_state_view_accessors_and_errors():
         s.element(2, "axial_force", "M")
 
 
+def slaved_frame() -> Model:
+    """A 2D frame with rigid-beam and equal-DOF slaves, an imposed displacement and a ground
+    motion."""
+    m = Model(ndm=2)
+    for tag, x, y in [(1, 0, 0), (2, 0, L), (3, L, L), (4, 2 * L, L), (5, 2 * L, 0)]:
+        m.node(tag, float(x), float(y))
+    m.fix(1)
+    m.fix(5, "uy", "rz")
+    m.element("elastic_beam_2d", 1, (1, 2), E=E, A=A, Iz=I)
+    m.element("elastic_beam_2d", 2, (4, 5), E=E, A=A, Iz=I)
+    m.rigid_beam(2, 3)  # node 3: ux, uy, rz from node 2's three
+    m.equal_dof(3, 4, "ux", "uy")
+    m.mass(2, 1.0)
+    m.pattern("settle", series=Linear(0.3)).impose(5, ux=2.0)
+    m.uniform_excitation("x", Linear(7.0))
+    return m
+
+
+def isolated_building() -> Model:
+    """The 3D building: rigid roof and basemat (slave rows of three terms)."""
+    from fem.models.isolated_building import build_isolated_building
+
+    m = build_isolated_building().model
+    m.uniform_excitation("y", Linear(7.0))
+    return m
+
+
+@pytest.mark.parametrize("build", [slaved_frame, isolated_building])
+def test_single_values_are_those_of_the_full_vectors(build):
+    """A view answers its first ENTRY_LIMIT single nodal values from the few reduced values
+    each depends on: exactly (==) the entries of the full vectors, at every DOF."""
+    from fem.responses import ENTRY_LIMIT
+
+    m = build()
+    d = m.domain()
+    rng = np.random.default_rng(1)
+    for state in (d.committed.q, d.committed.qd, d.committed.qdd):
+        state[:] = rng.standard_normal(d.nfree)
+    d.committed.time, d.excitation_active = 0.7, True
+    whole = StateView(d)
+    ndf = len(m.dof_names)
+    for quantity in ("displacement", "velocity", "acceleration", "absolute_acceleration"):
+        full = whole.full(quantity)
+        for k, tag in enumerate(d.node_tags):
+            for c, dof in enumerate(m.dof_names):
+                s = StateView(d)
+                assert s.nodal(quantity, int(tag), dof) == full[k * ndf + c], (quantity, tag,
+                                                                              dof)
+        s = StateView(d)
+        tag = int(d.node_tags[-1])
+        assert [s.nodal(quantity, tag, "ux") for _ in range(ENTRY_LIMIT + 2)] == \
+            [full[(len(d.node_tags) - 1) * ndf]] * (ENTRY_LIMIT + 2)
+    along = "ux" if m.ndm == 2 else "uy"  # the ground motion's axis; node 1 is fixed
+    assert whole.accel(1, along, absolute=True) == pytest.approx(7.0 * 0.7, rel=1e-15)
+    if m.ndm == 2:
+        assert whole.disp(5, "ux") == pytest.approx(0.3 * 0.7 * 2.0, rel=1e-15)
+        assert whole.vel(5, "ux") == pytest.approx(0.3 * 2.0, rel=1e-15)
+        assert whole.disp(4, "uy") == whole.disp(3, "uy") != whole.disp(2, "uy")
+
+
 @pytest.mark.parametrize("recorder, words", [
     (lambda: NodeRecorder("n", "stress"), "unknown quantity 'stress'"),
     (lambda: NodeRecorder("n", every=0), "every must be a positive integer"),
