@@ -219,6 +219,11 @@ class ResultsWriter:
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
         self.responses = list(model.responses) if model is not None else []
+        self._limited = [r for r in self.responses if r.limit is not None]
+        # full nodal vectors the node recorders take: computed first in each step's view, so
+        # the named responses read their values from them
+        self._full = list(dict.fromkeys(q for r in self.recorders if r.kind == "node"
+                                        for q in r.quantities))
         self._check(model)
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
@@ -370,10 +375,11 @@ class ResultsWriter:
             self.begin_stage("analysis")
         view = StateView(domain)
         info = view.step_info
+        for quantity in self._full:
+            view.full(quantity)
         values = {r.name: r.evaluate(view) for r in self.responses}
-        for r in self.responses:
-            if r.limit is not None and abs(values[r.name]) > r.limit \
-                    and r.name not in self._warned:
+        for r in self._limited:
+            if abs(values[r.name]) > r.limit and r.name not in self._warned:
                 self._warned.add(r.name)
                 units = f" {r.units}" if r.units else ""
                 self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
