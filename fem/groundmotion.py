@@ -257,7 +257,7 @@ def ground_acceleration(domain, time: float) -> np.ndarray:
 def effective_force(domain, time: float) -> np.ndarray:
     """Reduced effective earthquake force -M r a_g(time) of every excitation."""
     out = np.zeros(domain.nfree)
-    for d, a in enumerate(domain.ground_acceleration_at(time)):
+    for d, a in enumerate(domain.ground_acceleration_at(time).tolist()):
         if a:
             out -= a * domain.mass_influence(d)
     return out
