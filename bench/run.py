@@ -90,17 +90,18 @@ class BenchSession:
         self.stages, self.analyses = [], []
 
     def start(self, model, recorders=(), **_):
+        from fem.responses import StateView
+
+        self.view = StateView
         self.responses = [model.responses[n] for n in self.peaks if n in model.responses]
         return [self]
 
     def record(self, domain) -> None:
-        from fem.responses import StateView
-
-        view = StateView(domain)
+        view, peaks = self.view(domain), self.peaks
         for response in self.responses:
-            value = float(response.evaluate(view))
-            if abs(value) > abs(self.peaks[response.name]):
-                self.peaks[response.name] = value
+            value = response.evaluate(view)  # a float
+            if abs(value) > abs(peaks[response.name]):
+                peaks[response.name] = value
 
     @contextlib.contextmanager
     def stage(self, name, analysis=None, **_):
