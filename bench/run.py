@@ -99,7 +99,7 @@ class BenchSession:
     def record(self, domain) -> None:
         view, peaks = self.view(domain), self.peaks
         for response in self.responses:
-            value = response.evaluate(view)  # a float
+            value = float(response.evaluate(view))
             if abs(value) > abs(peaks[response.name]):
                 peaks[response.name] = value
 
