@@ -146,15 +146,14 @@ class NodeRecorder(Recorder):
             if d not in model.dof_names:
                 raise ModelError(f"node recorder {self.name!r}: unknown DOF {d!r} (this model "
                                  f"has {', '.join(model.dof_names)})")
-        self._rows = np.array([domain.node_index[int(t)] for t in tags], dtype=np.int64)
-        self._cols = np.array([model.dof_names.index(d) for d in dofs], dtype=np.int64)
+        rows = np.array([domain.node_index[int(t)] for t in tags], dtype=np.int64)
+        cols = np.array([model.dof_names.index(d) for d in dofs], dtype=np.int64)
+        self._where = rows[:, None] * domain.ndf + cols[None, :]  # into the full vectors
         layout = Layout(np.asarray(tags, np.int64).copy(), tuple(dofs), np.dtype(np.float64))
         return {q: layout for q in self.quantities}
 
     def _sample(self, view):
-        ndf = view.domain.ndf
-        return {q: view.full(q).reshape(-1, ndf)[self._rows[:, None], self._cols[None, :]]
-                for q in self.quantities}
+        return {q: view.full(q)[self._where] for q in self.quantities}
 
 
 class ElementRecorder(Recorder):
