@@ -43,7 +43,7 @@ import numpy as np
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, FEMError, ModelError
-from fem.recorders import Recorder
+from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
 from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES
@@ -220,11 +220,11 @@ class ResultsWriter:
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
         self.responses = list(model.responses) if model is not None else []
         self._limited = [r for r in self.responses if r.limit is not None]
+        self._check(model)
         # full nodal vectors the node recorders take: computed first in each step's view, so
         # the named responses read their values from them
-        self._full = list(dict.fromkeys(q for r in self.recorders if r.kind == "node"
-                                        for q in r.quantities))
-        self._check(model)
+        self._full = list(dict.fromkeys(q for r in self.recorders
+                                        if isinstance(r, NodeRecorder) for q in r.quantities))
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
