@@ -25,9 +25,11 @@ import re
 import weakref
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from fem.assembler import operator
 from fem.errors import FEMError, ModelError
 
 
@@ -114,7 +116,10 @@ class ResponseSet:
 
 
 _element_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_nodal_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # see StateView.nodal
+# domain -> where a nodal or element value lies: (tags, dof) -> index into the full nodal
+# vector, (tag, response, component) -> (group, row, column); see StateView.nodal, element
+_lookups: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_MISSING = object()
 
 
 def element_locations(domain) -> dict[int, tuple[object, int]]:
@@ -126,11 +131,35 @@ def element_locations(domain) -> dict[int, tuple[object, int]]:
     return index
 
 
+ENTRY_LIMIT = 8
+"""Single nodal values a view computes from the reduced state before it computes full nodal
+vectors (and takes the values from them): a few values cost less that way."""
+_REDUCED = ("displacement", "velocity", "acceleration", "absolute_acceleration")
+
+
+class _Entry(NamedTuple):
+    """One DOF of the full nodal vector: its `index`, and the (coefficient, column) terms of
+    its rows of T_f and T_p, in the order of the product (U = T_f q + T_p u_p)."""
+
+    index: int
+    free: tuple
+    prescribed: tuple
+
+
+def _entry_of(domain, a: int) -> _Entry:
+    rows = []
+    for t in (domain.dofmap.T_f, domain.dofmap.T_p):
+        row = operator(t[a])  # the product's own CSR order (duplicates summed, sorted)
+        rows.append(tuple(zip(row.data.tolist(), row.indices.tolist(), strict=True)))
+    return _Entry(a, *rows)
+
+
 class StateView:
     """The committed state of `domain`, full nodal vectors computed once on first use.
 
     Nodal accessors take one node tag (returning a float, or the node's ndf values without
     `dof`) or a sequence of tags (returning an array). DOF names are the model's (``"ux"``...).
+    Where a node's DOF or an element's component lies is found once per domain and kept.
     """
 
     def __init__(self, domain):
@@ -138,7 +167,17 @@ class StateView:
         self.time = float(domain.committed.time)
         self.step_info = dict(domain.step_info)
         self._cache: dict = {}
-        self._nodal_index = _nodal_index.setdefault(domain, {})
+        self._shared: dict = {}
+        self._lookup = _lookups.setdefault(domain, {})
+        self._entries = 0  # single values computed from the reduced state (see nodal)
+
+    def shared(self, key, function: Callable):
+        """``function(self)``, evaluated once per view under the hashable `key`: for named
+        responses that need the same value (e.g. the components of a plan resultant)."""
+        out = self._shared.get(key, _MISSING)
+        if out is _MISSING:
+            out = self._shared[key] = function(self)
+        return out
 
     # ------------------------------------------------------------------ full vectors (nall,)
     def full(self, quantity: str) -> np.ndarray:
@@ -152,9 +191,11 @@ class StateView:
     def _compute(self, quantity: str) -> np.ndarray:
         d, c = self.domain, self.domain.committed
         if quantity in ("displacement", "velocity"):
-            up, vp = self._prescribed()
-            return d.full_vector(c.q if quantity == "displacement" else c.qd,
-                                 up if quantity == "displacement" else vp)
+            reduced = c.q if quantity == "displacement" else c.qd
+            if not d.imposed_vectors:  # the prescribed values are zero
+                return d.full_vector(reduced)
+            up, vp = d.prescribed_values(self.time)
+            return d.full_vector(reduced, up if quantity == "displacement" else vp)
         if quantity == "acceleration":
             return d.full_vector(c.qdd)
         if quantity == "absolute_acceleration":
@@ -166,11 +207,6 @@ class StateView:
         if quantity == "reaction":
             return d.reactions()
         raise ModelError(f"unknown nodal quantity {quantity!r} (use {', '.join(NODAL)})")
-
-    def _prescribed(self):
-        if "_prescribed" not in self._cache:
-            self._cache["_prescribed"] = self.domain.prescribed_values(self.time)
-        return self._cache["_prescribed"]
 
     # ------------------------------------------------------------------ nodal values
     def node_rows(self, tags: Sequence[int]) -> np.ndarray:
@@ -187,19 +223,59 @@ class StateView:
 
     def nodal(self, quantity: str, tags, dof: str | None = None):
         """`quantity` at node(s) `tags`, DOF `dof` (or every DOF of the node)."""
-        values = self.full(quantity).reshape(-1, self.domain.ndf)
+        try:
+            where = self._lookup.get((tags, dof))
+        except TypeError:  # unhashable tags (a list, an array)
+            where = None
+        if where is None:
+            where = self._locate_nodal(tags, dof)
+        if type(where) is not _Entry:
+            return self.full(quantity)[where]  # a new array
+        if (quantity in _REDUCED and quantity not in self._cache
+                and self._entries < ENTRY_LIMIT):
+            self._entries += 1
+            return self._entry(quantity, where)
+        return float(self.full(quantity)[where.index])
+
+    def _entry(self, quantity: str, entry: _Entry) -> float:
+        """Entry `entry` of the full vector of `quantity` from the few reduced values it
+        depends on, summed as the full product sums them (`fem.assembler.SparseMap`, row by
+        row from 0.0, prescribed part added after), so the same number."""
+        d, c = self.domain, self.domain.committed
+        reduced = c.q if quantity == "displacement" else c.qd if quantity == "velocity" \
+            else c.qdd
+        value = 0.0
+        for coef, j in entry.free:
+            value += coef * reduced.item(j)
+        if quantity in ("displacement", "velocity") and d.imposed_vectors and entry.prescribed:
+            values = d.prescribed_values(self.time)[quantity == "velocity"]
+            part = 0.0
+            for coef, j in entry.prescribed:
+                part += coef * values.item(j)
+            value += part
+        elif quantity == "absolute_acceleration" and entry.index % d.ndf < d.ndm:
+            ag = getattr(d, "ground_acceleration", None)
+            if ag is not None:
+                value += float(ag[entry.index % d.ndf])
+        return value
+
+    def _locate_nodal(self, tags, dof):
+        """Where DOF `dof` (or every DOF) of node(s) `tags` lies: an `_Entry` for one node's
+        DOF, else an array of indices into the full vector, of the accessor's shape."""
         single = isinstance(tags, int | np.integer) or np.ndim(tags) == 0
-        key = (tags if single else tuple(tags), dof)
-        index = self._nodal_index
-        where = index.get(key)
-        if where is None:  # rows and column of these nodes and DOF, once per domain
-            rows = self.node_rows([tags] if single else tags)
-            where = index[key] = rows, None if dof is None else self.dof_columns([dof])[0]
-        rows, col = where
-        out = values[rows] if col is None else values[rows, col]
-        if single:
-            return out[0].copy() if col is None else float(out[0])
-        return out.copy()
+        key = (np.asarray(tags).item() if single else tuple(tags), dof)
+        where = self._lookup.get(key)
+        if where is None:
+            ndf = self.domain.ndf
+            starts = self.node_rows(key[:1] if single else key[0]) * ndf
+            if dof is None:
+                where = starts[:, None] + np.arange(ndf)
+            else:
+                where = starts + self.dof_columns([dof])[0]
+            if single:
+                where = where[0] if dof is None else _entry_of(self.domain, int(where[0]))
+            self._lookup[key] = where
+        return where
 
     def disp(self, tags, dof: str | None = None):
         return self.nodal("displacement", tags, dof)
@@ -225,6 +301,15 @@ class StateView:
     def element(self, tag: int, response: str, component: str | None = None):
         """Response `response` of element `tag`: its component values, or one by name."""
         try:
+            group, row, col = self._lookup[tag, response, component]
+        except (KeyError, TypeError):  # first use
+            group, row, col = self._locate_element(tag, response, component)
+        values = self.group_response(group, response)
+        return values[row].copy() if col is None else float(values[row, col])
+
+    def _locate_element(self, tag, response: str, component: str | None):
+        """(group, row, column of `component` or None) of element `tag`'s `response`."""
+        try:
             group, row = element_locations(self.domain)[int(tag)]
         except KeyError:
             raise ModelError(f"element {tag} does not exist") from None
@@ -232,14 +317,15 @@ class StateView:
         if response not in components:
             raise ModelError(f"element {tag} ({group.type_name}) has no response {response!r} "
                              f"(it reports {', '.join(components)})")
-        values = self.group_response(group, response)[row]
-        if component is None:
-            return values.copy()
-        names = components[response]
-        if component not in names:
-            raise ModelError(f"element {tag} response {response!r} has no component "
-                             f"{component!r} (components: {', '.join(names)})")
-        return float(values[names.index(component)])
+        col = None
+        if component is not None:
+            names = components[response]
+            if component not in names:
+                raise ModelError(f"element {tag} response {response!r} has no component "
+                                 f"{component!r} (components: {', '.join(names)})")
+            col = names.index(component)
+        where = self._lookup[int(tag), response, component] = group, row, col
+        return where
 
 
 NODAL = ("displacement", "velocity", "acceleration", "absolute_acceleration", "reaction")

@@ -43,7 +43,7 @@ import numpy as np
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, FEMError, ModelError
-from fem.recorders import Recorder
+from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
 from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES
@@ -181,11 +181,19 @@ class _Table:
             return
         if reserve and self.reserve is not None:
             self.reserve(self.pending_bytes)
-        end = self.written + self.n
         for name, ds in self.datasets.items():
-            ds.resize(end, axis=0)
-            ds[self.written:end] = self.buffers[name][: self.n]
-        self.written, self.n = end, 0
+            _write_rows(ds, self.written, self.buffers[name][: self.n])
+        self.written, self.n = self.written + self.n, 0
+
+
+def _write_rows(ds, start: int, rows: np.ndarray) -> None:
+    """Grow the chunked dataset `ds` to ``start + len(rows)`` rows and write `rows` (C-ordered,
+    of its dtype) from row `start`, through h5py's low-level interface (half the cost of
+    ``ds.resize``, ``ds[a:b] = rows``, whose selection and checks run in Python)."""
+    ds.id.set_extent((start + len(rows), *rows.shape[1:]))
+    space = ds.id.get_space()
+    space.select_hyperslab((start,) + (0,) * (rows.ndim - 1), rows.shape)
+    ds.id.write(h5py.h5s.create_simple(rows.shape), space, rows)
 
 
 class ResultsWriter:
@@ -211,7 +219,12 @@ class ResultsWriter:
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
         self.responses = list(model.responses) if model is not None else []
+        self._limited = [r for r in self.responses if r.limit is not None]
         self._check(model)
+        # full nodal vectors the node recorders take: computed first in each step's view, so
+        # the named responses read their values from them
+        self._full = list(dict.fromkeys(q for r in self.recorders
+                                        if isinstance(r, NodeRecorder) for q in r.quantities))
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
@@ -362,10 +375,11 @@ class ResultsWriter:
             self.begin_stage("analysis")
         view = StateView(domain)
         info = view.step_info
+        for quantity in self._full:
+            view.full(quantity)
         values = {r.name: r.evaluate(view) for r in self.responses}
-        for r in self.responses:
-            if r.limit is not None and abs(values[r.name]) > r.limit \
-                    and r.name not in self._warned:
+        for r in self._limited:
+            if abs(values[r.name]) > r.limit and r.name not in self._warned:
                 self._warned.add(r.name)
                 units = f" {r.units}" if r.units else ""
                 self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
