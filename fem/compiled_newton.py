@@ -1,7 +1,7 @@
 """A whole Newton step of a small dynamic model in one compiled call.
 
 For a model of up to `fem.linsolve.DENSE_LIMIT` free DOFs without imposed displacements,
-integrated by `Newmark` / `HHT` (the integrator's ``compiled_terms``) with plain Newton, with or
+integrated by `Newmark` / `HHT` (the integrator's ``compiles``) with plain Newton, with or
 without its `LineSearch`, and a `NormDispIncr`, `NormUnbalance` or `EnergyIncr` test, whose
 nonlinear element groups all provide a compiled update (``compiled_update``, below), the
 iterations of a step - element updates, assembly of the unbalance and of the effective tangent
@@ -355,14 +355,13 @@ _modules: dict = {}
 def step_function(kernels: tuple):
     """The compiled step calling `kernels` (one per nonlinear group, in order), generated
     and imported once per combination; None when a kernel is not importable by name."""
-    key = kernels
-    if key in _modules:
-        return _modules[key]
+    if kernels in _modules:
+        return _modules[kernels]
     for k in kernels:
         func = getattr(k, "py_func", None)
         module = sys.modules.get(getattr(func, "__module__", None))
         if func is None or getattr(module, func.__name__, None) is not k:
-            _modules[key] = None
+            _modules[kernels] = None
             return None
     source = _source(kernels)
     name = "fem_step_" + hashlib.sha1(source.encode()).hexdigest()[:16]
@@ -375,7 +374,7 @@ def step_function(kernels: tuple):
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    _modules[key] = module.step
+    _modules[kernels] = module.step
     return module.step
 
 
@@ -400,7 +399,7 @@ class DenseSystem:
 
     def __init__(self, domain, groups):
         n = domain.nfree
-        self.domain, self.groups = domain, groups
+        self.groups = groups  # no reference to the domain: it is the cache's weak key
         self.mass = domain.mass_matrix().toarray()
         self.k_linear = domain.matrix(domain.linear_stiffness_data()).toarray()
         t_f = sp.csr_matrix(domain.dofmap.T_f)
