@@ -33,9 +33,13 @@ last trial state of the step (the first trial of a step: the committed state) mo
 sensitivity to u, v and N, and ended by a full step from within a residual of 1e-8 N
 (quadratic convergence: the result is the solution to round-off, whatever the start) or by a
 start whose residual is already at round-off; F = G_4.
-The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem:
-dx/dp = -(dR/dx)^-1 dR/dp, p = (u, v, N). With G_i = N c_i + f_i + r_i and K_i = d(f_i +
-r_i)/du_i (a block per surface), dG_i/du_j = N T_ij I + K_i delta_ij, T = the coupling above.
+The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem (dx/dp = -(dR/dx)^-1
+dR/dp, p = (u, v, N)). Both linear systems, the Newton step's and the tangent's, are those of
+the surfaces in series and are solved in closed form by m x m blocks (`_factor`, `_series`)
+instead of as one 3m x 3m system: with K_i = d(f_i + r_i)/du_i, surface i linearized is
+A_i du_i + N/Reff_j du_j = dF - B_i, A_i = N/Reff_i I + K_i, j the surface whose slide plate
+tilts recess i (2: 1, 3: 4; none for 1 and 4), so that du_i = C_i dF - H_i surface by surface
+along the chain 1 -> 2, 4 -> 3, and sum_i du_i (0, or du for the tangent) gives dF.
 """
 
 from __future__ import annotations
@@ -46,8 +50,10 @@ from fem.materials.bouc_wen import point_step
 from fem.errors import ElementError
 from fem.jit import inner
 
-# pendulum coupling c = T U, T_ij = _TILT_ij / Reff_j (rows: surfaces, columns: u1..u4)
-_TILT = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 1], [0, 0, 0, 1]], float)
+# the surface whose slide plate carries each recess (c_2 = c_1 + u2/Reff2, c_3 = c_4 + u3/Reff3;
+# -1: none), and an order in which that surface comes first
+_BASE = (-1, 0, 3, -1)
+_ORDER = (0, 3, 1, 2)
 # columns of the per-surface constants (n, 4, 13)
 (_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS, _BOUND) = range(13)
 _ROUNDOFF = 8 * np.finfo(float).eps  # of a residual, relative to the largest surface force
@@ -83,6 +89,9 @@ class TripleFPSurfaces:
                  ndim=2, tags=None, owner="triple_fp"):
         R = np.asarray(R_eff, float)
         self.n, self.m = R.shape[0], int(ndim)
+        # its length is m as the kernels' compile-time constant: their loops over the m
+        # components unroll
+        self.axes = tuple(range(self.m))
         n = self.n
         per_surface = [np.broadcast_to(np.asarray(x, float), (n, 4))
                        for x in (R, mu_slow, mu_fast, rate)]
@@ -133,7 +142,7 @@ class TripleFPSurfaces:
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
         """The constants and committed state `solve` takes after (u, v, N, hold)."""
-        return (self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
+        return (self.axes, self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
                 int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
 
     def failure(self) -> ElementError:
@@ -152,18 +161,20 @@ class TripleFPSurfaces:
 
 # --------------------------------------------------------------------------- kernels
 @inner(inline="always")
-def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
+def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
                     U, W, Z, dZ, c, G, K, df_drho, mu, speed, touched):
     """Surface forces G (4, m) of one bearing at unknowns x (3, m), with K (4, m, m) =
-    d(f_i + r_i)/du_i, df/drho (4, m), mu, c = T U, the speeds and contacts. Returns
+    d(f_i + r_i)/du_i, df/drho (4, m), mu, the tilts c (4, m), the speeds and contacts. Returns
     (Bouc-Wen converged, max |R|) (inf when not finite)."""
-    m = u.shape[0]
     for a in range(m):
         s = 0.0
         for i in range(3):
             U[i, a] = x[i, a]
             s += x[i, a]
         U[3, a] = u[a] - s
+        for i in _ORDER:
+            j = _BASE[i]
+            c[i, a] = U[i, a] * inv_R[i] + (c[j, a] if j >= 0 else 0.0)
     ok = True
     for i in range(4):
         for a in range(m):
@@ -196,11 +207,7 @@ def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_it
         Nmu = N * mu[i]
         rr = 0.0
         for a in range(m):
-            t = 0.0
-            for j in range(4):
-                t += T[i, j] * U[j, a]
-            c[i, a] = t
-            G[i, a] = N * t + Nmu * Z[i, a]
+            G[i, a] = N * c[i, a] + Nmu * Z[i, a]
             for b in range(m):
                 K[i, a, b] = Nmu * dZ[i, a, b]
             df_drho[i, a] = 0.0
@@ -236,54 +243,90 @@ def _surface_forces(x, u, rho, N, cs, T, Uc, Zc, speed_c, hold, rate_free, bw_it
     return ok, norm
 
 
-@inner
-def _jacobian(N, T, K, J):
-    """dR/dx (3m, 3m) from T and K: N (T_ij - T_i4 - T_4j + T_44) I + K_i delta_ij + K_4."""
-    m = K.shape[1]
-    for i in range(3):
-        for j in range(3):
-            t = N * (T[i, j] - T[i, 3] - T[3, j] + T[3, 3])
-            for a in range(m):
-                for b in range(m):
-                    J[i * m + a, j * m + b] = ((t if a == b else 0.0)
-                                               + (K[i, a, b] if i == j else 0.0) + K[3, a, b])
-
-
-@inner
-def _solve(A, B, n):
-    """B <- A^-1 B for the leading n x n block of A (overwritten), Gaussian elimination with
-    partial pivoting; False when a pivot is zero or not finite."""
-    nr = B.shape[1]
-    for k in range(n):
-        p = k
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > abs(A[p, k]):
-                p = i
-        if not (A[p, k] != 0.0 and np.isfinite(A[p, k])):
-            return False
-        if p != k:
-            for j in range(n):
-                A[k, j], A[p, j] = A[p, j], A[k, j]
-            for j in range(nr):
-                B[k, j], B[p, j] = B[p, j], B[k, j]
-        for i in range(k + 1, n):
-            f = A[i, k] / A[k, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-                for j in range(nr):
-                    B[i, j] -= f * B[k, j]
-    for k in range(n - 1, -1, -1):
-        for j in range(nr):
-            s = B[k, j]
-            for i in range(k + 1, n):
-                s -= A[k, i] * B[i, j]
-            B[k, j] = s / A[k, k]
+@inner(inline="always")
+def _invert(m, A) -> bool:
+    """A (m, m), m = 1 or 2, inverted in place (closed form); False when singular or not
+    finite."""
+    if m == 1:
+        det = A[0, 0]
+        A[0, 0] = 1.0
+    else:
+        a, b, c, d = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
+        det = a * d - b * c
+        A[0, 0], A[0, 1], A[1, 0], A[1, 1] = d, -b, -c, a
+    if not (det != 0.0 and np.isfinite(det)):
+        return False
+    inv = 1.0 / det
+    for a in range(m):
+        for b in range(m):
+            A[a, b] *= inv
     return True
 
 
+@inner(inline="always")
+def _factor(axes, N, inv_R, K, A_inv, C, S_inv) -> bool:
+    """The linearized surfaces in series: A_i = N/Reff_i I + K_i (A_inv: inverted), the
+    compliances C_i = du_i/dF of the chain (C_i = A_i^-1 (I - N/Reff_j C_j), j its base
+    surface, else A_i^-1) and S_inv = (sum C_i)^-1 (all (m, m), m = len(axes)); False when
+    one is singular."""
+    m = len(axes)
+    for i in range(4):
+        for a in range(m):
+            for b in range(m):
+                A_inv[i, a, b] = K[i, a, b] + (N * inv_R[i] if a == b else 0.0)
+        if not _invert(m, A_inv[i]):
+            return False
+    for i in _ORDER:
+        j = _BASE[i]
+        for a in range(m):
+            for b in range(m):
+                s = A_inv[i, a, b]
+                if j >= 0:
+                    for e in range(m):
+                        s -= N * inv_R[j] * A_inv[i, a, e] * C[j, e, b]
+                C[i, a, b] = s
+    for a in range(m):
+        for b in range(m):
+            S_inv[a, b] = C[0, a, b] + C[1, a, b] + C[2, a, b] + C[3, a, b]
+    return _invert(m, S_inv)
+
+
+@inner(inline="always")
+def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
+    """Solves the linearized surfaces (`_factor`) for the changes du_i, dF of the m x nr
+    right-hand sides B (4, m, nr): A_i du_i + N/Reff_j du_j + B_i = dF (j the base surface of
+    i), sum_i du_i = E (E = [I 0] when `unit`, else 0): du_i = C_i dF - H_i with H_i =
+    A_i^-1 (B_i - N/Reff_j H_j), dF = S^-1 (E + sum_i H_i). B is overwritten by du; w (m,)
+    is scratch."""
+    m, nr = len(axes), B.shape[2]
+    for r in range(nr):
+        for i in _ORDER:
+            j = _BASE[i]
+            for a in range(m):
+                w[a] = B[i, a, r] - (N * inv_R[j] * B[j, a, r] if j >= 0 else 0.0)
+            for a in range(m):
+                s = 0.0
+                for e in range(m):
+                    s += A_inv[i, a, e] * w[e]
+                B[i, a, r] = s
+        for a in range(m):
+            w[a] = (B[0, a, r] + B[1, a, r] + B[2, a, r] + B[3, a, r]
+                    + (1.0 if unit and r == a else 0.0))
+        for a in range(m):
+            s = 0.0
+            for e in range(m):
+                s += S_inv[a, e] * w[e]
+            dF[a, r] = s
+        for i in range(4):
+            for a in range(m):
+                s = -B[i, a, r]
+                for e in range(m):
+                    s += C[i, a, e] * dF[e, r]
+                B[i, a, r] = s
+
+
 @inner
-def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
+def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
           bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u, v
     (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; overwrites the trial arrays
@@ -293,14 +336,17 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
     Newton iteration starts from the trial state (U, dx/dp, p: the last solve of this step,
     or the committed state) moved by its sensitivity to the input (converged to round-off,
     the result does not depend on the start)."""
-    n, m = u.shape
-    n3, npar = 3 * m, 2 * m + 1
-    x, x0, step = np.empty((3, m)), np.empty((3, m)), np.empty((3, m))
-    W, dZ = np.empty((4, m)), np.empty((4, m, m))
-    c, G, K = np.empty((4, m)), np.empty((4, m)), np.empty((4, m, m))
-    df_drho, mu, T = np.empty((4, m)), np.empty(4), np.empty((4, 4))
-    J, rhs, sens = np.empty((n3, n3)), np.empty((n3, 1)), np.empty((n3, npar))
-    drho_du, drho_dv, dp, u_c = np.empty(m), np.empty(m), np.empty(npar), np.empty(m)
+    n, m = u.shape[0], len(axes)
+    npar = 2 * m + 1
+    # scratch, in few allocations (one costs about a tenth of a bearing's residual)
+    W, c, G, df_drho = np.empty((4, 4, m))
+    x, x0, step = np.empty((3, 3, m))
+    dZ, K = np.empty((2, 4, m, m))
+    A_inv, C = np.empty((4, m, m)), np.empty((4, m, m))
+    drho_du, drho_dv, u_c = np.empty((3, m))
+    mu, inv_R = np.empty((2, 4))
+    S_inv, dF, dp, w = np.empty((m, m)), np.empty((m, npar)), np.empty(npar), np.empty(m)
+    rhs, sens = np.empty((4, m, 1)), np.empty((4, m, npar))
     converged_all = True
     for k in range(n):
         for a in range(m):
@@ -348,17 +394,15 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
                 for j in range(npar):
                     s += dx_dp[k, i * m + a, j] * dp[j]
                 x[i, a] = s
-        for j in range(4):
-            inv_R = 1.0 / cs[j, _R]
-            for i in range(4):
-                T[i, j] = _TILT[i, j] * inv_R
+        for i in range(4):
+            inv_R[i] = 1.0 / cs[i, _R]
         # Newton with backtracking, written around one evaluation (inlined once): the start,
         # a Newton step (full, or halved until the residual decreases, at most 12 times)
         start, near, converged = True, False, False
         res = alpha = 0.0
         iterations = halvings = 0
         while True:
-            ok, new = _surface_forces(x, u[k], rho, Nk, cs, T, U_c[k], Z_c[k], speed_c[k],
+            ok, new = _surface_forces(m, x, u[k], rho, Nk, cs, inv_R, U_c[k], Z_c[k], speed_c[k],
                                       hold, rate_free, bw_iter, bw_tol, U[k], W, Z[k], dZ, c,
                                       G, K, df_drho, mu, speed[k], touched[k])
             if start:
@@ -390,16 +434,17 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
             if converged or iterations == max_iter:
                 break
             iterations += 1
-            _jacobian(Nk, T, K, J)
-            for i in range(3):
+            for i in range(4):
                 for a in range(m):
-                    rhs[i * m + a, 0] = G[3, a] - G[i, a]
-            if not _solve(J, rhs, n3):
+                    rhs[i, a, 0] = G[i, a] - G[3, a]
+            if _factor(axes, Nk, inv_R, K, A_inv, C, S_inv):
+                _series(axes, Nk, inv_R, A_inv, C, S_inv, rhs, dF, False, w)
+            else:
                 rhs[:] = np.nan
             for i in range(3):
                 for a in range(m):
                     x0[i, a] = x[i, a]
-                    step[i, a] = rhs[i * m + a, 0]
+                    step[i, a] = rhs[i, a, 0]
                     x[i, a] = x0[i, a] + step[i, a]
             near = res <= basin * Nk  # full steps there (round-off below)
             alpha, halvings = 1.0, 0
@@ -408,38 +453,25 @@ def solve(u, v, N, hold, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol,
             status[k] = NOT_CONVERGED
             converged_all = False
             continue
-        # tangent: dx/dp = -(dR/dx)^-1 dR/dp, dG_i/dp: u through u4 and rho, v through rho
-        _jacobian(Nk, T, K, J)
-        for i in range(3):
-            for a in range(m):
-                row = i * m + a
-                for b in range(m):
-                    du_i = (Nk * (T[i, 3] - T[3, 3]) if a == b else 0.0) - K[3, a, b]
-                    sens[row, b] = -(du_i + (df_drho[i, a] - df_drho[3, a]) * drho_du[b])
-                    sens[row, m + b] = -(df_drho[i, a] - df_drho[3, a]) * drho_dv[b]
-                sens[row, 2 * m] = -(c[i, a] + mu[i] * Z[k, i, a] - c[3, a] - mu[3] * Z[k, 3, a])
-        if not _solve(J, sens, n3):
+        # tangent: the linearized surfaces (`_series`) with the partial derivatives dG_i/dp at
+        # fixed u_i (u, v through rho; N) and sum du_i = du
+        if not _factor(axes, Nk, inv_R, K, A_inv, C, S_inv):
             status[k] = NOT_CONVERGED
             converged_all = False
             continue
+        for i in range(4):
+            for a in range(m):
+                for b in range(m):
+                    sens[i, a, b] = df_drho[i, a] * drho_du[b]
+                    sens[i, a, m + b] = df_drho[i, a] * drho_dv[b]
+                sens[i, a, 2 * m] = c[i, a] + mu[i] * Z[k, i, a]
+        _series(axes, Nk, inv_R, A_inv, C, S_inv, sens, dF, True, w)
         for a in range(m):
             F[k, a] = G[3, a]
             for j in range(npar):
-                # dF/dp = dG_4/dx dx/dp + dG_4/dp, dG_4/du_j = N T_4j I - (N T_44 I + K_4)
-                s = 0.0
-                for jj in range(3):
-                    t = Nk * (T[3, jj] - T[3, 3])
-                    for b in range(m):
-                        s += ((t if a == b else 0.0) - K[3, a, b]) * sens[jj * m + b, j]
-                if j < m:
-                    s += (Nk * T[3, 3] if a == j else 0.0) + K[3, a, j] + df_drho[3, a] * drho_du[j]
-                elif j < 2 * m:
-                    s += df_drho[3, a] * drho_dv[j - m]
-                else:
-                    s += c[3, a] + mu[3] * Z[k, 3, a]
-                dF_dp[k, a, j] = s
-            for i in range(3):
-                dx_dp[k, i * m + a, :] = sens[i * m + a, :]
+                dF_dp[k, a, j] = dF[a, j]
+                for i in range(3):
+                    dx_dp[k, i * m + a, j] = sens[i, a, j]
         total = 0.0
         for a in range(m):
             total += (u[k, a] - u_c[a]) ** 2
