@@ -35,11 +35,11 @@ sensitivity to u, v and N, and ended by a full step from within a residual of 1e
 start whose residual is already at round-off; F = G_4.
 The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem (dx/dp = -(dR/dx)^-1
 dR/dp, p = (u, v, N)). Both linear systems, the Newton step's and the tangent's, are those of
-the surfaces in series and are solved in closed form by m x m blocks (`_factor`, `_series`)
-instead of as one 3m x 3m system: with K_i = d(f_i + r_i)/du_i, surface i linearized is
-A_i du_i + N/Reff_j du_j = dF - B_i, A_i = N/Reff_i I + K_i, j the surface whose slide plate
-tilts recess i (2: 1, 3: 4; none for 1 and 4), so that du_i = C_i dF - H_i surface by surface
-along the chain 1 -> 2, 4 -> 3, and sum_i du_i (0, or du for the tangent) gives dF.
+the surfaces in series, solved by m x m blocks (`_factor`, `_series`): with K_i = d(f_i +
+r_i)/du_i, surface i linearized is A_i du_i + N/Reff_j du_j = dF - B_i, A_i = N/Reff_i I + K_i,
+j the surface whose slide plate tilts recess i (2: 1, 3: 4; none for 1 and 4), so that
+du_i = C_i dF - H_i surface by surface along the chains 1 -> 2 and 4 -> 3, and sum_i du_i
+(0 for the Newton step, du for the tangent) gives dF.
 """
 
 from __future__ import annotations
@@ -163,9 +163,9 @@ class TripleFPSurfaces:
 @inner(inline="always")
 def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
                     U, W, Z, dZ, c, G, K, df_drho, mu, speed, touched):
-    """Surface forces G (4, m) of one bearing at unknowns x (3, m), with K (4, m, m) =
-    d(f_i + r_i)/du_i, df/drho (4, m), mu, the tilts c (4, m), the speeds and contacts. Returns
-    (Bouc-Wen converged, max |R|) (inf when not finite)."""
+    """Surface forces G (4, m) of one bearing (m plan components) at unknowns x (3, m), with
+    K (4, m, m) = d(f_i + r_i)/du_i, df/drho (4, m), mu, the tilts c (4, m), the speeds and
+    contacts. Returns (Bouc-Wen converged, max |R|) (inf when not finite)."""
     for a in range(m):
         s = 0.0
         for i in range(3):
@@ -329,16 +329,17 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
 def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
           bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u, v
-    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state`; overwrites the trial arrays
-    (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, 2m+1), U, Z (n, 4, m), dx/dp
-    (n, 3m, 2m+1), p (n, 2m+1), touched, sliding, speed (n, 4), status (n,) (OK or
-    NOT_CONVERGED) and the final max |R| (n,); returns whether every bearing converged. The
+    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state` (axes: (0,) or (0, 1), m =
+    len(axes)); overwrites the trial arrays (`TripleFPSurfaces.trial`) F (n, m), dF/dp
+    (n, m, 2m+1), U, Z (n, 4, m), dx/dp (n, 3m, 2m+1), p (n, 2m+1), touched, sliding, speed
+    (n, 4), status (n,) (OK or NOT_CONVERGED) and the final max |R| (n,); returns whether
+    every bearing converged. The
     Newton iteration starts from the trial state (U, dx/dp, p: the last solve of this step,
     or the committed state) moved by its sensitivity to the input (converged to round-off,
     the result does not depend on the start)."""
     n, m = u.shape[0], len(axes)
     npar = 2 * m + 1
-    # scratch, in few allocations (one costs about a tenth of a bearing's residual)
+    # scratch, grouped into few allocations (each costs about a third of a bearing's residual)
     W, c, G, df_drho = np.empty((4, 4, m))
     x, x0, step = np.empty((3, 3, m))
     dZ, K = np.empty((2, 4, m, m))
