@@ -296,9 +296,16 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
     """Solves the linearized surfaces (`_factor`) for the changes du_i, dF of the m x nr
     right-hand sides B (4, m, nr): A_i du_i + N/Reff_j du_j + B_i = dF (j the base surface of
     i), sum_i du_i = E (E = [I 0] when `unit`, else 0): du_i = C_i dF - H_i with H_i =
-    A_i^-1 (B_i - N/Reff_j H_j), dF = S^-1 (E + sum_i H_i). B is overwritten by du; w (m,)
-    is scratch."""
+    A_i^-1 (B_i - N/Reff_j H_j), dF = S^-1 (E + sum_i H_i), except that the most compliant
+    surface takes E - (the others' du), which C_i dF - H_i would give as a small difference of
+    large terms. B is overwritten by du; w (m,) is scratch."""
     m, nr = len(axes), B.shape[2]
+    soft, largest = 0, -1.0
+    for i in range(4):
+        for a in range(m):
+            for b in range(m):
+                if abs(C[i, a, b]) > largest:
+                    soft, largest = i, abs(C[i, a, b])
     for r in range(nr):
         for i in _ORDER:
             j = _BASE[i]
@@ -317,12 +324,18 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
             for e in range(m):
                 s += S_inv[a, e] * w[e]
             dF[a, r] = s
+        for a in range(m):
+            w[a] = 1.0 if unit and r == a else 0.0
         for i in range(4):
-            for a in range(m):
-                s = -B[i, a, r]
-                for e in range(m):
-                    s += C[i, a, e] * dF[e, r]
-                B[i, a, r] = s
+            if i != soft:
+                for a in range(m):
+                    s = -B[i, a, r]
+                    for e in range(m):
+                        s += C[i, a, e] * dF[e, r]
+                    B[i, a, r] = s
+                    w[a] -= s
+        for a in range(m):
+            B[soft, a, r] = w[a]
 
 
 @inner
