@@ -172,7 +172,7 @@ class Newton:
         Newton, the integrator, the solver and the model allow (`fem.compiled_newton`), else
         (and to report a step the compiled loop could not finish) on the Python hooks."""
         if self._compilable(integrator, solver):
-            integrator.new_step(dt, update_elements=False)
+            integrator.new_step(dt, predict=False)
             its = compiled_newton.run_step(self, integrator, integrator.compiled_terms())
             if its is not None:
                 self.iterations = its

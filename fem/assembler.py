@@ -19,7 +19,7 @@ from fem.jit import kernel
 
 
 @kernel
-def _csr_product(indptr, indices, data, x, out, factor, accumulate):
+def csr_product(indptr, indices, data, x, out, factor, accumulate):
     """out (+)= factor A x for CSR A."""
     for i in range(len(indptr) - 1):
         acc = 0.0
@@ -45,11 +45,11 @@ class SparseMap:
 
     def __matmul__(self, x: np.ndarray) -> np.ndarray:
         out = np.empty(self.shape[0])
-        _csr_product(self.indptr, self.indices, self.data, _flat(x), out, 1.0, False)
+        csr_product(self.indptr, self.indices, self.data, _flat(x), out, 1.0, False)
         return out
 
     def add_product(self, out: np.ndarray, x: np.ndarray, factor: float = 1.0) -> None:
-        _csr_product(self.indptr, self.indices, self.data, _flat(x), out, factor, True)
+        csr_product(self.indptr, self.indices, self.data, _flat(x), out, factor, True)
 
 
 def _flat(x) -> np.ndarray:

@@ -44,6 +44,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
+from fem.assembler import csr_product, operator
 from fem.jit import inner
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE
 
@@ -187,6 +188,19 @@ def _move(arrays, dq, eta, c_c, c_m):
 
 
 @inner
+def _predict(arrays, dt):
+    """Newmark's predictor (integrators/newmark.py): q = q_n + dt v_n + dt^2/2 a_n,
+    v = v_n + dt a_n, a = a_n, into the trial arrays."""
+    q, v, a, q_n, v_n, a_n = (arrays[7], arrays[8], arrays[9], arrays[21], arrays[22],
+                              arrays[23])
+    h = 0.5 * dt * dt
+    for i in range(len(q)):
+        q[i] = q_n[i] + dt * v_n[i] + h * a_n[i]
+        v[i] = v_n[i] + dt * a_n[i]
+        a[i] = a_n[i]
+
+
+@inner
 def _dot(x, y):
     s = 0.0
     for i in range(len(x)):
@@ -262,10 +276,12 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
     """Newton iterations of a Newmark/HHT step from the trial state in `arrays`.
 
     arrays: (M, K_lin, C (or empty), A0 = c_m M + s (K_lin + c_c C), P, P_n, G_n, q, v, a,
-    f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq, LU row ends); q, v, a are updated
-    in place and f_d, F are those of the final state. fs: (dt, c_c, c_m, alpha, tol, ls_tol,
-    ls_min_eta, ls_max_eta, ls_max_iter, pivot_tol); ints: (test kind of `TESTS`, max_iter,
-    line search). Returns (status, iterations).
+    f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq, LU row ends, q_n, v_n, a_n, T_f
+    (indptr, indices, data), U, V): q, v, a (trial) start from the predictor of the committed
+    q_n, v_n, a_n; f_d, F are those of the final state and, when it converged, U = T_f q and
+    V = T_f v. fs: (dt, c_c, c_m, alpha, tol, ls_tol, ls_min_eta, ls_max_eta, ls_max_iter,
+    pivot_tol); ints: (test kind of `TESTS`, max_iter, line search). Returns (status,
+    iterations).
     """
     c_c, c_m, alpha, tol, pivot_tol = fs[1], fs[2], fs[3], fs[4], fs[9]
     kind, max_iter, search = ints[0], ints[1], ints[2]
@@ -274,6 +290,7 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
     last = arrays[20]
     damped = arrays[2].shape[0] > 0
     s = 1.0 + alpha
+    _predict(arrays, fs[0])
     if _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r) != 0:
         return ELEMENT_FAILED, 0
     for it in range(1, max_iter + 1):
@@ -298,6 +315,8 @@ def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
             norm = 0.5 * abs(_dot(dq, r))
         norms[it - 1] = norm
         if norm <= tol:
+            csr_product(arrays[24], arrays[25], arrays[26], arrays[7], arrays[27], 1.0, False)
+            csr_product(arrays[24], arrays[25], arrays[26], arrays[8], arrays[28], 1.0, False)
             return CONVERGED, it
         if not np.isfinite(norm):
             return DIVERGED, it
@@ -403,6 +422,8 @@ class DenseSystem:
         self.mass = domain.mass_matrix().toarray()
         self.k_linear = domain.matrix(domain.linear_stiffness_data()).toarray()
         t_f = sp.csr_matrix(domain.dofmap.T_f)
+        full = operator(t_f)
+        self.t_f = (full.indptr, full.indices, full.data)
         self.maps = []
         for g in groups:
             idx = domain.group_dofs[domain.groups.index(g)]
@@ -493,21 +514,24 @@ def run_step(newton, integrator, terms) -> int | None:
     if step is None:
         return None
     dt, c_c, c_m, alpha, p, p_n, g_n, damping = terms
-    a0, c = system.constant(c_m, 1.0 + alpha, c_c, damping)
-    tr = domain.trial
+    a0, c_damping = system.constant(c_m, 1.0 + alpha, c_c, damping)
+    tr, c = domain.trial, domain.committed
     test, search = newton.test, newton.line_search
     f_d, f = np.empty(domain.nfree), np.empty(domain.nfree)
+    u_full, v_full = np.empty(domain.nall), np.empty(domain.nall)
     norms = system.norms(test.max_iter)
     searched = (0.5, 0.1, 10.0, 0.0) if search is None else (
         search.tolerance, search.min_eta, search.max_eta, float(search.max_iter))
-    status, its = step(tuple(groups), (system.mass, system.k_linear, c, a0, p, p_n, g_n, tr.q,
-                                       tr.qd, tr.qdd, f_d, f, norms, *system.work),
+    status, its = step(tuple(groups),
+                       (system.mass, system.k_linear, c_damping, a0, p, p_n, g_n, tr.q, tr.qd,
+                        tr.qdd, f_d, f, norms, *system.work, c.q, c.qd, c.qdd, *system.t_f,
+                        u_full, v_full),
                        (dt, c_c, c_m, alpha, test.tol, *searched, PIVOT_TOLERANCE),
                        (TESTS[type(test).__name__], test.max_iter, search is not None))
     if status != CONVERGED:
         return None
     test.norms = norms[:its].tolist()
-    domain.set_trial(tr.q, groups=domain.linear_groups)  # and the full U, V
+    domain.set_full_trial(u_full, v_full, domain.linear_groups)
     integrator.set_trial_forces(f_d, f)
     return its
 

@@ -244,6 +244,18 @@ class Domain:
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(group, "update", exc) from exc
 
+    def set_full_trial(self, U: np.ndarray, V: np.ndarray, groups) -> None:
+        """The full vectors U = T_f q, V = T_f qd of the trial state already in place, found
+        with it by a compiled Newton step (`fem.compiled_newton`, which has updated the other
+        groups and runs only without imposed displacements); `groups` are updated from them."""
+        self.U, self.V = U, V
+        for group, idx in zip(self.groups, self.group_dofs, strict=True):
+            if group in groups:
+                try:
+                    group.update(U[idx], V[idx])
+                except NUMERIC_ERRORS as exc:
+                    raise _numeric_failure(group, "update", exc) from exc
+
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),
         None when those are zero: with it, their reduced force is K_ff q + this."""

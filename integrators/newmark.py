@@ -72,9 +72,10 @@ class Newmark(DynamicIntegrator):
         return f"{type(self).__name__}(beta={self.beta:g}, gamma={self.gamma:g})"
 
     # ------------------------------------------------------------------ step
-    def new_step(self, dt: float, *, update_elements: bool = True) -> None:
-        """Predictor and load of a step of `dt`. ``update_elements=False``: the element
-        groups are not updated at the predicted state (a compiled Newton step does it)."""
+    def new_step(self, dt: float, *, predict: bool = True) -> None:
+        """Predictor and load of a step of `dt`. ``predict=False``: the load, coefficients and
+        step context only; a compiled Newton step (`fem.compiled_newton`) predicts the trial
+        state and updates the elements itself."""
         if not self.started:
             self.start()
         dt = float(dt)
@@ -85,9 +86,11 @@ class Newmark(DynamicIntegrator):
         self.c_c = self.gamma / (self.beta * dt)
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._p = self.external(c.time + dt)
+        if not predict:
+            self._set_trial(self.domain.trial.q, time=c.time + dt, groups=())
+            return
         q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
-        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt,
-                        None if update_elements else ())
+        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
 
     def compiles(self) -> bool:
         """Whether `fem.compiled_newton` may solve this integrator's steps: its equations are
