@@ -338,7 +338,7 @@ def step(groups, arrays, fs, ints):
 
 
 def _source(kernels) -> str:
-    lines = [_HEAD]
+    lines = [_HEAD, f"# {__name__}: {_file_digest(sys.modules[__name__])}"]  # the inlined loop
     for i, k in enumerate(kernels):
         module = k.py_func.__module__
         # the step links the kernels' code in and numba checks only this file's time stamp:
