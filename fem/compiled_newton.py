@@ -531,7 +531,7 @@ def run_step(newton, integrator, terms) -> int | None:
     if status != CONVERGED:
         return None
     test.norms = norms[:its].tolist()
-    domain.set_full_trial(u_full, v_full, domain.linear_groups)
+    domain.set_full_trial(u_full, v_full)
     integrator.set_trial_forces(f_d, f)
     return its
 

@@ -112,6 +112,8 @@ class Domain:
         self.group_by_type = {g.type_name: g for g in self.groups}
         # the linear groups' reduced force is K q (+ prescribed part): no per-iteration assembly
         self.linear_groups = [g for g in self.groups if g.linear]
+        self._all_updates = list(zip(self.groups, self.group_dofs, strict=True))
+        self._linear_updates = [(g, idx) for g, idx in self._all_updates if g.linear]
         self._nonlinear_blocks = [(b, g) for b, g in enumerate(self.groups) if not g.linear]
         self._k_linear = self._f_linear_prescribed = None
 
@@ -205,13 +207,13 @@ class Domain:
 
     # ------------------------------------------------------------------ state
     def set_trial(self, q, qd=None, qdd=None, time: float | None = None, *,
-                  c_v: float = 0.0, groups=None) -> None:
+                  c_v: float = 0.0, elements: bool = True) -> None:
         """Set the trial state and update every element from it (committed state + trial).
 
         Giving `time` starts a step: every group receives ``StepContext(time, time - committed
         time, c_v)``, `c_v` being the integrator's d(velocity)/d(displacement) coefficient.
-        `groups`: the groups to update (default every group; `fem.compiled_newton` updates the
-        nonlinear ones itself); none: the full vectors U, V are not formed either.
+        ``elements=False``: neither the groups nor the full vectors U, V are updated (a compiled
+        Newton step does both, see `set_full_trial`).
         """
         tr = self.trial
         if time is not None:
@@ -229,32 +231,30 @@ class Domain:
             tr.qd[:] = qd
         if qdd is not None and qdd is not tr.qdd:
             tr.qdd[:] = qdd
-        if groups is not None and not groups:
-            return  # U, V follow with the next update
+        if not elements:
+            return
         self.U = self._t_f @ tr.q
         self.V = self._t_f @ tr.qd
         if self.imposed_vectors:
             self.U += self._up_full
             self.V += self._vp_full
-        for group, idx in zip(self.groups, self.group_dofs, strict=True):
-            if groups is not None and group not in groups:
-                continue
+        self._update_groups(self._all_updates)
+
+    def set_full_trial(self, U: np.ndarray, V: np.ndarray) -> None:
+        """The full vectors U = T_f q, V = T_f qd of the trial state already in place, found
+        with it by a compiled Newton step (`fem.compiled_newton`, which has updated the
+        nonlinear groups and runs only without imposed displacements); the linear groups are
+        updated from them."""
+        self.U, self.V = U, V
+        self._update_groups(self._linear_updates)
+
+    def _update_groups(self, updates) -> None:
+        """Update each (group, DOF indices) of `updates` from U, V."""
+        for group, idx in updates:
             try:
                 group.update(self.U[idx], self.V[idx])
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(group, "update", exc) from exc
-
-    def set_full_trial(self, U: np.ndarray, V: np.ndarray, groups) -> None:
-        """The full vectors U = T_f q, V = T_f qd of the trial state already in place, found
-        with it by a compiled Newton step (`fem.compiled_newton`, which has updated the other
-        groups and runs only without imposed displacements); `groups` are updated from them."""
-        self.U, self.V = U, V
-        for group, idx in zip(self.groups, self.group_dofs, strict=True):
-            if group in groups:
-                try:
-                    group.update(U[idx], V[idx])
-                except NUMERIC_ERRORS as exc:
-                    raise _numeric_failure(group, "update", exc) from exc
 
     def _linear_prescribed_force(self) -> np.ndarray | None:
         """Reduced force of the linear groups from the prescribed values alone (T_f^T K T_p up),

@@ -96,9 +96,9 @@ class DynamicIntegrator(Integrator):
         d = self.domain
         return d.external_force(time) + effective_force(d, time)
 
-    def _set_trial(self, q, qd=None, qdd=None, time=None, groups=None) -> None:
+    def _set_trial(self, q, qd=None, qdd=None, time=None, elements=True) -> None:
         self._trial_forces = None
-        self.domain.set_trial(q, qd, qdd, time, c_v=self.c_c, groups=groups)
+        self.domain.set_trial(q, qd, qdd, time, c_v=self.c_c, elements=elements)
 
     def set_trial_forces(self, f_d: np.ndarray, f: np.ndarray) -> None:
         """The damping and element forces of the trial state, found by whoever set it

@@ -87,7 +87,7 @@ class Newmark(DynamicIntegrator):
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._p = self.external(c.time + dt)
         if not predict:
-            self._set_trial(self.domain.trial.q, time=c.time + dt, groups=())
+            self._set_trial(self.domain.trial.q, time=c.time + dt, elements=False)
             return
         q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
         self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
