@@ -6,7 +6,9 @@ top plate relative to the bottom plate; for a vertical 3D link along global X an
 sliding surfaces are solved inside the element in every update and condensed out
 (`fem.materials.triple_fp_surfaces`: exact in two directions, circular restrainers on every
 surface, friction and pendulum stiffness proportional to the axial compression, consistent
-tangent by the implicit function theorem). No internal nodes, no small masses.
+tangent by the implicit function theorem). No internal nodes, no small masses. The friction
+speed of each surface is its own increment over the step (the step context's dt), so the force
+depends on the displacements and dt only: `damping()` is None.
 
 Vertical behaviour as in `fp_link`: N = kv max(-u_axial, 0) (compression only); during uplift
 the horizontal force and its tangent are zero and the friction state is reset. Rotations elastic
@@ -56,7 +58,6 @@ from fem.elements.base import Param, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
-    NO_MATRIX,
     TwoNodeLink,
     basic_values,
     bearing_link_dofs,
@@ -136,7 +137,6 @@ class TripleFP(TwoNodeLink):
         self.surfaces = TripleFPSurfaces(p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"],
                                          p["uy"], p["A"], p["gamma"], p["beta"], p["eta"],
                                          ndim=self.m, tags=self.tags, owner=self.type_name)
-        self.rate_dependent = not self.surfaces.rate_free
         self.N = np.zeros(self.n)
 
     def basic_matrix(self):
@@ -147,21 +147,17 @@ class TripleFP(TwoNodeLink):
         self.shear_distance = self._filled("shear_location", 0.5 * length)
         return frame_basic_matrix(lam, length, self.shear_distance)
 
-    def set_domain(self, coords):
-        super().set_domain(coords)
-        self.cb = np.zeros_like(self.kb) if self.rate_dependent else None
-
     # --------------------------------------------------------------------------- state
     def compiled_update(self):
         """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
-        sf, p, rated = self.surfaces, self.p, self.rate_dependent
-        self.new_outputs(rated)
-        # a step of size zero (the committed time): keep the committed sliding speeds
-        args = (self.b, p["kv"], p["k_eff"], p["k_rot"], self.context.dt == 0.0,
+        sf, p = self.surfaces, self.p
+        self.new_outputs(False)  # the force does not depend on the velocity
+        # the surface speeds are increments over dt; dt = 0 (the committed time): the
+        # committed speeds
+        args = (self.b, p["kv"], p["k_eff"], p["k_rot"], float(self.context.dt),
                 sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
-                self.cb if rated else NO_MATRIX, self.force, self.stiffness,
-                self.damping_matrix if rated else NO_MATRIX)
-        return _update_args, args, self.force, self.stiffness, self.damping_matrix
+                self.force, self.stiffness)
+        return _update_args, args, self.force, self.stiffness, None
 
     def update(self, u, v):
         kernel, args, *_ = self.compiled_update()
@@ -245,19 +241,19 @@ OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`
 def _update_args(u, v, a):
     """`_update` with the arguments of `TripleFP.compiled_update`."""
     return _update(a[0], u, v, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-                   a[11], a[12], a[13], a[14], a[15])
+                   a[11], a[12], a[13])
 
 
 @kernel
-def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb, force,
-            stiffness, damping):
+def _update(b, u, v, kv, k_eff, k_rot, dt, state, trial, ub, vb, N, qb, kb, force, stiffness):
     """The trial state of a group from the element DOFs u, v (n, nedof) (B = b (n, nb,
-    nedof)): basic deformations and velocities ub, vb, axial forces N, the surfaces solved in
-    between (`solve`: `state` and `trial` of `TripleFPSurfaces`), basic forces qb (n, nb),
-    stiffness kb and damping cb (n, nb, nb) (order: axial, shears, rotations), and the global
-    force (n, nedof), stiffness and damping (n, nedof, nedof), in place (cb and damping only
-    when they are not empty). Returns OK, NON_FINITE (ub or vb not finite: nothing computed
-    after them) or LOCAL_FAILURE (some local solve failed: `TripleFPSurfaces.failure`)."""
+    nedof)) of a step dt (0: the committed time): basic deformations and velocities ub, vb,
+    axial forces N, the surfaces solved in between (`solve`: `state` and `trial` of
+    `TripleFPSurfaces`), basic forces qb (n, nb) and stiffness kb (n, nb, nb) (order: axial,
+    shears, rotations), and the global force (n, nedof) and stiffness (n, nedof, nedof), in
+    place. The forces do not depend on v (the surface speeds are increments over dt). Returns
+    OK, NON_FINITE (ub or vb not finite: nothing computed after them) or LOCAL_FAILURE (some
+    local solve failed: `TripleFPSurfaces.failure`)."""
     n, nb, nedof = b.shape
     F, dF_dp = trial[0], trial[1]
     m = F.shape[1]
@@ -271,9 +267,8 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
         return NON_FINITE
     for k in range(n):
         N[k] = kv[k] * max(-ub[k, 0], 0.0)
-    if not solve(ub[:, 1:1 + m], vb[:, 1:1 + m], N, hold, *state, *trial):
+    if not solve(ub[:, 1:1 + m], N, dt, *state, *trial):
         return LOCAL_FAILURE
-    rated = cb.shape[0] > 0
     work = np.empty((nb, nedof))
     for k in range(n):
         dN = -kv[k] if ub[k, 0] <= 0.0 else 0.0  # dN / d(axial deformation)
@@ -284,7 +279,7 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
         first = k_eff[k] if ub[k, 0] == 0.0 else 0.0
         for a in range(m):
             qb[k, 1 + a] = F[k, a]
-            kb[k, 1 + a, 0] = dN * dF_dp[k, a, 2 * m]
+            kb[k, 1 + a, 0] = dN * dF_dp[k, a, m]
             for c in range(m):
                 kb[k, 1 + a, 1 + c] = dF_dp[k, a, c] + (first if a == c else 0.0)
         for r in range(1 + m, nb):
@@ -292,10 +287,4 @@ def _update(b, u, v, kv, k_eff, k_rot, hold, state, trial, ub, vb, N, qb, kb, cb
             kb[k, r, r] = k_rot[k]
         global_force(b[k], qb[k], force[k])
         global_matrix(b[k], kb[k], work, stiffness[k])
-        if rated:
-            cb[k] = 0.0
-            for a in range(m):
-                for c in range(m):
-                    cb[k, 1 + a, 1 + c] = dF_dp[k, a, m + c]
-            global_matrix(b[k], cb[k], work, damping[k])
     return OK

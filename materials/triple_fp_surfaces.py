@@ -19,22 +19,27 @@ friction, Z_i the coupled Bouc-Wen variable of u_i (`fem.materials.bouc_wen.poin
 implicit exact step from the committed state, uy small: the rigid-plastic limit), r_i the
 circular restrainer, k_stop (|u_i| - d_i) u_i/|u_i| beyond d_i (d_i = inf: none).
 
-Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_i|: the surface
-increment along its friction direction times rho = (du . v)/|du|^2 (du = u - u_c, v the given
-total velocity; rho = 0 when du . v <= 0), so that for the backward-Euler velocity v = du/dt the
-surface speed is its increment over dt. As in the FP link, motion against the friction direction
-(the elastic transition after a reversal) has zero speed, which avoids negative damping. When
-the state is evaluated at the committed time (`set_trial(..., hold=True)`: a step of size 0)
-the committed speeds are kept, so that the committed force is returned.
+Sliding speed of surface i, s_i = max(0, (u_i - u_i,c) . n_i) / dt, n_i = Z_i/|Z_i|: the
+surface's own increment along its friction direction over the step dt (backward Euler; the
+slide plates and slider are massless, so this increment is all there is of their motion). It is
+not the bearing's velocity shared out over the surfaces: at a reversal the total stops while
+the inner slider and the top plate still slide against each other, and a speed tied to the
+total would give them zero speed, slow friction, and a peak that does not settle as dt shrinks
+(velocity-dependent friction: 162.8, 165.0, 165.9, 164.2 mm at dt = 5, 2.5, 1, 0.5 ms, against
+165.49, 165.57, 165.56, 165.55, 165.55 mm down to 0.25 ms with this speed; README). As in the
+FP link, motion against the friction direction (the elastic transition after a reversal) has
+zero speed, which avoids negative damping. When the state is evaluated at the committed time
+(dt = 0: `set_trial(..., hold=True)`) the committed speeds are kept, so that the committed
+force is returned. The force does not depend on the bearing's velocity: dF/dv = 0.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
 last trial state of the step (the first trial of a step: the committed state) moved by its
-sensitivity to u, v and N, and ended by a full step from within a residual of 1e-8 N
-(quadratic convergence: the result is the solution to round-off, whatever the start) or by a
-start whose residual is already at round-off; F = G_4.
-The tangents dF/du, dF/dv, dF/dN follow from the implicit function theorem (dx/dp = -(dR/dx)^-1
-dR/dp, p = (u, v, N)). Both linear systems, the Newton step's and the tangent's, are those of
+sensitivity to u and N, and ended by a full step from within a residual of 1e-8 N to one
+below 1e-11 N (quadratic convergence: the solution to about round-off, whatever the start) or
+by a start already there (so that the same input gives the same result); F = G_4.
+The tangents dF/du, dF/dN follow from the implicit function theorem (dx/dp = -(dR/dx)^-1
+dR/dp, p = (u, N)). Both linear systems, the Newton step's and the tangent's, are those of
 the surfaces in series, solved by m x m blocks (`_factor`, `_series`): with K_i = d(f_i +
 r_i)/du_i, surface i linearized is A_i du_i + N/Reff_j du_j = dF - B_i, A_i = N/Reff_i I + K_i,
 j the surface whose slide plate tilts recess i (2: 1, 3: 4; none for 1 and 4), so that
@@ -70,17 +75,17 @@ class TripleFPSurfaces:
     bearings in error messages.
 
     A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
-    plan displacement and velocity; N ``(n,)``: axial compression, force; `hold`: True at the
-    committed time, keep the committed sliding speeds) with `kernel_state` and `trial`, the
+    plan displacement; N ``(n,)``: axial compression, force; `dt`: the step, 0 at the
+    committed time: keep the committed sliding speeds) with `kernel_state` and `trial`, the
     trial arrays it overwrites in place (`failure`: the error of a failed solve): F
-    ``(n, ndim)``, dF/dp ``(n, ndim, 2 ndim + 1)`` (p = u, v, N), `U`, `Z` ``(n, 4, ndim)``,
+    ``(n, ndim)``, dF/dp ``(n, ndim, ndim + 1)`` (p = u, N), `U`, `Z` ``(n, 4, ndim)``,
     `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed` ``(n, 4)``. Where
     N <= 0 (uplift) F = 0, the surfaces keep their committed displacements except surface 4,
     which takes the rest, and Z = 0. Commit and revert copy in place.
     """
 
     max_iter = 60
-    tol = 1e-15  # residual (relative to N) at which a start is taken as the solution
+    tol = 1e-11  # residual (relative to N) at which a solve ends, or its start is taken
     basin = 1e-8  # a full Newton step from a residual below this (relative to N) ends the solve
     bw_max_iter = 50  # Bouc-Wen step (eta != 2)
     bw_tol = 1e-13
@@ -112,13 +117,13 @@ class TripleFPSurfaces:
         # trial and committed (suffix _c) state, each a view of one block that commit and
         # revert copy at once; the flags block pairs touched with sliding_trial (trial) and
         # touched_c with sliding (committed: the flags of the step last committed)
-        shapes = [(n, 4, m), (n, 4, m), (n, 3 * m, 2 * m + 1), (n, 2 * m + 1), (n, 4)]
+        shapes = [(n, 4, m), (n, 4, m), (n, 3 * m, m + 1), (n, m + 1), (n, 4)]
         self.U, self.Z, self.dx_dp, self.p, self.speed, self._floats = _views(shapes, float)
         (self.U_c, self.Z_c, self.dx_dp_c, self.p_c, self.speed_c,
          self._floats_c) = _views(shapes, float)
         self.touched, self.sliding_trial, self._flags = _views([(n, 4)] * 2, bool)
         self.touched_c, self.sliding, self._flags_c = _views([(n, 4)] * 2, bool)
-        self.F, self.dF_dp = np.zeros((n, m)), np.zeros((n, m, 2 * m + 1))
+        self.F, self.dF_dp = np.zeros((n, m)), np.zeros((n, m, m + 1))
         self.status, self.norm = np.zeros(n, np.int64), np.zeros(n)
         self.trial = (self.F, self.dF_dp, self.U, self.Z, self.dx_dp, self.p, self.touched,
                       self.sliding_trial, self.speed, self.status, self.norm)
@@ -140,7 +145,7 @@ class TripleFPSurfaces:
 
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
-        """The constants and committed state `solve` takes after (u, v, N, hold)."""
+        """The constants and committed state `solve` takes after (u, N, dt)."""
         return (self.axes, self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
                 int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
 
@@ -149,7 +154,7 @@ class TripleFPSurfaces:
         state is reverted."""
         bad, m = np.flatnonzero(self.status), self.m
         state = "; ".join(
-            f"{self.tags[i]}: u={self.p[i, :m].tolist()}, N={self.p[i, 2 * m]:.6g}, "
+            f"{self.tags[i]}: u={self.p[i, :m].tolist()}, N={self.p[i, m]:.6g}, "
             f"committed surfaces={self.U_c[i].tolist()}, residual={self.norm[i]:.3g}"
             for i in bad[:5])
         self.revert_to_last_commit()
@@ -170,10 +175,10 @@ def _views(shapes, dtype) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- kernels
 @inner(inline="always")
 def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
-                    U, W, Z, dZ, c, G, K, df_drho, mu, speed, touched):
-    """Surface forces G (4, m) of one bearing (m plan components) at unknowns x (3, m), with
-    K (4, m, m) = d(f_i + r_i)/du_i, df/drho (4, m), mu, the tilts c (4, m), the speeds and
-    contacts. Returns (Bouc-Wen converged, max |R|) (inf when not finite)."""
+                    U, W, Z, dZ, c, G, K, mu, speed, touched):
+    """Surface forces G (4, m) of one bearing (m plan components) at unknowns x (3, m) (rho:
+    1/dt, 0 when `hold`), with K (4, m, m) = d(f_i + r_i)/du_i, mu, the tilts c (4, m), the
+    speeds and contacts. Returns (Bouc-Wen converged, max |R|) (inf when not finite)."""
     for a in range(m):
         s = 0.0
         for i in range(3):
@@ -218,7 +223,6 @@ def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free
             G[i, a] = N * c[i, a] + Nmu * Z[i, a]
             for b in range(m):
                 K[i, a, b] = Nmu * dZ[i, a, b]
-            df_drho[i, a] = 0.0
             rr += U[i, a] * U[i, a]
         if dmu != 0.0:
             # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
@@ -230,8 +234,6 @@ def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free
                 ds = rho * (Z[i, b] * inv + t * inv)
                 for a in range(m):
                     K[i, a, b] += Ndmu * Z[i, a] * ds
-            for a in range(m):
-                df_drho[i, a] = Ndmu * along * Z[i, a]
         r = np.sqrt(rr)
         touched[i] = r > cs[i, _D]
         if touched[i]:  # circular restrainer
@@ -347,36 +349,38 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
 
 
 @inner
-def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
+def solve(u, N, dt, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
           bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
-    """The local solve and tangent of every bearing (see the module docstring): inputs u, v
-    (n, m), N (n,), hold, then `TripleFPSurfaces.kernel_state` (axes: (0,) or (0, 1), m =
-    len(axes)); overwrites the trial arrays (`TripleFPSurfaces.trial`) F (n, m), dF/dp
-    (n, m, 2m+1), U, Z (n, 4, m), dx/dp (n, 3m, 2m+1), p (n, 2m+1), touched, sliding, speed
-    (n, 4), status (n,) (OK or NOT_CONVERGED) and the final max |R| (n,); returns whether
-    every bearing converged. The
+    """The local solve and tangent of every bearing (see the module docstring): inputs u
+    (n, m), N (n,), the step dt (0: the committed time), then `TripleFPSurfaces.kernel_state`
+    (axes: (0,) or (0, 1), m = len(axes)); overwrites the trial arrays
+    (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, m+1), U, Z (n, 4, m), dx/dp
+    (n, 3m, m+1), p (n, m+1), touched, sliding, speed (n, 4), status (n,) (OK or
+    NOT_CONVERGED) and the final max |R| (n,); returns whether every bearing converged. The
     Newton iteration starts from the trial state (U, dx/dp, p: the last solve of this step,
     or the committed state) moved by its sensitivity to the input (converged to round-off,
     the result does not depend on the start)."""
     n, m = u.shape[0], len(axes)
-    npar = 2 * m + 1
+    npar = m + 1
+    hold = dt == 0.0
+    rho = 0.0 if hold else 1.0 / dt  # surface speed = increment along n_i times rho
     # scratch, grouped into few allocations (each costs about a third of a bearing's residual)
-    W, c, G, df_drho = np.empty((4, 4, m))
+    W, c, G = np.empty((3, 4, m))
     x, x0, step = np.empty((3, 3, m))
     dZ, K = np.empty((2, 4, m, m))
     A_inv, C = np.empty((4, m, m)), np.empty((4, m, m))
-    drho_du, drho_dv, u_c = np.empty((3, m))
+    u_c = np.empty(m)
     mu, inv_R = np.empty((2, 4))
     S_inv, dF, dp, w = np.empty((m, m)), np.empty((m, npar)), np.empty(npar), np.empty(m)
     rhs, sens = np.empty((4, m, 1)), np.empty((4, m, npar))
     converged_all = True
     for k in range(n):
         for a in range(m):
-            dp[a], dp[m + a] = u[k, a] - p[k, a], v[k, a] - p[k, m + a]
-            p[k, a], p[k, m + a] = u[k, a], v[k, a]
+            dp[a] = u[k, a] - p[k, a]
+            p[k, a] = u[k, a]
             u_c[a] = U_c[k, 0, a] + U_c[k, 1, a] + U_c[k, 2, a] + U_c[k, 3, a]
-        dp[2 * m] = N[k] - p[k, 2 * m]
-        p[k, 2 * m] = N[k]
+        dp[m] = N[k] - p[k, m]
+        p[k, m] = N[k]
         status[k], norm[k] = OK, 0.0
         if not N[k] > 0.0:  # uplift: no horizontal force, surface 4 takes the motion
             for a in range(m):
@@ -395,21 +399,6 @@ def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter
             speed[k] = 0.0
             continue
         Nk, cs = N[k], constants[k]
-        dd = dv = uu = 0.0
-        for a in range(m):
-            du = u[k, a] - u_c[a]
-            dd += du * du
-            dv += du * v[k, a]
-            uu += u[k, a] * u[k, a]
-        rho = 0.0
-        drho_du[:] = 0.0
-        drho_dv[:] = 0.0
-        if dd > 1e-30 * (1.0 + uu) and dv > 0.0 and not hold:
-            rho = dv / dd
-            for a in range(m):
-                du = u[k, a] - u_c[a]
-                drho_dv[a] = du / dd
-                drho_du[a] = v[k, a] / dd - 2.0 * dv / dd**2 * du
         for i in range(3):
             for a in range(m):
                 s = U[k, i, a]
@@ -426,10 +415,11 @@ def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter
         while True:
             ok, new = _surface_forces(m, x, u[k], rho, Nk, cs, inv_R, U_c[k], Z_c[k], speed_c[k],
                                       hold, rate_free, bw_iter, bw_tol, U[k], W, Z[k], dZ, c,
-                                      G, K, df_drho, mu, speed[k], touched[k])
+                                      G, K, mu, speed[k], touched[k])
             if start:
-                # a start at the round-off of the surface forces (restrainer forces: of
-                # k_stop |u_i|) is the solution, taken as it is: the same input, the same result
+                # a start at the end residual or the round-off of the surface forces
+                # (restrainer forces: of k_stop |u_i|) is the solution, taken as it is: the
+                # same input (the result of the last solve), the same result
                 size = 0.0
                 for i in range(4):
                     rr = 0.0
@@ -449,9 +439,8 @@ def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter
                 continue
             else:
                 # quadratic convergence: a full step from near the solution lands on it to
-                # round-off
-                converged = ok and (new <= tol * Nk or (near and new <= max(1e-3 * res,
-                                                                              1e-11 * Nk)))
+                # about round-off
+                converged = ok and new <= tol * Nk
             res = new
             if converged or iterations == max_iter:
                 break
@@ -476,7 +465,7 @@ def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter
             converged_all = False
             continue
         # tangent: the linearized surfaces (`_series`) with the partial derivatives dG_i/dp at
-        # fixed u_i (u, v through rho; N) and sum du_i = du
+        # fixed u_i (zero for u; N) and sum du_i = du
         if not _factor(axes, Nk, inv_R, K, A_inv, C, S_inv):
             status[k] = NOT_CONVERGED
             converged_all = False
@@ -484,9 +473,8 @@ def solve(u, v, N, hold, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter
         for i in range(4):
             for a in range(m):
                 for b in range(m):
-                    sens[i, a, b] = df_drho[i, a] * drho_du[b]
-                    sens[i, a, m + b] = df_drho[i, a] * drho_dv[b]
-                sens[i, a, 2 * m] = c[i, a] + mu[i] * Z[k, i, a]
+                    sens[i, a, b] = 0.0
+                sens[i, a, m] = c[i, a] + mu[i] * Z[k, i, a]
         _series(axes, Nk, inv_R, A_inv, C, S_inv, sens, dF, True, w)
         for a in range(m):
             F[k, a] = G[3, a]

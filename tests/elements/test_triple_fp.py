@@ -31,7 +31,7 @@ def nodal(plan, N=W, kv=None):
 def group_of(build, n, friction="single", **options):
     params = triple_fp_params(paper_bearing(friction), **options)
     group = build("triple_fp", np.repeat(COORDS[None], n, axis=0), params, 3)
-    group.begin_step(StepContext(time=0.01, dt=0.01))  # a step (its size is not used)
+    group.begin_step(StepContext(time=0.01, dt=0.01))  # a step: speeds are increments / dt
     return group
 
 
@@ -58,9 +58,10 @@ def test_found_through_its_entry_point():
 
 
 def test_tangent_matches_finite_differences(build, check_tangents):
-    """dF/du and dF/dv, velocity-dependent friction, four bearings in one group: sliding in
-    regime III; pressed on restrainer 1 (regime IV) in a skew direction; just after a reversal
-    (elastic) and further on (sliding back); both outer restrainers and bidirectional."""
+    """dF/du (and dF/dv = 0: `damping()` is None), velocity-dependent friction, four bearings
+    in one group: sliding in regime III; pressed on restrainer 1 (regime IV) in a skew
+    direction; just after a reversal (elastic) and further on (sliding back); both outer
+    restrainers and bidirectional."""
     g = group_of(build, 4, "velocity")
     paths = [ramp((0, 0), (30, 0), 80),
              ramp((0, 0), (100, 40), 80),
@@ -82,6 +83,35 @@ def test_tangent_matches_finite_differences(build, check_tangents):
     back[2, 6] -= 5.0
     v = (back - trial) / 0.01
     check_tangents(g, back, v, rtol=1e-5)
+
+
+def test_sliding_speed_is_each_surfaces_increment_over_dt(build):
+    """Velocity-dependent friction takes each surface's own speed, its increment along its
+    friction direction over the step dt (materials/triple_fp_surfaces.py), not the bearing's
+    velocity: the same force for any nodal velocity, and mu of spec eq. 12 at that speed."""
+    g = group_of(build, 1, "velocity")
+    drive(g, [p[None] for p in ramp((0, 0), (30, 0), 80)])  # regime II-III, sliding
+    x = nodal([(30.4, 0.0)])
+    forces = []
+    for v in (np.zeros_like(x), (x - nodal([(30.0, 0.0)])) / 0.01, np.full_like(x, -7.0)):
+        g.update(x, v)
+        forces.append(g.resisting_force().copy())
+    assert g.damping() is None
+    np.testing.assert_array_equal(forces[0], forces[1])
+    np.testing.assert_array_equal(forces[0], forces[2])
+    sf = g.surfaces
+    step = (sf.U - sf.U_c)[0, :, 0]  # along +X, the friction direction of every surface
+    np.testing.assert_allclose(sf.speed[0], np.maximum(step, 0.0) / 0.01, rtol=1e-12)
+    sliding = sf.speed[0] > 1.0
+    assert sliding.sum() >= 2  # 0.4 mm in 10 ms shared by the sliding surfaces
+    bearing = paper_bearing("velocity")
+    mu = np.array([f.mu(s) for f, s in zip(bearing.friction, sf.speed[0], strict=True)])
+    N = -g.qb[0, 0]
+    friction = N * mu * sf.Z[0, :, 0]  # spec eq. 12 at each surface's speed
+    c = sf.U[0, :, 0] / np.array(bearing.R_eff)
+    c[1] += c[0]
+    c[2] += c[3]
+    np.testing.assert_allclose(N * c + friction, sf.F[0, 0], rtol=1e-9)
 
 
 def test_monotonic_push_follows_table_1_and_the_start_stop_sequence(build):

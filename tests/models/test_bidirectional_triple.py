@@ -68,22 +68,26 @@ def bidirectional(bearing: str, duration: float, inner_restrainer: bool = False,
 def test_inner_slider_reaches_its_capacity(inner_restrainer):
     travel = bidirectional("triple", 3.5, inner_restrainer)["inner"]
     if inner_restrainer:  # held at 19 mm, up to the penetration of the 250 kN/mm restrainer
-        assert 19.0 < travel < 20.5  # 19.55 mm
+        assert 19.0 < travel < 20.5  # 19.58 mm
     else:
-        assert travel > 25.0  # 30.5 mm
+        assert travel > 25.0  # 29.68 mm
 
 
 def test_against_the_series_model_with_the_circular_gap():
     """Inner restrainer off (as the series model), dt = 0.0025 s (both converged in the step:
-    the resultant changes by < 0.04 % to dt = 0.001 s): resultant isolator displacement
-    +1.4 % (201.73 mm against 199.02 mm), drift along X +3.5 % (9.43 mm against 9.10 mm).
-    At dt = 0.005 s: +2.3 % and +5.9 %, of which 1 % is the native element's step error with
-    velocity-dependent friction. The rest is the series model's, in plan (README, "The native
-    triple FP element"; `test_series_model_differs_in_plan_only`). Regression bounds."""
+    the native resultant is 201.709, 201.703, 201.706 mm at dt = 5, 2.5, 1 ms, the series
+    model's 199.16 and 199.02 mm at 5 and 2.5 ms): resultant isolator displacement +1.35 %
+    (201.70 mm against 199.02 mm), drift along X +3.5 % (9.42 mm against 9.10 mm). The
+    difference is the series model's, in plan (README, "The native triple FP element";
+    `test_series_model_differs_in_plan_only`). Within 2 % and 5 %, and regression bounds."""
     native = bidirectional("triple", 6.2, dt=0.0025)
     series = bidirectional("series", 6.2, dt=0.0025)
     assert native["radial"] == pytest.approx(series["radial"], rel=0.02)
     assert native["drift_x"] == pytest.approx(series["drift_x"], rel=0.05)
+    assert 0.012 < native["radial"] / series["radial"] - 1 < 0.015
+    assert 0.03 < native["drift_x"] / series["drift_x"] - 1 < 0.04
+    coarse = bidirectional("triple", 6.2, dt=0.005)
+    assert coarse["radial"] == pytest.approx(native["radial"], rel=1e-4)  # 3e-5
 
 
 def orbit_energy(bearing: str, across: float) -> float:
