@@ -197,9 +197,11 @@ class Stepper:
         self.step(dt / 2, depth + 1)
 
 
-def earthquake(ops, dt: float, duration: float, scale: float = 2.15, alpha: float = -0.1):
+def earthquake(ops, dt: float, duration: float, scale: float = 2.15, alpha: float = -0.1,
+               history: list | None = None):
     """The El Centro analysis after `apply_gravity`; returns (steps, `Stepper`, peaks), the
-    peaks signed (largest magnitude) as in `bench/run.py`."""
+    peaks signed (largest magnitude) as in `bench/run.py`. `history`: a list to which each
+    step's (time, isolation displacement) is appended."""
     motion = el_centro("180")
     values = np.asarray(motion.values, float)
     ops.timeSeries("Path", 2, "-dt", motion.dt, "-values", *values, "-factor", scale * G)
@@ -221,6 +223,8 @@ def earthquake(ops, dt: float, duration: float, scale: float = 2.15, alpha: floa
         stepper.step(dt)
         t = ops.getTime()
         base = ops.nodeDisp(BASE, 1)
+        if history is not None:
+            history.append((t, base))
         ground = scale * float(np.interp(t, times, values, right=0.0))
         for name, value in (("isolator_displacement_x", base),
                             ("roof_acceleration_x", ops.nodeAccel(ROOF, 1) / G + ground),
