@@ -25,12 +25,13 @@ slide plates and slider are massless, so this increment is all there is of their
 not the bearing's velocity shared out over the surfaces: at a reversal the total stops while
 the inner slider and the top plate still slide against each other, and a speed tied to the
 total would give them zero speed, slow friction, and a peak that does not settle as dt shrinks
-(velocity-dependent friction: 162.8, 165.0, 165.9, 164.2 mm at dt = 5, 2.5, 1, 0.5 ms, against
-165.49, 165.57, 165.56, 165.55, 165.55 mm down to 0.25 ms with this speed; README). As in the
-FP link, motion against the friction direction (the elastic transition after a reversal) has
-zero speed, which avoids negative damping. When the state is evaluated at the committed time
-(dt = 0: `set_trial(..., hold=True)`) the committed speeds are kept, so that the committed
-force is returned. The force does not depend on the bearing's velocity: dF/dv = 0.
+(the building along X, velocity-dependent friction: 162.8, 165.0, 165.9, 164.2 mm at dt = 5,
+2.5, 1, 0.5 ms, against 165.49, 165.57, 165.56, 165.55, 165.55 mm down to 0.25 ms with this
+speed; README). As in the FP link, motion against the friction direction (the elastic
+transition after a reversal) has zero speed, which avoids negative damping. When the state is
+evaluated at the committed time (dt = 0: `set_trial(..., hold=True)`) the committed speeds are
+kept, so that the committed force is returned. The force does not depend on the bearing's
+velocity: dF/dv = 0.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
