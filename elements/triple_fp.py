@@ -7,8 +7,9 @@ sliding surfaces are solved inside the element in every update and condensed out
 (`fem.materials.triple_fp_surfaces`: exact in two directions, circular restrainers on every
 surface, friction and pendulum stiffness proportional to the axial compression, consistent
 tangent by the implicit function theorem). No internal nodes, no small masses. The friction
-speed of each surface is its own increment over the step (the step context's dt), so the force
-depends on the displacements and dt only: `damping()` is None.
+speed of each surface is its own increment over the step dt (in a step with rates, the step
+context's c_v > 0; zero in a quasi-static one), so the force depends on the displacements and
+the step only: `damping()` is None.
 
 Vertical behaviour as in `fp_link`: N = kv max(-u_axial, 0) (compression only); during uplift
 the horizontal force and its tangent are zero and the friction state is reset. Rotations elastic
@@ -152,9 +153,10 @@ class TripleFP(TwoNodeLink):
         """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         sf, p = self.surfaces, self.p
         self.new_outputs(False)  # the force does not depend on the velocity
-        # the surface speeds are increments over dt; dt = 0 (the committed time): the
-        # committed speeds
-        args = (self.b, p["kv"], p["k_eff"], p["k_rot"], float(self.context.dt),
+        ctx = self.context
+        hold = ctx.dt == 0.0  # the committed time: the committed sliding speeds
+        rho = 1.0 / ctx.dt if ctx.dt > 0.0 and ctx.c_v > 0.0 else 0.0  # speed / increment
+        args = (self.b, p["kv"], p["k_eff"], p["k_rot"], hold, rho,
                 sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
                 self.force, self.stiffness)
         return _update_args, args, self.force, self.stiffness, None
@@ -241,17 +243,18 @@ OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`
 def _update_args(u, v, a):
     """`_update` with the arguments of `TripleFP.compiled_update`."""
     return _update(a[0], u, v, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-                   a[11], a[12], a[13])
+                   a[11], a[12], a[13], a[14])
 
 
 @kernel
-def _update(b, u, v, kv, k_eff, k_rot, dt, state, trial, ub, vb, N, qb, kb, force, stiffness):
+def _update(b, u, v, kv, k_eff, k_rot, hold, rho, state, trial, ub, vb, N, qb, kb, force,
+            stiffness):
     """The trial state of a group from the element DOFs u, v (n, nedof) (B = b (n, nb,
-    nedof)) of a step dt (0: the committed time): basic deformations and velocities ub, vb,
+    nedof); hold, rho: see `solve`): basic deformations and velocities ub, vb,
     axial forces N, the surfaces solved in between (`solve`: `state` and `trial` of
     `TripleFPSurfaces`), basic forces qb (n, nb) and stiffness kb (n, nb, nb) (order: axial,
     shears, rotations), and the global force (n, nedof) and stiffness (n, nedof, nedof), in
-    place. The forces do not depend on v (the surface speeds are increments over dt). Returns
+    place. The forces do not depend on v (the surface speeds are increments times rho). Returns
     OK, NON_FINITE (ub or vb not finite: nothing computed after them) or LOCAL_FAILURE (some
     local solve failed: `TripleFPSurfaces.failure`)."""
     n, nb, nedof = b.shape
@@ -267,7 +270,7 @@ def _update(b, u, v, kv, k_eff, k_rot, dt, state, trial, ub, vb, N, qb, kb, forc
         return NON_FINITE
     for k in range(n):
         N[k] = kv[k] * max(-ub[k, 0], 0.0)
-    if not solve(ub[:, 1:1 + m], N, dt, *state, *trial):
+    if not solve(ub[:, 1:1 + m], N, hold, rho, *state, *trial):
         return LOCAL_FAILURE
     work = np.empty((nb, nedof))
     for k in range(n):

@@ -19,9 +19,11 @@ friction, Z_i the coupled Bouc-Wen variable of u_i (`fem.materials.bouc_wen.poin
 implicit exact step from the committed state, uy small: the rigid-plastic limit), r_i the
 circular restrainer, k_stop (|u_i| - d_i) u_i/|u_i| beyond d_i (d_i = inf: none).
 
-Sliding speed of surface i, s_i = max(0, (u_i - u_i,c) . n_i) / dt, n_i = Z_i/|Z_i|: the
-surface's own increment along its friction direction over the step dt (backward Euler; the
-slide plates and slider are massless, so this increment is all there is of their motion). It is
+Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_i|, rho = 1/dt
+in a step with rates (dynamic, or backward-Euler velocities: the step context's c_v > 0) and 0
+in a quasi-static one (slow friction): the surface's own increment along its friction direction
+over the step (backward Euler; the slide plates and slider are massless, so this increment is
+all there is of their motion). It is
 not the bearing's velocity shared out over the surfaces: at a reversal the total stops while
 the inner slider and the top plate still slide against each other, and a speed tied to the
 total would give them zero speed, slow friction, and a peak that does not settle as dt shrinks
@@ -29,8 +31,8 @@ total would give them zero speed, slow friction, and a peak that does not settle
 2.5, 1, 0.5 ms, against 165.49, 165.57, 165.56, 165.55, 165.55 mm down to 0.25 ms with this
 speed; README). As in the FP link, motion against the friction direction (the elastic
 transition after a reversal) has zero speed, which avoids negative damping. When the state is
-evaluated at the committed time (dt = 0: `set_trial(..., hold=True)`) the committed speeds are
-kept, so that the committed force is returned. The force does not depend on the bearing's
+evaluated at the committed time (`hold`, dt = 0: `set_trial(..., hold=True)`) the committed
+speeds are kept, so that the committed force is returned. The force does not depend on the bearing's
 velocity: dF/dv = 0.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
@@ -76,8 +78,9 @@ class TripleFPSurfaces:
     bearings in error messages.
 
     A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
-    plan displacement; N ``(n,)``: axial compression, force; `dt`: the step, 0 at the
-    committed time: keep the committed sliding speeds) with `kernel_state` and `trial`, the
+    plan displacement; N ``(n,)``: axial compression, force; `hold`: True at the committed
+    time, keep the committed sliding speeds; `rho`: 1/dt, or 0 without rates) with
+    `kernel_state` and `trial`, the
     trial arrays it overwrites in place (`failure`: the error of a failed solve): F
     ``(n, ndim)``, dF/dp ``(n, ndim, ndim + 1)`` (p = u, N), `U`, `Z` ``(n, 4, ndim)``,
     `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed` ``(n, 4)``. Where
@@ -146,7 +149,7 @@ class TripleFPSurfaces:
 
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
-        """The constants and committed state `solve` takes after (u, N, dt)."""
+        """The constants and committed state `solve` takes after (u, N, hold, rho)."""
         return (self.axes, self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
                 int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
 
@@ -350,10 +353,11 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
 
 
 @inner
-def solve(u, N, dt, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
+def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
           bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u
-    (n, m), N (n,), the step dt (0: the committed time), then `TripleFPSurfaces.kernel_state`
+    (n, m), N (n,), hold, rho (the speed of a unit increment), then
+    `TripleFPSurfaces.kernel_state`
     (axes: (0,) or (0, 1), m = len(axes)); overwrites the trial arrays
     (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, m+1), U, Z (n, 4, m), dx/dp
     (n, 3m, m+1), p (n, m+1), touched, sliding, speed (n, 4), status (n,) (OK or
@@ -363,8 +367,6 @@ def solve(u, N, dt, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol
     the result does not depend on the start)."""
     n, m = u.shape[0], len(axes)
     npar = m + 1
-    hold = dt == 0.0
-    rho = 0.0 if hold else 1.0 / dt  # surface speed = increment along n_i times rho
     # scratch, grouped into few allocations (each costs about a third of a bearing's residual)
     W, c, G = np.empty((3, 4, m))
     x, x0, step = np.empty((3, 3, m))

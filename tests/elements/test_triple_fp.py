@@ -31,7 +31,8 @@ def nodal(plan, N=W, kv=None):
 def group_of(build, n, friction="single", **options):
     params = triple_fp_params(paper_bearing(friction), **options)
     group = build("triple_fp", np.repeat(COORDS[None], n, axis=0), params, 3)
-    group.begin_step(StepContext(time=0.01, dt=0.01))  # a step: speeds are increments / dt
+    # a step with rates (c_v > 0, as a dynamic one): the sliding speeds are increments / dt
+    group.begin_step(StepContext(time=0.01, dt=0.01, c_v=100.0))
     return group
 
 
@@ -88,8 +89,10 @@ def test_tangent_matches_finite_differences(build, check_tangents):
 def test_sliding_speed_is_each_surfaces_increment_over_dt(build):
     """Velocity-dependent friction takes each surface's own speed, its increment along its
     friction direction over the step dt (materials/triple_fp_surfaces.py), not the bearing's
-    velocity: the same force for any nodal velocity, and mu of spec eq. 12 at that speed."""
+    velocity: the same force for any nodal velocity, and mu of spec eq. 12 at that speed; in a
+    quasi-static step (no rates, c_v = 0) the speed is zero: the slow friction."""
     g = group_of(build, 1, "velocity")
+    bearing = paper_bearing("velocity")
     drive(g, [p[None] for p in ramp((0, 0), (30, 0), 80)])  # regime II-III, sliding
     x = nodal([(30.4, 0.0)])
     forces = []
@@ -102,16 +105,23 @@ def test_sliding_speed_is_each_surfaces_increment_over_dt(build):
     sf = g.surfaces
     step = (sf.U - sf.U_c)[0, :, 0]  # along +X, the friction direction of every surface
     np.testing.assert_allclose(sf.speed[0], np.maximum(step, 0.0) / 0.01, rtol=1e-12)
-    sliding = sf.speed[0] > 1.0
-    assert sliding.sum() >= 2  # 0.4 mm in 10 ms shared by the sliding surfaces
-    bearing = paper_bearing("velocity")
+    assert np.sum(sf.speed[0] > 1.0) >= 2  # 0.4 mm in 10 ms shared by the sliding surfaces
+
+    def surface_forces(mu):
+        """N c_i + N mu_i Z_i of the four surfaces (no restrainer is touched at 30 mm)."""
+        N = -g.qb[0, 0]
+        c = sf.U[0, :, 0] / np.array(bearing.R_eff)
+        c[1] += c[0]
+        c[2] += c[3]
+        return N * c + N * mu * sf.Z[0, :, 0]
+
     mu = np.array([f.mu(s) for f, s in zip(bearing.friction, sf.speed[0], strict=True)])
-    N = -g.qb[0, 0]
-    friction = N * mu * sf.Z[0, :, 0]  # spec eq. 12 at each surface's speed
-    c = sf.U[0, :, 0] / np.array(bearing.R_eff)
-    c[1] += c[0]
-    c[2] += c[3]
-    np.testing.assert_allclose(N * c + friction, sf.F[0, 0], rtol=1e-9)
+    np.testing.assert_allclose(surface_forces(mu), sf.F[0, 0], rtol=1e-9)  # spec eq. 12
+    g.begin_step(StepContext(time=0.01, dt=0.01, c_v=0.0))
+    g.update(x, np.zeros_like(x))
+    assert not np.any(sf.speed)
+    slow = np.array([f.mu_slow for f in bearing.friction])
+    np.testing.assert_allclose(surface_forces(slow), sf.F[0, 0], rtol=1e-9)
 
 
 def test_monotonic_push_follows_table_1_and_the_start_stop_sequence(build):
