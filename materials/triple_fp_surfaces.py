@@ -23,17 +23,16 @@ Sliding speed of surface i, s_i = rho max(0, (u_i - u_i,c) . n_i), n_i = Z_i/|Z_
 in a step with rates (dynamic, or backward-Euler velocities: the step context's c_v > 0) and 0
 in a quasi-static one (slow friction): the surface's own increment along its friction direction
 over the step (backward Euler; the slide plates and slider are massless, so this increment is
-all there is of their motion). It is
-not the bearing's velocity shared out over the surfaces: at a reversal the total stops while
-the inner slider and the top plate still slide against each other, and a speed tied to the
-total would give them zero speed, slow friction, and a peak that does not settle as dt shrinks
-(the building along X, velocity-dependent friction: 162.8, 165.0, 165.9, 164.2 mm at dt = 5,
-2.5, 1, 0.5 ms, against 165.49, 165.57, 165.56, 165.55, 165.55 mm down to 0.25 ms with this
-speed; README). As in the FP link, motion against the friction direction (the elastic
-transition after a reversal) has zero speed, which avoids negative damping. When the state is
-evaluated at the committed time (`hold`, dt = 0: `set_trial(..., hold=True)`) the committed
-speeds are kept, so that the committed force is returned. The force does not depend on the bearing's
-velocity: dF/dv = 0.
+all there is of their motion). It is not the bearing's velocity shared out over the surfaces:
+at a reversal the total stops while the inner slider and the top plate still slide against
+each other, and a speed tied to the total would give them zero speed, slow friction, and a peak
+that does not settle as dt shrinks (the building along X, velocity-dependent friction: 162.8,
+165.0, 165.9, 164.2 mm at dt = 5, 2.5, 1, 0.5 ms, against 165.49, 165.57, 165.56, 165.55,
+165.55 mm down to 0.25 ms with this speed; README). As in the FP link, motion against the
+friction direction (the elastic transition after a reversal) has zero speed, which avoids
+negative damping. When the state is evaluated at the committed time (`hold`, dt = 0:
+`set_trial(..., hold=True)`) the committed speeds are kept, so that the committed force is
+returned. The force does not depend on the bearing's velocity: dF/dv = 0.
 
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
@@ -77,15 +76,14 @@ class TripleFPSurfaces:
     `k_stop` (force/length), Bouc-Wen `A`, `gamma`, `beta`, `eta`. `tags` and `owner` name the
     bearings in error messages.
 
-    A trial is computed inside an element's kernel by `solve` (inputs u, v ``(n, ndim)``: total
+    A trial is computed inside an element's kernel by `solve` (inputs u ``(n, ndim)``: total
     plan displacement; N ``(n,)``: axial compression, force; `hold`: True at the committed
     time, keep the committed sliding speeds; `rho`: 1/dt, or 0 without rates) with
-    `kernel_state` and `trial`, the
-    trial arrays it overwrites in place (`failure`: the error of a failed solve): F
-    ``(n, ndim)``, dF/dp ``(n, ndim, ndim + 1)`` (p = u, N), `U`, `Z` ``(n, 4, ndim)``,
-    `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed` ``(n, 4)``. Where
-    N <= 0 (uplift) F = 0, the surfaces keep their committed displacements except surface 4,
-    which takes the rest, and Z = 0. Commit and revert copy in place.
+    `kernel_state` and `trial`, the trial arrays it overwrites in place (`failure`: the error
+    of a failed solve): F ``(n, ndim)``, dF/dp ``(n, ndim, ndim + 1)`` (p = u, N), `U`, `Z`
+    ``(n, 4, ndim)``, `touched`, `sliding_trial` (the flags `sliding` takes on commit), `speed`
+    ``(n, 4)``. Where N <= 0 (uplift) F = 0, the surfaces keep their committed displacements
+    except surface 4, which takes the rest, and Z = 0. Commit and revert copy in place.
     """
 
     max_iter = 60
@@ -181,8 +179,9 @@ def _views(shapes, dtype) -> list[np.ndarray]:
 def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
                     U, W, Z, dZ, c, G, K, mu, speed, touched):
     """Surface forces G (4, m) of one bearing (m plan components) at unknowns x (3, m) (rho:
-    1/dt, 0 when `hold`), with K (4, m, m) = d(f_i + r_i)/du_i, mu, the tilts c (4, m), the
-    speeds and contacts. Returns (Bouc-Wen converged, max |R|) (inf when not finite)."""
+    the speed of a unit increment), with K (4, m, m) = d(f_i + r_i)/du_i, mu, the tilts
+    c (4, m), the speeds and contacts. Returns (Bouc-Wen converged, max |R|) (inf when not
+    finite)."""
     for a in range(m):
         s = 0.0
         for i in range(3):
@@ -357,14 +356,14 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
           bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u
     (n, m), N (n,), hold, rho (the speed of a unit increment), then
-    `TripleFPSurfaces.kernel_state`
-    (axes: (0,) or (0, 1), m = len(axes)); overwrites the trial arrays
+    `TripleFPSurfaces.kernel_state` (axes: (0,) or (0, 1), m = len(axes)); overwrites the trial
+    arrays
     (`TripleFPSurfaces.trial`) F (n, m), dF/dp (n, m, m+1), U, Z (n, 4, m), dx/dp
     (n, 3m, m+1), p (n, m+1), touched, sliding, speed (n, 4), status (n,) (OK or
     NOT_CONVERGED) and the final max |R| (n,); returns whether every bearing converged. The
     Newton iteration starts from the trial state (U, dx/dp, p: the last solve of this step,
-    or the committed state) moved by its sensitivity to the input (converged to round-off,
-    the result does not depend on the start)."""
+    or the committed state) moved by its sensitivity to the input (converged to the end
+    residual, the result depends on the start by no more than that)."""
     n, m = u.shape[0], len(axes)
     npar = m + 1
     # scratch, grouped into few allocations (each costs about a third of a bearing's residual)
