@@ -167,7 +167,7 @@ def plot(rows: dict, path: Path) -> None:
     ax.set_ylabel("RMS error of the isolation displacement (mm)")
     ax.set_title("Work-precision, building along X, constant friction", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"plot: {path}")
