@@ -154,8 +154,7 @@ def plot(rows: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
-    for program, label in (("native", "fem native triple_fp"),
-                           ("opensees", "OpenSees TripleFrictionPendulum")):
+    for program, label in (("native", "fem triple_fp"), ("opensees", "OpenSees TFP")):
         points = [(dt, np.median([v[0] for v in values]), np.mean([v[2] for v in values]))
                   for (p, dt), values in rows.items() if p == program]
         dts, cpu, rms = zip(*points, strict=True)
@@ -167,7 +166,7 @@ def plot(rows: dict, path: Path) -> None:
     ax.set_ylabel("RMS error of the isolation displacement (mm)")
     ax.set_title("Work-precision, building along X, constant friction", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"plot: {path}")
