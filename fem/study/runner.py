@@ -14,6 +14,7 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import threading
 import uuid
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -133,7 +134,7 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress,
     tally()
     interrupted = False
     if todo:
-        with _sigterm_as_interrupt():
+        with _stop_signals_as_interrupt():
             if client is not None:
                 interrupted = _run_dask(todo, client, on_result)
             else:
@@ -172,19 +173,21 @@ def _failed(task: dict, exc: BaseException) -> dict:
 
 
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM stops a study as Ctrl-C does (in the main thread only)."""
+def _stop_signals_as_interrupt():
+    """SIGINT and SIGTERM stop a study as Ctrl-C does (in the main thread only), also in a
+    process started with SIGINT ignored (a background job of a script, which Python leaves
+    ignoring it), as `fem.script.run_script` does for a single run."""
     def handle(signum, frame):
         raise KeyboardInterrupt(signal.Signals(signum).name)
-    try:
-        old = signal.signal(signal.SIGTERM, handle)
-    except ValueError:  # not the main thread
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
+    old = {sig: signal.signal(sig, handle) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 def _run_local(tasks: list[dict], workers: int, on_result) -> bool:

@@ -171,15 +171,19 @@ def _visit(group):
     return names
 
 
-def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path):
+@pytest.mark.parametrize("inherited", [signal.SIG_DFL, signal.SIG_IGN], ids=["default", "ignored"])
+def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path, inherited):
     """SIGINT to the client alone: it passes it on to the running variant, which stops after
-    its current step; the finished variants stay complete, the rest is not run."""
+    its current step; the finished variants stay complete, the rest is not run. Also when the
+    client starts with SIGINT ignored, as a background job of a script does (Python then
+    leaves it ignored unless the program installs a handler)."""
     out = tmp_path / "s.h5"
     fem_cli = [sys.executable, "-c", "from fem.cli import main; main()"]
     proc = subprocess.Popen(
         [*fem_cli, "study", "run", str(SPRING), "--vary", "pause=0.0,0.0,0.1,0.1",
          "--set", "steps=200", "--out", str(out), "--workers", "1"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, inherited))
     seen = []
     while len(seen) < 2:  # a line per finished variant on stderr (no terminal, no bar)
         line = proc.stderr.readline()
