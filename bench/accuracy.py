@@ -20,7 +20,7 @@ out of either sign and changes by tenths of a mm when the record is scaled by 1 
 default runs seven scale factors around the paper's 2.15 and reports the means over them
 besides each run. CPU is `time.process_time` of the earthquake stage; the runs are in this
 process, one after the other (ours after one short warm-up run, so that no compilation is
-timed). `--plot FILE`: mean RMS error against mean CPU (work-precision), one line per program
+timed). `--plot FILE`: mean RMS error against median CPU (work-precision), one line per program
 through its time steps. Needs `openseespy` (the `bench` extra).
 """
 
@@ -157,7 +157,7 @@ def plot(rows: dict, path: Path) -> None:
     for program, label in (("native", "fem triple_fp"), ("opensees", "OpenSees TFP")):
         points = [(dt, np.median([v[0] for v in values]), np.mean([v[2] for v in values]))
                   for (p, dt), values in rows.items() if p == program]
-        dts, cpu, rms = zip(*points, strict=True)
+        _, cpu, rms = zip(*points, strict=True)
         ax.loglog(cpu, rms, "o-", label=label)
         for dt, x, y in points:
             ax.annotate(f"dt {dt:g}", (x, y), textcoords="offset points", xytext=(5, 4),
