@@ -51,14 +51,9 @@ class LineSearch:
         eta, s, r = 1.0, s1, r1
         lo, s_lo, hi, s_hi = 0.0, s0, 1.0, s1
         for _ in range(self.max_iter):
-            if np.sign(s_lo) != np.sign(s_hi):
-                trial = hi - s_hi * (hi - lo) / (s_hi - s_lo)
-            elif abs(s1) < abs(s0):
-                trial = s0 / (s0 - s1)  # secant extrapolation beyond the full step
-            else:
-                break
-            trial = float(np.clip(trial, self.min_eta, self.max_eta))
-            if trial == eta:
+            trial = compiled_newton.line_search_trial(lo, s_lo, hi, s_hi, s0, s1,
+                                                      self.min_eta, self.max_eta)
+            if math.isnan(trial) or trial == eta:
                 break
             integrator.update((trial - eta) * dq)
             r_new = integrator.form_unbalance()
@@ -69,14 +64,10 @@ class LineSearch:
             eta, s, r = trial, s_new, r_new
             if abs(s) <= self.tolerance * abs(s0):
                 break
-            if np.sign(s_lo) == np.sign(s_hi):  # extrapolated once; do not repeat
-                if np.sign(s) == np.sign(s0):
-                    break
-                lo, s_lo, hi, s_hi = 1.0, s1, eta, s
-            elif np.sign(s) == np.sign(s_hi):
-                hi, s_hi, s_lo = eta, s, 0.5 * s_lo
-            else:
-                lo, s_lo, s_hi = eta, s, 0.5 * s_hi
+            stop, lo, s_lo, hi, s_hi = compiled_newton.line_search_bracket(
+                lo, s_lo, hi, s_hi, s0, s1, eta, s)
+            if stop:
+                break
         return eta, r
 
 

@@ -227,6 +227,35 @@ def _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r):
     return failed
 
 
+@inner
+def line_search_trial(lo, s_lo, hi, s_hi, s0, s1, min_eta, max_eta):
+    """The next step factor of the line search (both `fem.algorithms.LineSearch` and the
+    compiled step use this rule): regula falsi when s changes sign over [lo, hi], else the
+    secant through s(0) and s(1) beyond the full step while it decreases; clipped to [min_eta,
+    max_eta]. NaN: stop."""
+    if np.sign(s_lo) != np.sign(s_hi):
+        trial = hi - s_hi * (hi - lo) / (s_hi - s_lo)
+    elif abs(s1) < abs(s0):
+        trial = s0 / (s0 - s1)
+    else:
+        return np.nan
+    return min(max(trial, min_eta), max_eta)
+
+
+@inner
+def line_search_bracket(lo, s_lo, hi, s_hi, s0, s1, eta, s):
+    """The bracket after s(eta) = s (Illinois variant of regula falsi: the end kept twice has
+    its s halved): (stop, lo, s_lo, hi, s_hi). After the extrapolation, stop unless s changed
+    sign; then [1, eta] brackets the root."""
+    if np.sign(s_lo) == np.sign(s_hi):  # extrapolated once; do not repeat
+        if np.sign(s) == np.sign(s0):
+            return True, lo, s_lo, hi, s_hi
+        return False, 1.0, s1, eta, s
+    if np.sign(s) == np.sign(s_hi):
+        return False, lo, 0.5 * s_lo, eta, s
+    return False, eta, s, hi, 0.5 * s_hi
+
+
 @inner(inline="always")  # takes kernels: inlined, so they are not run-time values
 def _line_search(evaluate, groups, arrays, f_el, fs, dq, r0, r1, rt):
     """`fem.algorithms.LineSearch.search` after the full step: returns eta (the state is
@@ -240,14 +269,8 @@ def _line_search(evaluate, groups, arrays, f_el, fs, dq, r0, r1, rt):
     eta, s = 1.0, s1
     lo, s_lo, hi, s_hi = 0.0, s0, 1.0, s1
     for _ in range(max_iter):
-        if np.sign(s_lo) != np.sign(s_hi):
-            trial = hi - s_hi * (hi - lo) / (s_hi - s_lo)
-        elif abs(s1) < abs(s0):
-            trial = s0 / (s0 - s1)
-        else:
-            break
-        trial = min(max(trial, min_eta), max_eta)
-        if trial == eta:
+        trial = line_search_trial(lo, s_lo, hi, s_hi, s0, s1, min_eta, max_eta)
+        if np.isnan(trial) or trial == eta:
             break
         _move(arrays, dq, trial - eta, c_c, c_m)
         failed = _evaluate(evaluate, groups, arrays, f_el, alpha, damped, rt)
@@ -260,14 +283,9 @@ def _line_search(evaluate, groups, arrays, f_el, fs, dq, r0, r1, rt):
         r1[:] = rt
         if abs(s) <= ls_tol * abs(s0):
             break
-        if np.sign(s_lo) == np.sign(s_hi):
-            if np.sign(s) == np.sign(s0):
-                break
-            lo, s_lo, hi, s_hi = 1.0, s1, eta, s
-        elif np.sign(s) == np.sign(s_hi):
-            hi, s_hi, s_lo = eta, s, 0.5 * s_lo
-        else:
-            lo, s_lo, s_hi = eta, s, 0.5 * s_hi
+        stop, lo, s_lo, hi, s_hi = line_search_bracket(lo, s_lo, hi, s_hi, s0, s1, eta, s)
+        if stop:
+            break
     return eta
 
 
