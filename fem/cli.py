@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -120,7 +121,7 @@ class _ProgressBar:
 
 @main.command()
 @click.argument("script", type=click.Path(path_type=Path))
-@click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--out", "-o", type=click.Path(dir_okay=False),  # a str: '' stays '' (refused)
               help="Results file (default: the script's name with .h5, here).")
 @click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
               help="Override a parameter of the script; VALUE is a Python literal or a bare "
@@ -132,6 +133,21 @@ def run(script, out, assignments, quiet, debug):
     """Run the input script SCRIPT and write its results to an HDF5 file."""
     result = _run_script(script, out, assignments, quiet, debug)
     click.echo(f"{result.path}: complete, {result.rows} steps")
+    _exit_past_threads(0)
+
+
+def _exit_past_threads(status: int) -> None:
+    """Exit with `status` now if the script left threads running (which Python would wait
+    for at exit, for ever): the results file is closed; say so on stderr."""
+    import threading
+
+    if any(t.is_alive() and not t.daemon and t is not threading.main_thread()
+           for t in threading.enumerate()):
+        click.echo("warning: the script left threads running; fem exits without waiting for "
+                   "them", err=True)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
 
 
 def _run_script(script, out, assignments, quiet: bool, debug: bool):
@@ -155,7 +171,9 @@ def _run_script(script, out, assignments, quiet: bool, debug: bool):
                                              if result.path.exists() else "")
     click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; {where}",
                err=True)
-    sys.exit(130 if result.status == "interrupted" else 1)
+    status = 130 if result.status == "interrupted" else 1
+    _exit_past_threads(status)
+    sys.exit(status)
 
 
 def _open(path, warn: bool = False):

@@ -20,17 +20,21 @@ the script cannot be run at all (missing file, bad parameters). ``--set`` values
 command line is ever evaluated as code. Every value is checked (`check_value`) against the type
 of its default and the script's ``CHECKS`` before anything is built or written.
 
-SIGINT (Ctrl-C) and SIGTERM stop a run cleanly: the first one stops it after the step in progress
-(so that step is recorded), a second one at once; the file then says ``interrupted``. SIGXFSZ
-is ignored during a run, so that a file-size limit fails a write (status ``failed``) instead of
-killing the process.
+SIGINT (Ctrl-C), SIGTERM, SIGHUP and SIGQUIT stop a run cleanly: the first one stops it after
+the step in progress (so that step is recorded), a second one at once; the file then says
+``interrupted``. SIGXFSZ is ignored during a run, so that a file-size limit fails a write
+(status ``failed``) instead of killing the process.
 
 The results file is never replaced by a run that has nothing better (`fem.results.writer`): the
 run holds the lock ``<file>.lock`` from before the script runs, writes ``<file>.part`` and
 renames it onto ``<file>`` at the end; a run that is not complete and recorded no step leaves
 no file, and one that recorded steps leaves them in ``<file>.part`` if ``<file>`` holds a
-complete run. Warnings logged by `fem` (or Python warnings) during a run are printed once and stored
-in the file's ``warnings`` attribute.
+complete run. A ``<file>.part`` left by an earlier run that did not finish (killed, failed,
+interrupted) is renamed aside to ``<file>.N.part`` (a warning names it), never overwritten. A
+results file that exists and is not a regular file (device, FIFO), an empty name and the script
+itself are refused before the script runs; a symbolic link is written through (its target is
+replaced, the link stays). Warnings logged by `fem` (or Python warnings) during a run are
+printed once and stored in the file's ``warnings`` attribute.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ import inspect
 import itertools
 import logging
 import math
+import os
 import re
 import signal
 import sys
@@ -68,7 +73,14 @@ from fem.parameter_checks import (  # noqa: F401  (re-exported: the scripts' voc
     positive,
 )
 from fem.results import lock
-from fem.results.writer import ResultsWriteError, ResultsWriter, describe, to_json
+from fem.results.writer import (
+    ResultsPathError,
+    ResultsWriteError,
+    ResultsWriter,
+    describe,
+    target_path,
+    to_json,
+)
 
 log = logging.getLogger(__name__)
 
@@ -224,6 +236,12 @@ def load_script(path) -> Script:
     try:
         with _script_dir_on_path(path):
             loader.exec_module(module)
+    except ProcessExit as exc:
+        raise ScriptError(f"script {path}: called os._exit({exc.code!r}) while loading"
+                          f"{_line_in(exc, path)}; a script only defines run()") from None
+    except SystemExit as exc:
+        raise ScriptError(f"script {path}: exited with sys.exit({exc.code!r}) while loading"
+                          f"{_line_in(exc, path)}; a script only defines run()") from None
     except SyntaxError as exc:
         raise ScriptError(f"script {path}: syntax error at line {exc.lineno}: {exc.msg}") \
             from None
@@ -261,26 +279,54 @@ def load_script(path) -> Script:
     return Script(path, module, dict(parameters), units, title, source, dict(checks))
 
 
+class ProcessExit(BaseException):
+    """A script called ``os._exit(code)``: while a script runs, that stops the script instead
+    of the whole process (which would end without closing its results file)."""
+
+    def __init__(self, code):
+        super().__init__(code)
+        self.code = code
+
+
+def _raise_process_exit(code):
+    raise ProcessExit(code)
+
+
 @contextlib.contextmanager
 def _script_dir_on_path(path: Path):
-    """The script's folder first on sys.path while it runs, as ``python script.py`` does."""
+    """While a script loads or runs: its folder first on sys.path, as ``python script.py``
+    does; ``os._exit`` raising `ProcessExit`; and the working folder put back if the script
+    changes it (with a warning)."""
     folder = str(path.resolve().parent)
     sys.path.insert(0, folder)
+    cwd, os_exit = os.getcwd(), os._exit
+    os._exit = _raise_process_exit
     try:
         yield
     finally:
+        os._exit = os_exit
         with contextlib.suppress(ValueError):
             sys.path.remove(folder)
+        if os.getcwd() != cwd:
+            log.warning("script %s changed the working folder to %s; fem changed it back to "
+                        "%s (results file paths are taken from where fem was started)",
+                        path.name, os.getcwd(), cwd)
+            os.chdir(cwd)
 
 
 # ---------------------------------------------------------------------- signals
 class Interrupted(KeyboardInterrupt):
-    """The run was stopped by a signal (SIGINT or SIGTERM)."""
+    """The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP or SIGQUIT)."""
+
+
+STOP_SIGNALS = tuple(getattr(signal, name) for name in
+                     ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, name))
 
 
 class _Signals:
-    """Turn SIGINT and SIGTERM into `Interrupted`: the first one at the next safe point (the
-    session checks after every recorded step), a second one at once."""
+    """Turn SIGINT, SIGTERM, SIGHUP (the terminal closed) and SIGQUIT (Ctrl-\\) into
+    `Interrupted`: the first one at the next safe point (the session checks after every
+    recorded step), a second one at once."""
 
     def __init__(self, enabled: bool):
         self.enabled, self.pending, self.closing = enabled, None, False
@@ -288,7 +334,7 @@ class _Signals:
 
     def __enter__(self):
         if self.enabled:
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in STOP_SIGNALS:
                 self._old[sig] = signal.signal(sig, self._handle)
             if hasattr(signal, "SIGXFSZ"):
                 self._old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
@@ -463,11 +509,22 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
     `fem.results.lock.ResultsFileLocked` at once if another process writes `out`."""
     s = script if isinstance(script, Script) else load_script(script)
     values = s.resolve(params or {})
+    if out is not None and not str(out).strip():
+        raise ScriptError("results file '': give a file name (--out)")
     path = Path(out) if out is not None else Path.cwd() / f"{s.path.stem}.h5"
     if not path.parent.is_dir():
         raise ScriptError(f"results file {path}: folder {path.parent} does not exist")
+    try:
+        target = target_path(path)
+    except ResultsPathError as exc:
+        raise ScriptError(str(exc)) from None
+    if target.resolve() == s.path.resolve():
+        raise ScriptError(f"results file {path} is the script itself: give another name "
+                          "(--out)")
+    path = path.absolute()  # the script may change the working folder
     if handle_signals is None:
         handle_signals = threading.current_thread() is threading.main_thread()
+    threads = set(threading.enumerate())
     with lock.held(path), _Signals(handle_signals) as signals, _Warnings() as caught:
         session = Session(s, values, path, progress, signals)
         session.warnings = caught.messages
@@ -483,6 +540,12 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
         except (AnalysisError, ResultsWriteError) as exc:
             signals.closing = True
             status, message, error = "failed", str(exc), exc
+        except ProcessExit as exc:
+            signals.closing = True
+            status, error = "failed", exc
+            message = (f"the script called os._exit({exc.code!r}){_line_in(exc, s.path)}, "
+                       "which would end fem without closing the results file; end run() "
+                       "with return instead")
         except SystemExit as exc:  # sys.exit() in the script
             signals.closing = True
             if exc.code not in (None, 0):
@@ -499,7 +562,14 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             raise ScriptError(str(exc)) from exc
         if session.writer is not None:
             status, message = session.writer.status, session.writer.message or message
+    strays = [t.name for t in threading.enumerate()
+              if t not in threads and t.is_alive() and not t.daemon]
+    if strays:
+        log.warning("script %s left %d thread(s) running (%s)", s.path.name, len(strays),
+                    ", ".join(strays))
     rows = session.writer.rows_saved if session.writer is not None else 0
     saved = session.saved_path
-    return RunResult(saved or path, status, message, rows, error, saved is not None,
-                     tuple(caught.messages))
+    if saved is not None and out is not None and not Path(out).is_absolute():
+        saved = Path(os.path.relpath(saved))  # as it was given
+    return RunResult(saved or Path(out or path), status, message, rows, error,
+                     saved is not None, tuple(caught.messages))

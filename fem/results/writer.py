@@ -28,11 +28,13 @@ holding every step written before.
 from __future__ import annotations
 
 import errno
+import itertools
 import json
 import logging
 import math
 import os
 import socket
+import stat
 import time as _time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -62,10 +64,57 @@ class ResultsWriteError(FEMError):
     """The results file cannot grow (disk full, file-size limit): the run must stop."""
 
 
+class ResultsPathError(FEMError):
+    """A results file cannot be written at this path (empty, a device, a FIFO, a folder)."""
+
+
 def temporary_path(path) -> Path:
     """The sibling file a run writes before it is renamed onto `path`."""
     path = Path(path)
     return path.with_name(path.name + ".part")
+
+
+def target_path(path) -> Path:
+    """The file a run writing results to `path` replaces: `path` itself, or for a symbolic link
+    the file it points to (the run writes through the link, which stays). Raises
+    `ResultsPathError` for an empty path and for one that exists and is not a regular file
+    (a device, FIFO, socket or folder), which renaming the finished run onto would destroy."""
+    if not str(path).strip():
+        raise ResultsPathError("results file '': give a file name")
+    given = Path(path)
+    target = Path(os.path.realpath(given)) if given.is_symlink() else given
+    if target.name in ("", ".", ".."):
+        raise ResultsPathError(f"results file {given}: give a file name, not a folder")
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        return target
+    except OSError as exc:
+        raise ResultsPathError(f"results file {given}: cannot check it ({exc.strerror})") \
+            from None
+    if not stat.S_ISREG(mode):
+        kind = ("a folder" if stat.S_ISDIR(mode) else "a device" if stat.S_ISCHR(mode)
+                or stat.S_ISBLK(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        via = f" (a link to {target})" if target != given else ""
+        raise ResultsPathError(f"results file {given}{via} is {kind}: a run replaces its "
+                               "results file, so give a regular file or a new name")
+    return target
+
+
+def keep_aside(part: Path) -> Path | None:
+    """Rename the unfinished results file `part` (``<file>.part``, left by a killed, failed or
+    interrupted run) to the first free ``<file>.N.part``, so a new run does not overwrite its
+    steps; returns the new path (None if there was nothing to keep)."""
+    if not part.is_file() and not part.is_symlink():
+        return None
+    base = part.name[: -len(".part")]
+    for n in itertools.count(1):
+        kept = part.with_name(f"{base}.{n}.part")
+        if not kept.exists() and not kept.is_symlink():
+            os.rename(part, kept)
+            return kept
+    return None  # pragma: no cover
 
 
 def to_json(value) -> str:
@@ -213,7 +262,7 @@ class ResultsWriter:
         if int(flush_every) < 1 or not flush_seconds > 0:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
-        self.path = Path(path)
+        self.path = target_path(path)
         self.temp_path = temporary_path(self.path)
         self.model = model
         self.recorders = list(recorders)
@@ -266,6 +315,10 @@ class ResultsWriter:
             response.evaluate(view)
 
     def _open(self, units: str, attrs: dict) -> None:
+        kept = keep_aside(self.temp_path)  # we hold the lock: no live run writes it
+        if kept is not None:
+            self.warn(f"kept the unfinished results of an earlier run ({self.temp_path.name}) "
+                      f"as {kept}")
         try:
             # no chunk cache: chunks are written whole, once; a cache (1 MB per dataset by
             # default) would only keep copies of written rows, memory growing with the run
