@@ -87,6 +87,27 @@ class Param:
     doc: str = ""
 
 
+def _check_kind(name: str, value, kind: type) -> None:
+    """Refuse text where numbers are declared (numpy would read "0.05" as a number) and
+    anything but True, False, 0 or 1 where a bool is (numpy reads "no" as True)."""
+    try:
+        arr = np.asarray(value)
+    except ValueError:  # ragged: the shape check reports it
+        return
+    if arr.dtype.kind in "USO" and any(isinstance(x, (str, bytes)) for x in arr.flat):
+        what = "True or False" if kind is bool else "numeric"
+        raise ValueError(f"parameter {name!r} must be {what}, got the text {value!r}")
+    if kind is bool and not (arr.dtype.kind == "b" or (arr.dtype.kind in "iu"
+                                                        and np.isin(arr, (0, 1)).all())):
+        raise ValueError(f"parameter {name!r} must be True or False, got {value!r}")
+
+
+def coefficient(x) -> str | None:
+    """A friction coefficient (every value of `x`): in [0, 1)."""
+    x = np.asarray(x, float)
+    return None if np.all((x >= 0.0) & (x < 1.0)) else "must be in [0, 1)"
+
+
 def positive(x) -> str | None:
     return None if np.all(np.asarray(x) > 0) else "must be positive"
 
@@ -139,6 +160,7 @@ class ElementGroup:
             if value is REQUIRED:
                 raise ValueError(f"parameter {name!r} is required ({spec.doc or 'no default'})")
             if value is not None and spec.kind is not object:
+                _check_kind(name, value, spec.kind)
                 try:
                     arr = np.asarray(value, dtype=spec.kind)
                 except (TypeError, ValueError):
@@ -153,7 +175,8 @@ class ElementGroup:
             if value is not None and spec.check is not None:
                 problem = spec.check(value)
                 if problem:
-                    raise ValueError(f"parameter {name!r} {problem}, got {value!r}")
+                    given = params.get(name, spec.default)
+                    raise ValueError(f"parameter {name!r} {problem}, got {given!r}")
             out[name] = value
         cls.check_element(out, ndm, ndf)
         return out
@@ -161,6 +184,12 @@ class ElementGroup:
     @classmethod
     def check_element(cls, params: dict, ndm: int, ndf: int) -> None:
         """Cross-parameter checks of one element (raise ``ValueError``); override as needed."""
+
+    @classmethod
+    def implausible(cls, params: dict) -> list[str]:
+        """Warnings about one element's (checked) parameters that are possible but unlikely to
+        be meant; the model logs each with the element's tag."""
+        return []
 
     @classmethod
     def check_geometry(cls, coords: np.ndarray, params: dict) -> None:

@@ -78,7 +78,7 @@ compression, positive).
 from __future__ import annotations
 
 import numpy as np
-from fem.elements.base import Param, non_negative, positive
+from fem.elements.base import Param, coefficient, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
@@ -103,11 +103,6 @@ HYSTERESIS = ("bouc_wen", "plastic")
 
 def _hysteresis(value) -> str | None:
     return None if value in HYSTERESIS else f"must be one of {', '.join(HYSTERESIS)}"
-
-
-def _coefficient(x) -> str | None:
-    """A friction coefficient, as models/bearings.py (SurfaceFriction) accepts it."""
-    return None if 0.0 <= float(x) < 1.0 else "must be in [0, 1)"
 
 
 # columns of FPLink.constants, the per-element parameters the kernel reads
@@ -240,8 +235,8 @@ class FPLink(TwoNodeLink):
 
     params = {
         "R": Param(check=positive, doc="radius of the sliding surface (length)"),
-        "mu_slow": Param(check=_coefficient, doc="friction coefficient at low speed, [0, 1)"),
-        "mu_fast": Param(None, check=_coefficient,
+        "mu_slow": Param(check=coefficient, doc="friction coefficient at low speed, [0, 1)"),
+        "mu_fast": Param(None, check=coefficient,
                          doc="friction coefficient at high speed, [mu_slow, 1)"),
         "rate": Param(0.0, check=non_negative, doc="rate parameter a (time/length)"),
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),

@@ -55,7 +55,7 @@ sliding).
 from __future__ import annotations
 
 import numpy as np
-from fem.elements.base import Param, non_negative, positive
+from fem.elements.base import Param, coefficient, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
@@ -78,8 +78,8 @@ class TripleFP(TwoNodeLink):
 
     params = {
         "R_eff": Param(shape=(4,), check=positive, doc="effective radii of surfaces 1..4"),
-        "mu_slow": Param(shape=(4,), check=non_negative, doc="slow friction of surfaces 1..4"),
-        "mu_fast": Param(None, shape=(4,), check=non_negative,
+        "mu_slow": Param(shape=(4,), check=coefficient, doc="slow friction of surfaces 1..4"),
+        "mu_fast": Param(None, shape=(4,), check=coefficient,
                          doc="fast friction of surfaces 1..4"),
         "rate": Param((0.0, 0.0, 0.0, 0.0), shape=(4,), check=non_negative,
                       doc="rate parameters a of surfaces 1..4 (time/length)"),
@@ -108,6 +108,15 @@ class TripleFP(TwoNodeLink):
                              f"{params['mu_slow'].tolist()}")
         if params["vecxz"] is not None and ndm != 3:
             raise ValueError("parameter 'vecxz' applies to 3D models only")
+
+    @classmethod
+    def implausible(cls, params):
+        beyond = [f"d{i + 1} = {d:g} > R_eff{i + 1} = {r:g}"
+                  for i, (d, r) in enumerate(zip(params["d"], params["R_eff"], strict=True))
+                  if d > r]
+        # the slider would turn past 57 degrees on its surface (TripleFPBearing warns alike)
+        return [f"implausible geometry: displacement capacity beyond the effective radius "
+                f"({'; '.join(beyond)})"] if beyond else []
 
     @classmethod
     def example(cls, ndm):

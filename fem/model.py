@@ -18,6 +18,7 @@ half-added. The analysis state lives in the `Domain` built from the model (`Mode
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,8 @@ from fem.errors import ModelError
 from fem.groundmotion import excitation
 from fem.loads import LoadPattern, TimeSeries
 from fem.responses import ResponseSet
+
+log = logging.getLogger(__name__)
 
 DOF_NAMES = {
     (2, 2): ("ux", "uy"),
@@ -208,6 +211,8 @@ class Model:
             cls.check_geometry(coords, full)
         except ValueError as exc:
             raise ModelError(f"element {tag} ({type_name}): {exc}") from None
+        for text in cls.implausible(full):
+            log.warning("element %s (%s): %s", tag, type_name, text)
         self.elements[tag] = ElementRecord(type_name, nodes, full)
         self._changed()
         return tag

@@ -50,6 +50,8 @@ class SurfaceFriction:
     rate: float
 
     def __post_init__(self):
+        for name in ("mu_slow", "mu_fast", "rate"):
+            object.__setattr__(self, name, _number(name, getattr(self, name)))
         for name in ("mu_slow", "mu_fast"):
             mu = getattr(self, name)
             _check(0.0 <= mu < 1.0, f"{name} must be in [0, 1), got {mu}")
@@ -84,11 +86,18 @@ def _coefficient(friction, level: FrictionLevel) -> float:
     return friction.mu_slow if level == "slow" else friction.mu_fast
 
 
-def _positive(name: str, x) -> float:
+def _number(name: str, x) -> float:
+    """`x` as a float; text (even "0.05") and bools are refused, as `fp_link` refuses them."""
+    if isinstance(x, (str, bytes, bool, np.bool_)):
+        raise BearingError(f"{name} must be a number, got {x!r}")
     try:
-        value = float(x)
+        return float(x)
     except (TypeError, ValueError):
         raise BearingError(f"{name} must be a number, got {x!r}") from None
+
+
+def _positive(name: str, x) -> float:
+    value = _number(name, x)
     _check(0.0 < value < math.inf, f"{name} must be positive and finite, got {x!r}")
     return value
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import builtins
 import ctypes
+import functools
 import json
 import os
 import re
@@ -140,6 +141,26 @@ def _open_without_retries(p: Path):
     return h5py.File(fid)
 
 
+def _reading(method):
+    """`method` of `Results` with the errors h5py raises on a damaged or truncated file (an
+    object missing or beyond the end) as a `ResultsFileError` naming the file and saying
+    which it is."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except ResultsFileError:
+            raise
+        except (OSError, RuntimeError, KeyError) as exc:
+            what = " ".join(str(exc).strip("'\"").split())
+            if self.truncated:
+                raise ResultsFileError(f"{self.path}: truncated file ({self._size} bytes of "
+                                       f"{self._h5.id.get_filesize()}) and the part it holds "
+                                       f"cannot be read ({what})") from None
+            raise ResultsFileError(f"{self.path}: damaged file ({what})") from None
+    return wrapper
+
+
 class Results:
     """A fem results file, read-only. Use as a context manager or call `close`.
 
@@ -174,7 +195,12 @@ class Results:
             try:
                 if self.truncated and "format" not in f.attrs:
                     raise OSError("its root attributes lie beyond its end")
-                if _text(f.attrs.get("format", "")) != FORMAT:
+                kind = _text(f.attrs.get("format", ""))
+                if kind != FORMAT and self.truncated:
+                    what = "study file" if kind == "fem-study" else "file"
+                    raise ResultsFileError(f"{p}: truncated {what} ({self._size} bytes of "
+                                           f"{self._h5.id.get_filesize()}): cannot be read")
+                if kind != FORMAT:
                     raise ResultsFileError(f"{p}: an HDF5 file but not a fem results file (no "
                                            f"format={FORMAT!r} attribute)")
                 version = int(f.attrs.get("format_version", -1))
@@ -386,7 +412,10 @@ class Results:
         return True
 
     @property
+    @_reading
     def stages(self) -> list[Stage]:
+        if not isinstance(self._file.get("stages"), h5py.Group):
+            raise ResultsFileError(f"{self.path}: damaged file (no group /stages)")
         n = min(self._held_rows(self._file["stages"][d])
                 for d in ("name", "settings", "first_row"))
         names = self._read("stages/name", slice(0, n))
@@ -398,15 +427,18 @@ class Results:
 
     # ------------------------------------------------------------------ per step
     @property
+    @_reading
     def time(self) -> np.ndarray:
         """Time of every recorded step (pseudo-time, i.e. the load factor, in static stages)."""
         return self._time
 
+    @_reading
     def steps(self) -> dict[str, np.ndarray]:
         """Per recorded step: time, step (within its stage), stage (index), dt, iterations,
         substeps and retries (-1: not reported by the analysis)."""
         return {n: self._read(n, slice(0, self.rows)) for n in STEP_DATASETS}
 
+    @_reading
     def response(self, name: str) -> History:
         """The named response `name`."""
         if name not in self.responses:
@@ -415,20 +447,24 @@ class Results:
         return History(self.time, self._read(f"responses/{name}", slice(0, self.rows)), name,
                        self.responses[name])
 
+    @_reading
     def peaks(self) -> dict[str, Peak]:
         """Peak of every named response."""
         return {name: self.response(name).peak() for name in self.responses}
 
     # ------------------------------------------------------------------ recorders
+    @_reading
     def recorder(self, name: str) -> RecorderInfo:
         if name not in self.recorders:
             raise ResultsFileError(f"{self.path}: no recorder {name!r} (it has "
                                    f"{', '.join(self.recorders) or 'none'})")
         return self.recorders[name]
 
+    @_reading
     def recorder_time(self, name: str) -> np.ndarray:
         return self._read(f"recorders/{name}/time", slice(0, self.recorder(name).rows))
 
+    @_reading
     def get(self, recorder: str, quantity: str, tags=None, components=None) -> np.ndarray:
         """Recorded `quantity` of `recorder`, shape (rows, items, components), optionally only
         the items `tags` and the `components` (names), in the order given."""
@@ -489,6 +525,7 @@ class Results:
         name = self._find("element", tag, response, recorder)
         return self._history(name, response, tag, component)
 
+    @_reading
     def series(self, spec: str) -> History:
         """A history named by `spec`: a named response (``roof_drift``) or
         ``RECORDER/QUANTITY/TAG[/COMPONENT]`` (``nodes/displacement/3/ux``)."""
@@ -511,11 +548,13 @@ class Results:
 
     # ------------------------------------------------------------------ model
     @property
+    @_reading
     def nodes(self) -> tuple[np.ndarray, np.ndarray]:
         """Node tags (n,) and coordinates (n, ndm) of the model."""
         return self._read("model/nodes/tags"), self._read("model/nodes/coords")
 
     @property
+    @_reading
     def elements(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Element type -> (tags (e,), node tags (e, nodes per element))."""
         g = self._file.get("model/elements", {})
@@ -523,6 +562,7 @@ class Results:
                     self._read(f"model/elements/{t}/nodes")) for t in g}
 
     # ------------------------------------------------------------------ summary
+    @_reading
     def summary(self) -> str:
         """What the file holds, as `fem info` prints it."""
         a, status, rows = self.attrs, self.status, self.rows

@@ -213,7 +213,8 @@ class StudyResults:
                 stored = set(f["variants"]) if "variants" in f else set()
                 self.names = [r.variant for r in self.rows if r.variant in stored]
         except OSError as exc:
-            raise ResultsFileError(f"{self.path}: cannot read the study file ({exc})") from None
+            raise ResultsFileError(f"{self.path}: damaged or truncated study file, cannot "
+                                   f"read it ({' '.join(str(exc).split())})") from None
         if int(self.attrs.get("format_version", -1)) > STUDY_FORMAT_VERSION:
             raise ResultsFileError(f"{self.path}: study format version "
                                    f"{self.attrs['format_version']} is newer than this fem "
