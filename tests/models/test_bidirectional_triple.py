@@ -12,6 +12,7 @@ from fem.models.bearings import paper_bearing, series_parameters
 from fem.models.buildings import TOTAL_WEIGHT, G, add_superstructure
 from fem.models.ground_motions import el_centro
 from fem.models.native_bearing import add_triple_fp_element
+from fem.models.oracle import loop_energy, steady_cycle
 from fem.models.scripts.cyclic_test import HEIGHT, apply_weight, cycle_analysis
 
 from fem import Constant, Model
@@ -112,21 +113,30 @@ def orbit_energy(bearing: str, across: float) -> float:
     class Path:
         def record(self, domain):
             s = StateView(domain)
-            path.append([s.disp(top, "ux"), s.disp(top, "uy"), -s.reaction(bottom, "ux"),
-                         -s.reaction(bottom, "uy")])
+            path.append([s.time, s.disp(top, "ux"), s.disp(top, "uy"),
+                         -s.reaction(bottom, "ux"), -s.reaction(bottom, "uy")])
 
     apply_weight(model)
     cycle_analysis(model, "single", [Path()]).analyze(20.0, 10.0 / 800)
-    p = np.array(path)[800:]
+    p = np.array(path)
+    p = p[p[:, 0] >= 10.0 - 1e-9, 1:]  # the whole second cycle, t = 10 s to 20 s
+    assert len(p) == 801
     return float(np.sum(0.5 * (p[1:, 2:] + p[:-1, 2:]) * np.diff(p[:, :2], axis=0))) / series.W
 
 
 def test_series_model_differs_in_plan_only():
     """Along one axis the series model is exact: the same energy per cycle as the native
-    element (7.145 mm, within 2e-4). In plan it is not: its inner element's friction follows
-    u2 + u3 + (Reff2 u1)/Reff1 + (Reff3 u4)/Reff4 rather than surfaces 2 and 3 each, and in the
-    figure eight it dissipates 2.5 % more (11.06 mm against 10.78 mm)."""
+    element (7.161 and 7.162 mm, within 2e-4 of each other) and as the closed form (Table 1
+    with Masing's rule, 7.165 mm: within 7e-4, the Bouc-Wen rounding). In plan it is not: its
+    inner element's friction follows u2 + u3 + (Reff2 u1)/Reff1 + (Reff3 u4)/Reff4 rather than
+    surfaces 2 and 3 each, and in the figure eight it dissipates 2.5 % more (11.08 mm against
+    10.81 mm)."""
     along = orbit_energy("series", 0.0), orbit_energy("triple", 0.0)
+    real = series_parameters(paper_bearing("single"), inner_capacity="unlimited")
+    loop = steady_cycle(real, 60.0)  # Table 1 with Masing's rule
+    closed = loop_energy(loop.path_u, loop.path_F) / real.W
+    assert along[0] == pytest.approx(closed, rel=1e-3)  # 6.6e-4
+    assert along[1] == pytest.approx(closed, rel=1e-3)  # 4.7e-4
     assert along[0] == pytest.approx(along[1], rel=5e-4)
     plan = orbit_energy("series", 30.0), orbit_energy("triple", 30.0)
     assert 0.02 < plan[0] / plan[1] - 1 < 0.03
