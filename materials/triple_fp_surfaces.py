@@ -155,6 +155,16 @@ class TripleFPSurfaces:
         """The error naming the bearings whose last local solve failed (`status`); the trial
         state is reverted."""
         bad, m = np.flatnonzero(self.status), self.m
+        past = [i for i in bad[:5] if self._past_capacity(i)]
+        if past:  # what happened physically, rather than the local solve's numbers
+            state = "; ".join(self._past_capacity(i) for i in past)
+            self.revert_to_last_commit()
+            return ElementError(
+                f"{self.owner}: bearing(s) pushed past their displacement capacity, where "
+                "their sliding surfaces find no equilibrium (the restrainers were overrun, as "
+                "after an uplift: a lifted-off bearing holds nothing and its surface 4 takes "
+                f"the motion): {state}. The response from here on is not physical: the "
+                "bearing would have failed", element_type=self.owner, tags=self.tags[bad])
         state = "; ".join(
             f"{self.tags[i]}: u={self.p[i, :m].tolist()}, N={self.p[i, m]:.6g}, "
             f"committed surfaces={self.U_c[i].tolist()}, residual={self.norm[i]:.3g}"
@@ -163,6 +173,23 @@ class TripleFPSurfaces:
         return ElementError(f"{self.owner}: local solve of the four sliding surfaces did not "
                             f"converge in {self.max_iter} iterations for element(s) {state}",
                             element_type=self.owner, tags=self.tags[bad])
+
+    def _past_capacity(self, i: int) -> str:
+        """For bearing `i` past its capacity (the trial displacement, or a committed surface
+        displacement, beyond twice what its restrainers allow): what, in words; else ''."""
+        d = self.d[i]
+        capacity = float(np.sum(d[np.isfinite(d)]))
+        total = float(np.linalg.norm(self.p[i, :self.m]))
+        surfaces = np.linalg.norm(self.U_c[i], axis=1)
+        over = [j for j in range(4) if np.isfinite(d[j]) and surfaces[j] > 2.0 * d[j]]
+        if not (total > 2.0 * capacity or over):
+            return ""
+        text = (f"element {self.tags[i]}: displacement {total:.4g} against a capacity of "
+                f"{capacity:.4g} (d1 + d2 + d3 + d4)")
+        if over:
+            text += " with " + ", ".join(f"surface {j + 1} at {surfaces[j]:.4g} past its "
+                                         f"d{j + 1} = {d[j]:.4g}" for j in over)
+        return text + f", axial compression N = {self.p[i, self.m]:.4g}"
 
 
 def _views(shapes, dtype) -> list[np.ndarray]:

@@ -147,10 +147,11 @@ class TripleFPBearing:
         failed = self.failed_assumptions()
         if failed:
             warnings.warn(
-                "triple FP bearing is outside the fully adaptive configuration (spec section 1): "
+                "triple FP bearing is outside the fully adaptive configuration (Fenz & "
+                "Constantinou 2008, 'Input parameters to the series model', conditions (a)-(d)): "
                 + "; ".join(failed)
-                + ". The series model of spec section 3 was derived for that configuration and "
-                "may not represent this bearing.",
+                + ". The series model (the paper's Figure 2 and Table 2) was derived for that "
+                "configuration and may not represent this bearing.",
                 NotAdaptiveWarning,
                 stacklevel=3,
             )
@@ -284,7 +285,7 @@ def series_parameters(
     d1, d2, d3, d4 = bearing.d
     f1, f2, f3, f4 = bearing.friction
     _check(R1 > R2 and R4 > R3, f"the series model needs Reff1 > Reff2 and Reff4 > Reff3 "
-           f"(spec section 3), got R_eff = {bearing.R_eff}")
+           f"(Rbar2, Rbar3 of the paper's Table 2), got R_eff = {bearing.R_eff}")
     _check(inner_capacity in ("limited", "unlimited"),
            f"inner_capacity must be 'limited' or 'unlimited', got {inner_capacity!r}")
     d_outer = (d1 * (R1 - R2) / R1, d4 * (R4 - R3) / R4)

@@ -100,7 +100,8 @@ def run(session, amplitude, cycles, friction, bearing, inner_restrainer, period,
     with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
         test.analyze(cycles * period, period / steps_per_cycle, progress=progress)
     if plot:
-        plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm")
+        plot_loop(loop.u, loop.f, series, plot, title=f"cyclic test, {amplitude:g} mm",
+                  bearing=bearing)
 
 
 def apply_weight(model, progress=None) -> None:

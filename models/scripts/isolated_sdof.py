@@ -115,7 +115,7 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
                            lambda s, i=i, c=scale: -c * s.element(tags, "surface_displacement",
                                                                    f"u{i}"),
                            units="mm", description=f"the series model's element {name[-1]} "
-                           f"equivalent: u{i} Rbar/Reff{i} (spec section 3)")
+                           f"equivalent: u{i} Rbar/Reff{i} (the paper's Table 2)")
     return model, share, tags
 
 

@@ -238,6 +238,27 @@ def test_failed_local_solve_names_the_element(build):
         g.update(nodal([(100.0, 30.0), (80.0, 0.0)]), np.zeros((2, 12)))
 
 
+def test_a_bearing_pushed_past_its_capacity_after_uplift_is_reported_physically(build):
+    """Lifted off (N = 0), the bearing holds nothing and surface 4 takes the motion, far past
+    its restrainer; pressed down again there, no equilibrium of the surfaces exists: the error
+    says so in words (capacity, uplift), not as a local solve's residual."""
+    g = group_of(build, 1)
+    g.tags = g.surfaces.tags = np.array([105])
+    drive(g, ramp((0, 0), (30, 0), 10))
+    lifted = nodal([(1e5, 0.0)], N=0)
+    lifted[:, 8] = 0.5
+    g.update(lifted, np.zeros_like(lifted))
+    g.commit_state()
+    with pytest.raises(ElementError) as err:
+        g.update(nodal([(1e5, 0.0)], N=330.0), np.zeros((1, 12)))
+    text = str(err.value)
+    assert text.startswith("triple_fp: bearing(s) pushed past their displacement capacity")
+    assert "after an uplift" in text and "residual" not in text
+    assert ("element 105: displacement 1e+05 against a capacity of 166 (d1 + d2 + d3 + d4) "
+            "with surface 4 at 9.997e+04 past its d4 = 64, axial compression N = 330") in text
+    assert err.value.tags == (105,)
+
+
 @pytest.mark.parametrize("eta", [1.0, 3.0])
 def test_bouc_wen_exponent_other_than_2(build, check_tangents, eta):
     """eta = 1 and 3 (the Bouc-Wen step's Newton path, not the eta = 2 closed form): the
