@@ -235,8 +235,10 @@ def peaks(file, as_json, debug):
 @click.option("--title", help="Figure title.")
 @clean_errors
 def plot(file, series, loops, trajectories, out, title, debug):
-    """Plot time histories of SERIES, hysteresis loops and plan trajectories from FILE
-    (with nothing asked: every named response), one panel each.
+    """Plot time histories of SERIES, hysteresis loops and plan trajectories from FILE, one
+    panel each. With nothing asked: the main named responses (at most six, in the order the
+    script declared them, leaving out round-off such as the Y components of a run along X),
+    titled by the script.
 
     A SERIES is a named response (roof_drift) or RECORDER/QUANTITY/TAG[/COMPONENT]
     (nodes/displacement/3/ux); `fem info FILE` lists them.
@@ -245,11 +247,18 @@ def plot(file, series, loops, trajectories, out, title, debug):
 
     with _open(file, warn=True) as res:
         if not (series or loops or trajectories):
-            series = tuple(res.responses)
+            series, left = plotting.main_responses(res.peaks())
+            if left:
+                click.echo(f"note: plotted {len(series)} of the {len(series) + len(left)} "
+                           f"responses; not plotted: {', '.join(left)} (name them: fem plot "
+                           "FILE NAME ...)", err=True)
+            title = title or res.attrs.get("title") or Path(res.attrs.get("script", file)).name
         histories = [res.series(s) for s in series]
         loop_data = [(res.series(x), res.series(y)) for x, y in loops]
         orbit_data = [(res.series(x), res.series(y)) for x, y in trajectories]
-    fig = plotting.figure(histories, loop_data, orbit_data, title=title)
+        units = [u.strip() for u in str(res.attrs.get("units", "")).split(",")]
+        time_units = units[2] if len(units) == 3 else ""
+    fig = plotting.figure(histories, loop_data, orbit_data, title=title, time_units=time_units)
     path = plotting.save(fig, out or Path(file).with_suffix(".png"))
     click.echo(f"wrote {path}")
 

@@ -7,6 +7,7 @@ histories are `fem.results.History` objects, e.g. from ``Results.series(spec)``.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -33,9 +34,33 @@ def _paired(x, y, what: str):
     return np.asarray(x.values, float), np.asarray(y.values, float)
 
 
-def time_history(ax, history) -> None:
+DEFAULT_PANELS = 6  # at most, when `fem plot` is asked for nothing in particular
+NOISE = 1e-6  # a response whose peak is below this times the largest of its units: round-off
+
+
+def main_responses(peaks: dict, limit: int = DEFAULT_PANELS) -> tuple[list[str], list[str]]:
+    """The responses `fem plot FILE` draws when asked for nothing: from `peaks` (name ->
+    `Peak`, in declaration order), those that are not round-off (a peak above `NOISE` times
+    the largest peak of the same units), without a resultant ``NAME`` whose components
+    ``NAME_x``, ``NAME_y`` include only one that is not round-off (it is that one's absolute
+    value), the first `limit` of them. Returns (drawn, left out)."""
+    largest: dict[str, float] = {}
+    for p in peaks.values():
+        if p.value is not None:
+            largest[p.units] = max(largest.get(p.units, 0.0), abs(p.value))
+
+    def real(name):
+        p = peaks.get(name)
+        return p is not None and p.value is not None and abs(p.value) > NOISE * largest[p.units]
+
+    kept = [n for n in peaks if real(n) and not (
+        f"{n}_x" in peaks and f"{n}_y" in peaks and real(f"{n}_x") != real(f"{n}_y"))]
+    return kept[:limit], kept[limit:]
+
+
+def time_history(ax, history, time_label: str = "time") -> None:
     ax.plot(history.time, history.values, lw=1.0)
-    ax.set_xlabel("time")
+    ax.set_xlabel(time_label)
     ax.set_ylabel(_label(history))
     ax.grid(True, alpha=0.3)
 
@@ -60,10 +85,12 @@ def trajectory(ax, x_history, y_history) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def figure(histories=(), loops=(), trajectories=(), title: str | None = None) -> Figure:
+def figure(histories=(), loops=(), trajectories=(), title: str | None = None,
+           time_units: str = "") -> Figure:
     """A figure with a panel per history, per (deformation, force) loop and per (x, y)
-    trajectory, in that order."""
-    panels = ([(time_history, (h,)) for h in histories]
+    trajectory, in that order; `time_units` (e.g. "s") labels the time axes."""
+    label = f"time [{time_units}]" if time_units else "time"
+    panels = ([(time_history, (h, label)) for h in histories]
               + [(hysteresis, pair) for pair in loops]
               + [(trajectory, pair) for pair in trajectories])
     if not panels:
@@ -73,7 +100,7 @@ def figure(histories=(), loops=(), trajectories=(), title: str | None = None) ->
                                 strict=True):
         draw(ax, *args)
     if title:
-        fig.suptitle(title)
+        fig.suptitle("\n".join(textwrap.wrap(title, 80)), fontsize="medium")
     return fig
 
 
