@@ -34,6 +34,20 @@ DEFLATE_RATIO = 1100  # above the largest expansion of deflate (1032:1)
 SLACK_BYTES = 1 << 20
 
 
+
+def process_alive(attrs: dict) -> bool | None:
+    """Whether the process named by the attributes ``pid`` and ``host`` of a file still runs
+    (None: unknown - another host, or no pid recorded)."""
+    if attrs.get("host") != socket.gethostname() or "pid" not in attrs:
+        return None
+    try:
+        os.kill(int(attrs["pid"]), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
 class ResultsFileError(FEMError):
     """A file is missing, not HDF5, not a fem results file, truncated or damaged."""
 
@@ -375,15 +389,7 @@ class Results:
     def writer_alive(self) -> bool | None:
         """Whether the process that writes a ``running`` file still runs (None: unknown, e.g.
         another host)."""
-        if self.attrs.get("host") != socket.gethostname() or "pid" not in self.attrs:
-            return None
-        try:
-            os.kill(int(self.attrs["pid"]), 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            return True
-        return True
+        return process_alive(self.attrs)
 
     @property
     def stages(self) -> list[Stage]:

@@ -14,7 +14,10 @@ import contextlib
 import io
 import json
 import math
+import os
+import shutil
 import signal
+import socket
 import threading
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -24,8 +27,17 @@ import h5py
 import numpy as np
 
 from fem._version import __version__
+from fem.results import lock
 from fem.results.format import LIBVER
-from fem.results.reader import Peak, Results, ResultsFileError, _text
+from fem.results.reader import Peak, Results, ResultsFileError, _text, process_alive
+from fem.results.writer import (
+    RESERVE_MARGIN,
+    ResultsWriteError,
+    holds_a_complete_run,
+    reserve,
+    temporary_path,
+    trim,
+)
 
 STUDY_FORMAT = "fem-study"
 STUDY_FORMAT_VERSION = 1
@@ -56,52 +68,104 @@ class Row:
 
 
 # ---------------------------------------------------------------------- writing
+class StudyWriteError(ResultsWriteError):
+    """The study file cannot grow (disk full, file-size limit): the study must stop."""
+
+
 class StudyWriter:
-    """Creates (or, to resume, reopens) a study file and stores each finished variant."""
+    """Writes a study file as `ResultsWriter` writes a run file: it holds the lock
+    ``<file>.lock`` for its whole life, writes ``<file>.part`` and, when it closes, renames that
+    onto ``<file>`` - unless the study did not complete and ``<file>`` holds a complete run or
+    study, which is never replaced by a lesser one (the ``.part`` is then kept). To resume, it
+    continues the ``.part`` of an earlier study of the same script that did not finish (one
+    killed, or kept beside a complete file), else a copy of ``<file>``.
+
+    Each stored variant reserves its space first (`fem.results.writer.reserve`), so a full
+    disk stops the study with `StudyWriteError` while the file still closes cleanly with every
+    variant stored before; its summary row is written in place (``/summary`` is rewritten
+    whole only when a new summary column appears), so the file grows linearly with the
+    variants."""
 
     def __init__(self, path, attrs: dict, resume: bool = False):
         self.path = Path(path)
+        self.temp_path = temporary_path(self.path)
+        self.saved_path: Path | None = None  # where the file is once closed (None: removed)
         if not self.path.parent.is_dir():
             raise ResultsFileError(f"study file {self.path}: folder {self.path.parent} does "
                                    "not exist")
-        if resume and self.path.exists():
-            if not is_study_file(self.path):
-                raise ResultsFileError(f"{self.path}: --resume needs a study file, and this is "
-                                       "not one")
-            with h5py.File(self.path, "r") as f:
+        self._lock = lock.acquire(self.path)
+        try:
+            mode = self._prepare(attrs.get("script_source", ""), resume)
+            with self._file(mode) as f:
+                if mode == "w":
+                    f.attrs.update({"format": STUDY_FORMAT,
+                                    "format_version": STUDY_FORMAT_VERSION,
+                                    "start_time": _now()})
+                    f.create_group("variants", track_order=True)
+                f.attrs.update({**attrs, "fem_version": __version__, "status": "running",
+                                "message": "", "pid": os.getpid(),
+                                "host": socket.gethostname()})
+        except BaseException:
+            lock.release(self._lock)
+            raise
+        self._index: dict[str, int] = {}
+        self._layout: _Layout | None = None  # the columns of /summary
+        self.stored_count = 0
+
+    def _prepare(self, source: str, resume: bool) -> str:
+        """Where the study starts: "w" (a new ``.part``) or "a" (continue the ``.part``, made
+        from ``<file>`` if need be)."""
+        part, target = self.temp_path, self.path
+        if part.exists() and not resume:
+            if not is_study_file(part):
+                part.unlink()  # not ours to keep: a stray file (an earlier run's is renamed)
+                return "w"
+            raise ResultsFileError(
+                f"{part} holds the variants of an earlier study into {target.name} that did not "
+                f"finish ({_holding(part)}): continue it with --resume, or delete {part.name}")
+        if not resume:
+            return "w"
+        for source_file in (part, target):
+            if not source_file.exists():
+                continue
+            if not is_study_file(source_file):
+                raise ResultsFileError(f"{source_file}: --resume needs a study file, and this "
+                                       "is not one")
+            with h5py.File(source_file, "r") as f:
                 old = _text(f.attrs.get("script_source", ""))
-            if old != attrs.get("script_source", ""):
-                raise ResultsFileError(f"{self.path}: the script changed since this study was "
-                                       "run; run it without --resume (or use another --out)")
-            mode = "a"
-        else:
-            mode = "w"
-        with self._file(mode) as f:
-            if mode == "w":
-                f.attrs.update({"format": STUDY_FORMAT, "format_version": STUDY_FORMAT_VERSION,
-                                "start_time": _now()})
-                f.create_group("variants", track_order=True)
-            f.attrs.update({**attrs, "fem_version": __version__, "status": "running",
-                            "message": ""})
+            if old != source:
+                raise ResultsFileError(f"{source_file}: the script changed since this study "
+                                       "was run; run it without --resume (or use another --out)")
+            if source_file == target:
+                shutil.copyfile(target, part)
+            return "a"
+        return "w"
 
     @contextlib.contextmanager
     def _file(self, mode="a"):
-        """The file open in `mode`; Ctrl-C and SIGTERM wait until it is closed again."""
+        """The ``.part`` open in `mode`; Ctrl-C and SIGTERM wait until it is closed again."""
         held = {signal.SIGINT, signal.SIGTERM}
         main = threading.current_thread() is threading.main_thread()
         if main:
             signal.pthread_sigmask(signal.SIG_BLOCK, held)
         try:
             try:
-                f = h5py.File(self.path, mode, libver=LIBVER, track_order=True)
+                f = h5py.File(self.temp_path, mode, libver=LIBVER, track_order=True)
             except OSError as exc:
                 raise OSError(f"cannot {'read' if mode == 'r' else 'write'} study file "
-                              f"{self.path}: {exc}") from None
+                              f"{self.temp_path}: {exc}") from None
             with f:
                 yield f
         finally:
             if main:
                 signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+    def _room(self, f, need: int) -> None:
+        """Reserve `need` bytes (and a margin for closing) or raise `StudyWriteError`."""
+        try:
+            reserve(f, need + RESERVE_MARGIN)
+        except ResultsWriteError as exc:
+            raise StudyWriteError(f"cannot write study file {self.temp_path}: {exc}") from None
 
     def stored(self, name: str) -> tuple[str, str] | None:
         """(status, parameters JSON) of the run stored for variant `name`, or None."""
@@ -111,10 +175,23 @@ class StudyWriter:
                 return None
             return _text(g["status"][()]), _text(g.attrs.get("parameters", ""))
 
-    def store(self, name: str, data: bytes | None, attrs: dict, rows: list[Row]) -> None:
-        """Store variant `name` (the bytes of its results file, None if it has none) with
-        `attrs` set on its group, and rewrite the summary `rows`."""
+    def begin(self, rows: list[Row]) -> None:
+        """Write the summary of every variant of the study (`rows`: in its order), the ones
+        already done and the pending ones; `store` then updates them in place."""
+        self._index = {r.variant: i for i, r in enumerate(rows)}
         with self._file() as f:
+            self.stored_count = sum(r.variant in f["variants"] for r in rows)
+            self._room(f, len(rows) * 256)
+            self._layout = _write_summary(f, rows)
+
+    def store(self, name: str, data: bytes | None, attrs: dict, row: Row,
+              rows: list[Row]) -> None:
+        """Store variant `name` (the bytes of its results file, None if it has none) with
+        `attrs` set on its group, and its summary `row` (`rows`: all of them, written whole
+        when `row` brings a new summary column). On `StudyWriteError` nothing of it is
+        stored."""
+        with self._file() as f:
+            self._room(f, 2 * len(data or b"") + 4096)
             variants = f["variants"]
             if name in variants:
                 del variants[name]
@@ -126,16 +203,43 @@ class StudyWriter:
                     for key in src:
                         src.copy(src[key], g, name=key)
                 g.attrs.update(attrs)
-            _write_summary(f, rows)
-
-    def store_summary(self, rows: list[Row]) -> None:
-        with self._file() as f:
-            _write_summary(f, rows)
+                self.stored_count += 1
+            if self._layout is None or not set(row.values) <= set(self._layout.values):
+                self._layout = _write_summary(f, rows)
+            else:
+                f["summary"][self._index[name]] = _table([row], self._layout)[0]
 
     def close(self, status: str, message: str, rows: list[Row]) -> None:
-        with self._file() as f:
-            _write_summary(f, rows)
-            f.attrs.update({"status": status, "message": message, "end_time": _now()})
+        """Write the final summary and `status`, and put the file in place (class
+        docstring); `saved_path` says where it is. Unlock."""
+        try:
+            with contextlib.suppress(StudyWriteError):
+                with self._file() as f:
+                    self._room(f, len(rows) * 256)
+                    _write_summary(f, rows)
+            with self._file() as f:
+                f.attrs.update({"status": status, "message": message, "end_time": _now()})
+            trim(self.temp_path)
+            if self.stored_count == 0 and status != "complete":
+                self.temp_path.unlink(missing_ok=True)  # nothing better than what is there
+                return
+            if status != "complete" and holds_a_complete_run(self.path):
+                self.saved_path = self.temp_path
+                return
+            os.replace(self.temp_path, self.path)
+            self.saved_path = self.path
+        finally:
+            lock.release(self._lock)
+
+
+def _holding(path: Path) -> str:
+    """How many variants the study file `path` holds, for a message."""
+    try:
+        with h5py.File(path, "r") as f:
+            return f"{len(f.get('variants', {}))} variants stored, status " \
+                   f"{_text(f.attrs.get('status', '?'))}"
+    except OSError:
+        return "unreadable"
 
 
 def _now() -> str:
@@ -146,38 +250,61 @@ def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _write_summary(f, rows: list[Row]) -> None:
-    """The ``/summary`` table: variant, status, parameters (JSON), one column per parameter
-    (float64 when every value is a number, else text), runtime_s, one float64 column per
-    chosen value (NaN: none), message."""
+@dataclass
+class _Layout:
+    """The columns of a ``/summary`` table: its dtype, (parameter, column) pairs, and the
+    value columns."""
+
+    dtype: np.dtype
+    params: list[tuple[str, str]]
+    values: list[str]
+
+
+def _layout(rows: list[Row]) -> _Layout:
+    """The ``/summary`` columns of `rows`: variant, status, parameters (JSON), one column per
+    parameter (float64 when every value is a number, else text), runtime_s, one float64 column
+    per chosen value (NaN: none), message."""
     params = list(dict.fromkeys(k for r in rows for k in r.parameters))
     values = list(dict.fromkeys(k for r in rows for k in r.values))
     fixed = {"variant", "status", "parameters", "runtime_s", "message", *values}
     text = h5py.string_dtype()
     numeric = {p: all(_is_number(r.parameters.get(p, math.nan)) for r in rows) for p in params}
+    pairs = [(p, p if p not in fixed else f"parameter_{p}") for p in params]
     columns = [("variant", text), ("status", text), ("parameters", text)]
-    columns += [(p if p not in fixed else f"parameter_{p}", np.float64 if numeric[p] else text)
-                for p in params]
+    columns += [(c, np.float64 if numeric[p] else text) for p, c in pairs]
     columns += [("runtime_s", np.float64)] + [(v, np.float64) for v in values]
     columns += [("message", text)]
-    table = np.zeros(len(rows), dtype=columns)
+    return _Layout(np.dtype(columns), pairs, values)
+
+
+def _table(rows: list[Row], layout: _Layout) -> np.ndarray:
+    """`rows` as a ``/summary`` table of `layout`."""
+    table = np.zeros(len(rows), dtype=layout.dtype)
     for i, r in enumerate(rows):
         table[i]["variant"], table[i]["status"] = r.variant, r.status
         table[i]["parameters"] = json.dumps(r.parameters)
-        for p, (col, _) in zip(params, columns[3:3 + len(params)], strict=True):
+        for p, col in layout.params:
             v = r.parameters.get(p)
-            table[i][col] = (float(v) if v is not None else math.nan) if numeric[p] else (
-                v if isinstance(v, str) else json.dumps(v))
+            table[i][col] = (float(v) if v is not None else math.nan) \
+                if layout.dtype[col] == np.float64 else (v if isinstance(v, str)
+                                                         else json.dumps(v))
         table[i]["runtime_s"] = r.runtime_s
-        for v in values:
+        for v in layout.values:
             x = r.values.get(v)
             table[i][v] = math.nan if x is None else x
         table[i]["message"] = r.message
+    return table
+
+
+def _write_summary(f, rows: list[Row]) -> _Layout:
+    """(Re)write the whole ``/summary`` table of `rows`; returns its layout."""
+    layout = _layout(rows)
     if "summary" in f:
         del f["summary"]
-    d = f.create_dataset("summary", data=table)
-    d.attrs["parameter_columns"] = json.dumps([c for c, _ in columns[3:3 + len(params)]])
-    d.attrs["value_columns"] = json.dumps(values)
+    d = f.create_dataset("summary", data=_table(rows, layout))
+    d.attrs["parameter_columns"] = json.dumps([c for _, c in layout.params])
+    d.attrs["value_columns"] = json.dumps(layout.values)
+    return layout
 
 
 # ---------------------------------------------------------------------- reading

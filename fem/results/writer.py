@@ -47,7 +47,7 @@ from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
 from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES
-from fem.results.reader import Results, ResultsFileError
+from fem.results.reader import ResultsFileError
 
 log = logging.getLogger(__name__)
 
@@ -194,6 +194,25 @@ def _write_rows(ds, start: int, rows: np.ndarray) -> None:
     space = ds.id.get_space()
     space.select_hyperslab((start,) + (0,) * (rows.ndim - 1), rows.shape)
     ds.id.write(h5py.h5s.create_simple(rows.shape), space, rows)
+
+
+def reserve(f, need: int) -> bool:
+    """Reserve file space for writing `need` more bytes into the open h5py file `f`
+    (`os.posix_fallocate` from its end), so that a full disk or a file-size limit is met here,
+    while HDF5 can still close the file cleanly. Returns False when the platform or file system
+    cannot reserve (then nothing is reserved, and callers stop asking); raises
+    `ResultsWriteError` (saying which limit) when there is no room."""
+    try:
+        fd = f.id.get_vfd_handle()
+        os.posix_fallocate(fd, 0, f.id.get_filesize() + need)
+    except (AttributeError, ValueError, TypeError):  # no descriptor, no fallocate
+        return False
+    except OSError as exc:
+        if exc.errno not in _NO_SPACE:
+            return False
+        raise ResultsWriteError({errno.EFBIG: "the file-size limit is reached"}.get(
+            exc.errno, "no space left on the device")) from None
+    return True
 
 
 class ResultsWriter:
@@ -415,19 +434,10 @@ class ResultsWriter:
             raise ResultsWriteError(self._write_error)
         if not self._reserve:
             return
-        need = data_bytes + RESERVE_MARGIN
         try:
-            fd = self._file.id.get_vfd_handle()
-            os.posix_fallocate(fd, 0, self._file.id.get_filesize() + need)
-        except (AttributeError, ValueError, TypeError):  # no descriptor, no fallocate
-            self._reserve = False
-        except OSError as exc:
-            if exc.errno not in _NO_SPACE:
-                self._reserve = False
-                return
-            reason = {errno.EFBIG: "the file-size limit is reached"}.get(
-                exc.errno, "no space left on the device")
-            self._write_error = (f"cannot write results file {self.path}: {reason} after "
+            self._reserve = reserve(self._file, data_bytes + RESERVE_MARGIN)
+        except ResultsWriteError as exc:
+            self._write_error = (f"cannot write results file {self.path}: {exc} after "
                                  f"{self.rows_saved} steps")
             raise ResultsWriteError(self._write_error) from None
 
@@ -491,8 +501,8 @@ class ResultsWriter:
                 return
             if self._write_error is None:  # no room for more: /status holds the outcome
                 self._final_attrs(status, message)
-            _trim(self.temp_path)
-            if status != "complete" and _holds_a_complete_run(self.path):
+            trim(self.temp_path)
+            if status != "complete" and holds_a_complete_run(self.path):
                 self.saved_path = self.temp_path
                 return
             os.replace(self.temp_path, self.path)
@@ -531,17 +541,20 @@ class ResultsWriter:
         return False
 
 
-def _holds_a_complete_run(path: Path) -> bool:
+def holds_a_complete_run(path: Path) -> bool:
+    """Whether `path` is a complete results file or a complete study file (`fem study`)."""
+    import fem.results  # (the package imports this module)
+
     if not path.is_file():
         return False
     try:
-        with Results(path) as res:
+        with fem.results.open(path) as res:
             return res.complete
     except (ResultsFileError, OSError):
         return False
 
 
-def _trim(path: Path) -> None:
+def trim(path: Path) -> None:
     """Give back the space reserved beyond the end of the HDF5 file at `path`."""
     try:
         with h5py.File(path, "r") as f:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from fem.errors import FEMError
 from fem.results.reader import Results
-from fem.results.study import Row, StudyWriter
+from fem.results.study import Row, StudyWriteError, StudyWriter
 from fem.results.writer import to_json
 from fem.script import ScriptError, load_script
 from fem.study.variants import Variant
@@ -93,13 +93,26 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress,
          report) -> StudyOutcome:
     """`run_study` once the script is loaded (`attrs`) and its variants resolved (their
     parameters' JSON by name)."""
+    if hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread():
+        # a file-size limit: the writes fail with EFBIG (and say so) instead of killing us
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     writer = StudyWriter(out, attrs, resume=resume)
     rows = {v.name: Row(v.name, dict(v.parameters)) for v in study.variants}
+    try:
+        return _run_into(writer, study, rows, attrs, resolved, client, workers, resume,
+                         progress, report)
+    except BaseException as exc:  # a bug or a bad state here: keep what was stored
+        writer.close("failed", f"{type(exc).__name__}: {exc}", list(rows.values()))
+        raise
+
+
+def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, progress,
+              report) -> StudyOutcome:
     peaks: dict[str, dict] = {}
     todo = []
     for v in study.variants:
         if resume and writer.stored(v.name) == ("complete", resolved[v.name]):
-            with Results(writer.path, f"variants/{v.name}") as res:
+            with Results(writer.temp_path, f"variants/{v.name}") as res:
                 peaks[v.name] = {n: p.value for n, p in res.peaks().items()}
                 runtime = float(res.attrs.get("runtime_s", float("nan")))
             rows[v.name] = Row(v.name, dict(v.parameters), "complete",
@@ -123,25 +136,37 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress,
         if result["data"] is not None:
             peaks[name] = result["peaks"]
         row.values = study.summarize(result["peaks"]) if result["data"] is not None else {}
-        writer.store(name, result["data"], {"script": attrs["script"],
-                                            "runtime_s": row.runtime_s, "variant": name},
-                     list(rows.values()))
+        try:
+            writer.store(name, result["data"], {"script": attrs["script"],
+                                                "runtime_s": row.runtime_s, "variant": name},
+                         row, list(rows.values()))
+        except StudyWriteError as exc:
+            row.status, row.message, row.values = "failed", f"not stored: {exc}", {}
+            peaks.pop(name, None)
+            raise
         tally()
         if report is not None:
             report(row)
 
-    writer.store_summary(list(rows.values()))
+    writer.begin(list(rows.values()))
     tally()
-    interrupted = False
+    interrupted, write_error = False, None
     if todo:
         with _stop_signals_as_interrupt():
-            if client is not None:
-                interrupted = _run_dask(todo, client, on_result)
-            else:
-                interrupted = _run_local(todo, workers or os.cpu_count() or 1, on_result)
+            try:
+                if client is not None:
+                    interrupted = _run_dask(todo, client, on_result)
+                else:
+                    interrupted = _run_local(todo, workers or os.cpu_count() or 1, on_result)
+            except StudyWriteError as exc:
+                write_error = str(exc)
     done = [r for r in rows.values() if r.status == "complete"]
     failed = [r for r in rows.values() if r.status == "failed"]
-    if interrupted:
+    if write_error is not None:
+        status = "failed"
+        message = (f"{write_error}; the study stopped with {writer.stored_count} of {total} "
+                   f"variants stored ({len(done)} complete)")
+    elif interrupted:
         status = "interrupted"
         message = f"interrupted: {len(done)} of {total} variants complete"
     elif failed:
@@ -151,7 +176,11 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress,
     else:
         status, message = "complete", ""
     writer.close(status, message, list(rows.values()))
-    return StudyOutcome(writer.path, status, message, list(rows.values()), peaks)
+    if writer.saved_path == writer.temp_path:
+        message += (f"; {writer.path.name} holds a complete run, which a lesser one does not "
+                    f"replace: this study is kept in {writer.temp_path.name}")
+    return StudyOutcome(writer.saved_path or writer.path, status, message, list(rows.values()),
+                        peaks)
 
 
 def _check_variants(variants: list[Variant]) -> None:
@@ -237,12 +266,20 @@ def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
                 collect(finished)
         except KeyboardInterrupt:  # a second one: stop at once
             killed = True
-            for proc in list(getattr(pool, "_processes", {}).values()):
-                with contextlib.suppress(OSError):
-                    proc.kill()
+            _kill(pool)
+    except StudyWriteError:  # the file cannot take more: what runs is lost anyway
+        killed = True
+        _kill(pool)
+        raise
     finally:
         pool.shutdown(wait=not killed, cancel_futures=True)
     return interrupted
+
+
+def _kill(pool) -> None:
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        with contextlib.suppress(OSError):
+            proc.kill()
 
 
 def _connect(address: str):
@@ -276,4 +313,7 @@ def _run_dask(tasks: list[dict], client, on_result) -> bool:
     except KeyboardInterrupt:
         client.cancel(list(futures))
         return True
+    except StudyWriteError:
+        client.cancel(list(futures))
+        raise
     return False
