@@ -196,13 +196,9 @@ class StudyWriter:
             if name in variants:
                 del variants[name]
             if data is not None:
-                g = variants.create_group(name, track_order=True)
                 with h5py.File(io.BytesIO(data), "r") as src:
-                    for key, value in src.attrs.items():
-                        g.attrs[key] = value
-                    for key in src:
-                        src.copy(src[key], g, name=key)
-                g.attrs.update(attrs)
+                    src.copy(src, variants, name=name)  # the whole file, attributes and all
+                variants[name].attrs.update(attrs)
                 self.stored_count += 1
             if self._layout is None or not set(row.values) <= set(self._layout.values):
                 self._layout = _write_summary(f, rows)
