@@ -242,7 +242,8 @@ def plot(file, series, loops, trajectories, out, title, debug):
               help="Folder to write the CSV files into (created if needed).")
 @clean_errors
 def export(file, folder, debug):
-    """Export FILE to CSV files: stages, steps, named responses, one per recorded quantity."""
+    """Export FILE to CSV files: stages, steps, named responses, one per recorded quantity (a
+    study file: summary.csv and those of every variant in variants/<name>/)."""
     from fem.results.export import export_csv
 
     with _open(file, warn=True) as res:

@@ -8,11 +8,17 @@ component named ``node<tag>_<component>`` or ``element<tag>_<component>``). Reco
 quantity names are restricted to a safe character set (`fem.responses.SAFE_NAME`, checked when
 the file is read), each recorder has its own folder, and the file names are checked to be
 distinct (ignoring case, for case-insensitive file systems) before anything is written.
+
+A study file (`fem study`) exports as ``summary.csv`` (its summary table: variant, status, one
+column per parameter, runtime_s, the summary values, message) and ``variants/<name>/``, the
+files above for every stored variant's run.
 """
 
 from __future__ import annotations
 
 import csv
+import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +59,10 @@ def layout(results) -> dict[str, tuple[str, str] | None]:
 
 
 def export_csv(results, folder) -> list[Path]:
-    """Write the CSV files of the module docstring for `results` into `folder`."""
+    """Write the CSV files of the module docstring for `results` (a `Results`, or a
+    `StudyResults`) into `folder`."""
+    if hasattr(results, "variant"):
+        return export_study(results, folder)
     plan = layout(results)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -78,4 +87,38 @@ def export_csv(results, folder) -> list[Path]:
         header = ["time"] + [f"{info.kind}{int(t)}_{c}" for t in tags for c in comps]
         columns = data.reshape(len(time), len(tags) * len(comps)).T
         written.append(_write(folder / rel, header, [time, *columns]))
+    return written
+
+
+def export_study(study, folder) -> list[Path]:
+    """A study file: ``summary.csv`` and ``variants/<name>/`` per stored variant (module
+    docstring); variant names are checked to be safe, distinct folder names first."""
+    seen: dict[str, str] = {}
+    for name in study.names:
+        if not is_safe_name(name):
+            raise ResultsFileError(f"{study.path}: variant {name!r}: not a safe folder name")
+        other = seen.setdefault(name.casefold(), name)
+        if other != name:
+            raise ResultsFileError(f"{study.path}: variants {other} and {name} would be the "
+                                   "same folder on a case-insensitive file system")
+    folder = Path(folder)
+    rows = study.rows
+    params = list(dict.fromkeys(k for r in rows for k in r.parameters))
+    values = list(dict.fromkeys(k for r in rows for k in r.values))
+
+    def cell(v):
+        return v if isinstance(v, (int, float, str)) and not isinstance(v, bool) \
+            else json.dumps(v)
+
+    written = [_write(folder / "summary.csv",
+                      ["variant", "status", *params, "runtime_s", *values, "message"],
+                      [[r.variant for r in rows], [r.status for r in rows],
+                       *([cell(r.parameters.get(p, "")) for r in rows] for p in params),
+                       [r.runtime_s for r in rows],
+                       *([math.nan if r.values.get(v) is None else r.values[v] for r in rows]
+                         for v in values),
+                       [r.message for r in rows]])]
+    for name in study.names:
+        with study.variant(name) as res:
+            written += export_csv(res, folder / "variants" / name)
     return written

@@ -370,7 +370,22 @@ class StudyResults:
         if self.status == "complete":
             return None
         done = sum(r.status == "complete" for r in self.rows)
-        return f"status {self.status!r} ({done} of {len(self.rows)} variants complete)"
+        return (f"status {self.status!r}{self._writer_state()} ({done} of {len(self.rows)} "
+                "variants complete)")
+
+    def writer_alive(self) -> bool | None:
+        """Whether the client of a ``running`` study still runs (None: unknown, e.g. another
+        host), as `Results.writer_alive`."""
+        return process_alive(self.attrs)
+
+    def _writer_state(self) -> str:
+        if self.status != "running":
+            return ""
+        pid = self.attrs.get("pid")
+        return {True: f" (its client, process {pid}, is still running it)",
+                False: f" (killed: its client, process {pid}, is gone; the file holds the "
+                       "variants stored before, and --resume continues it)",
+                None: f" (run on {self.attrs.get('host')}, or killed)"}[self.writer_alive()]
 
     @property
     def parameters(self) -> dict:
@@ -424,7 +439,7 @@ class StudyResults:
         failed = sum(r.status == "failed" for r in self.rows)
         lines = [f"{self.path}: fem study (format {a.get('format_version')}), written by fem "
                  f"{a.get('fem_version', '?')}",
-                 f"  status:     {self.status}"]
+                 f"  status:     {self.status}{self._writer_state()}"]
         if self.message:
             lines.append(f"  message:    {self.message}")
         lines += [f"  script:     {a.get('script', '')}" + (f" (preset {a['preset']})"

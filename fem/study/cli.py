@@ -27,6 +27,11 @@ _json = click.option("--json", "as_json", is_flag=True,
 _sets = click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
                      help="Override a parameter in every variant (repeat for several).")
 _quiet = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+_timeout = click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+                        metavar="SECONDS",
+                        help="Stop a variant still running after SECONDS (local workers); "
+                             "its status is then 'timeout'.")
+GRID_LIMIT = 10_000  # variants a study runs without --yes
 
 
 @click.group()
@@ -70,15 +75,21 @@ def _reporter(bar: _Bar):
     return report
 
 
-def _run(study_, out, workers, scheduler, resume, quiet):
+def _run(study_, out, workers, scheduler, resume, quiet, timeout=None):
     from fem.study.runner import run_study
 
     bar = _Bar(not quiet and sys.stderr.isatty())
     try:
         return run_study(study_, out, workers=workers, scheduler=scheduler, resume=resume,
-                         progress=bar, report=_reporter(bar))
+                         progress=bar, report=_reporter(bar), timeout=timeout)
     finally:
         bar.close()
+
+
+def _check_size(count: int, yes: bool, what: str) -> None:
+    if count > GRID_LIMIT and not yes:
+        raise click.UsageError(f"{what} {count:,} variants, more than {GRID_LIMIT:,}: give "
+                               "--yes to run them all (each is a run and a group in --out)")
 
 
 def _finite(x):
@@ -120,9 +131,12 @@ def _study_options(command):
 @click.option("--variants", "variants_file", type=click.Path(dir_okay=False, path_type=Path),
               help="An explicit list instead of a grid: a JSON file holding a list of "
                    "{parameter: value} objects (or {name: {parameter: value}}).")
+@click.option("--yes", "-y", is_flag=True,
+              help=f"Run a study of more than {GRID_LIMIT:,} variants (refused without it).")
+@_timeout
 @_study_options
-def run(script, vary, variants_file, assignments, out, workers, scheduler, resume, as_json,
-        quiet, debug):
+def run(script, vary, variants_file, yes, timeout, assignments, out, workers, scheduler, resume,
+        as_json, quiet, debug):
     """Run SCRIPT once per variant, each in its own process, into one study file."""
     from fem.script import parse_assignments
     from fem.study.runner import Study
@@ -130,9 +144,13 @@ def run(script, vary, variants_file, assignments, out, workers, scheduler, resum
 
     if vary and variants_file:
         raise click.UsageError("give either --vary (a grid) or --variants (a list), not both")
-    variants = read_variants(variants_file) if variants_file else grid(parse_vary(vary))
+    values = parse_vary(vary)
+    count = math.prod(len(v) for v in values.values())
+    _check_size(count, yes, "--vary makes a grid of")
+    variants = read_variants(variants_file) if variants_file else grid(values)
+    _check_size(len(variants), yes, f"--variants {variants_file} lists")
     outcome = _run(Study(script, variants, parse_assignments(assignments)), out, workers,
-                   scheduler, resume, quiet)
+                   scheduler, resume, quiet, timeout)
     if as_json:
         click.echo(json.dumps([{"variant": r.variant, "parameters": r.parameters,
                                 "status": r.status, "peaks": outcome.peaks.get(r.variant, {}),
@@ -157,9 +175,10 @@ def run(script, vary, variants_file, assignments, out, workers, scheduler, resum
 @click.option("--script", type=click.Path(path_type=Path),
               help="Another script with the parameters and named responses of "
                    "shear_building.py (default: models/scripts/shear_building.py).")
+@_timeout
 @_study_options
-def ngon(gaps, scale, dt, duration, script, assignments, out, workers, scheduler, resume, as_json,
-         quiet, debug):
+def ngon(gaps, scale, dt, duration, script, timeout, assignments, out, workers, scheduler,
+         resume, as_json, quiet, debug):
     """The bidirectional building (models/scripts/shear_building.py, direction=xy) for each
     restrainer model: how far past its true capacity dbar an N-gon of gaps lets the slider go
     (overshoot_ratio), and what that does to the building's peaks."""
@@ -173,8 +192,8 @@ def ngon(gaps, scale, dt, duration, script, assignments, out, workers, scheduler
     fixed = {**parse_assignments(assignments), "scale": scale, "dt": dt, "duration": duration}
     study_ = ngon_study(models, **fixed) if script is None else ngon_study(
         models, script=script, **fixed)
-    outcome = _run(study_, out, workers, scheduler, resume, quiet)
-    rows = [json_row(r) for r in outcome.rows]
+    outcome = _run(study_, out, workers, scheduler, resume, quiet, timeout)
+    rows = [json_row(r, outcome.peaks.get(r.variant, {})) for r in outcome.rows]
     if as_json:
         click.echo(json.dumps([{k: _finite(v) for k, v in r.items()} for r in rows],
                               indent=2))
@@ -186,21 +205,30 @@ def ngon(gaps, scale, dt, duration, script, assignments, out, workers, scheduler
 @study.command("plot")
 @click.argument("file", type=click.Path(path_type=Path))
 @click.option("--out", "-o", type=click.Path(dir_okay=False, path_type=Path),
-              help="Figure of the summary against N (default: FILE with .png).")
+              help="Figure of the summary (default: FILE with .png).")
 @click.option("--trajectories", type=click.Path(dir_okay=False, path_type=Path),
-              help="Also a page of the plan trajectories of FP elements 2 and 3 of bearing 1, "
-                   "one panel per variant, inside their restrainer (the paper's Figure 10).")
+              help="ngon studies: also a page of the plan trajectories of FP elements 2 and 3 "
+                   "of bearing 1, one panel per variant, inside their restrainer (the paper's "
+                   "Figure 10).")
 @clean_errors
 def plot(file, out, trajectories, debug):
-    """Plot the ngon study FILE: overshoot ratio and peak responses against N."""
+    """Plot the study FILE: its summary values (peaks) against the varied parameters; for an
+    ngon study, overshoot ratio and peak responses against N."""
     import fem.results
     from fem import plotting
     from fem.study import plots
 
     with fem.results.open(file) as res:
-        if not hasattr(res, "rows") or res.attrs.get("preset") != "ngon":
-            raise click.UsageError(f"{file}: not the file of a `fem study ngon` study")
-        path = plotting.save(plots.ngon_summary(res.rows), out or Path(file).with_suffix(".png"))
+        if not hasattr(res, "rows"):
+            raise click.UsageError(f"{file}: not a study file (`fem study`); `fem plot` plots "
+                                   "a run")
+        ngon = res.attrs.get("preset") == "ngon"
+        if trajectories and not ngon:
+            raise click.UsageError("--trajectories: only for the file of a `fem study ngon` "
+                                   "study")
+        figure = plots.ngon_summary(res.rows) if ngon else plots.study_summary(
+            res.rows, res.attrs.get("title", ""))
+        path = plotting.save(figure, out or Path(file).with_suffix(".png"))
         click.echo(f"wrote {path}")
         if trajectories:
             path = plotting.save(plots.ngon_trajectories(res), trajectories)

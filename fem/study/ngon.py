@@ -82,8 +82,10 @@ def ngon_study(gaps=DEFAULT_GAPS, *, script=SCRIPT, **fixed) -> Study:
                  preset="ngon", summarize=summarize)
 
 
-def json_row(row) -> dict:
-    """One variant as ``fem study ngon --json`` prints it (docs: interfaces.md)."""
-    return {"variant": row.variant, "status": row.status,
+def json_row(row, peaks: dict | None = None) -> dict:
+    """One variant as ``fem study ngon --json`` prints it (docs: interfaces.md): the flat
+    summary values, and, as ``fem study run --json``, its `parameters` and `peaks` ({named
+    response: signed peak})."""
+    return {"variant": row.variant, "parameters": row.parameters, "status": row.status,
             **{c: row.values.get(c) for c in (*COLUMNS, "overshoot_ratio")},
-            "runtime_s": row.runtime_s, "message": row.message}
+            "peaks": peaks or {}, "runtime_s": row.runtime_s, "message": row.message}

@@ -1,5 +1,6 @@
-"""Figures of the N-gon study: the summary against N, and the plan trajectories of FP elements
-2 and 3 of bearing 1 inside their restrainer (the paper's Figure 10), one panel per variant."""
+"""Figures of studies: for any study, its summary values against the varied parameters; for the
+N-gon study, the summary against N and the plan trajectories of FP elements 2 and 3 of bearing
+1 inside their restrainer (the paper's Figure 10), one panel per variant."""
 
 from __future__ import annotations
 
@@ -55,6 +56,51 @@ def ngon_summary(rows) -> Figure:
         axes[-1].set_xticks(n, [str(int(x)) for x in n])
     axes[-1].set_xlabel("number of gaps N")
     fig.suptitle("Restrainer polygon against the circle: bidirectional El Centro")
+    return fig
+
+
+def study_summary(rows, title: str = "") -> Figure:
+    """The summary values of the complete variants (`rows`), one panel per value, against the
+    last varied parameter (the one a grid varies fastest; the variant names when no parameter
+    varies), one line per combination of the other varied parameters."""
+    done = [r for r in rows if r.status == "complete"]
+    columns = list(dict.fromkeys(k for r in done for k in r.values
+                                 if r.values[k] is not None))
+    if not columns:
+        raise PlotError("the study has no complete variant with a summary value to plot")
+    names = list(dict.fromkeys(k for r in done for k in r.parameters))
+    varied = [p for p in names
+              if len({repr(r.parameters.get(p)) for r in done}) > 1]
+    x_name = varied[-1] if varied else None
+    keys = [r.parameters.get(x_name) for r in done] if x_name else [r.variant for r in done]
+    numeric = all(isinstance(k, (int, float)) and not isinstance(k, bool) for k in keys)
+    ticks = list(dict.fromkeys(repr(k) for k in keys))
+    position = [float(k) if numeric else ticks.index(repr(k)) for k in keys]
+    lines: dict[str, list[int]] = {}
+    for i, r in enumerate(done):
+        label = ", ".join(f"{p}={r.parameters.get(p)!r}" for p in varied[:-1])
+        lines.setdefault(label, []).append(i)
+    cols = 1 if len(columns) < 4 else 2
+    nrows = math.ceil(len(columns) / cols)
+    fig = Figure(figsize=(5.0 * cols + 1.0, 2.4 * nrows + 0.8), layout="constrained")
+    axes = fig.subplots(nrows, cols, sharex=True, squeeze=False).ravel()
+    for ax in axes[len(columns):]:
+        ax.set_visible(False)
+    for ax, column in zip(axes, columns, strict=False):
+        for label, members in lines.items():
+            members = sorted(members, key=lambda i: position[i])
+            y = [math.nan if _value(done[i], column) is None else _value(done[i], column)
+                 for i in members]
+            ax.plot([position[i] for i in members], y, "o-", label=label or None)
+        ax.set_ylabel(column)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[max(0, len(columns) - cols):len(columns)]:
+        ax.set_xlabel(x_name or "variant")
+        if not numeric:
+            ax.set_xticks(range(len(ticks)), [t.strip("'") for t in ticks])
+    if any(lines):
+        axes[0].legend(fontsize="small")
+    fig.suptitle(title or "Study summary")
     return fig
 
 

@@ -14,10 +14,12 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import tempfile
 import threading
 import uuid
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +29,9 @@ from fem.results.study import Row, StudyWriteError, StudyWriter
 from fem.results.writer import to_json
 from fem.script import ScriptError, load_script
 from fem.study.variants import Variant
-from fem.study.worker import ignore_sigint, run_variant
+from fem.study.worker import init_worker, run_variant
+
+NOT_DONE = ("failed", "interrupted", "timeout")  # a variant that ran and did not complete
 
 
 class StudyError(FEMError):
@@ -66,10 +70,16 @@ class StudyOutcome:
 
 def run_study(study: Study, out, *, workers: int | None = None, scheduler: str | None = None,
               resume: bool = False, progress: Callable | None = None,
-              report: Callable | None = None) -> StudyOutcome:
+              report: Callable | None = None, timeout: float | None = None) -> StudyOutcome:
     """Run `study` into the study file `out`, on `workers` local processes (default: the
     number of cores) or on the Dask scheduler at `scheduler`. `progress(done, failed, total)`
-    is called as variants finish, `report(row)` once for each variant that finishes here."""
+    is called as variants finish, `report(row)` once for each variant that finishes here.
+    `timeout` (s, local workers only): a variant still running then is stopped, with the
+    status ``timeout``."""
+    if timeout is not None and scheduler:
+        raise StudyError("--timeout works with local workers, not with --scheduler")
+    if timeout is not None and not timeout > 0:
+        raise StudyError(f"--timeout must be positive, got {timeout}")
     script = load_script(study.script)
     _check_variants(study.variants)
     resolved = {}
@@ -83,14 +93,15 @@ def run_study(study: Study, out, *, workers: int | None = None, scheduler: str |
              "defaults": to_json(script.parameters)}
     client = _connect(scheduler) if scheduler else None
     try:
-        return _run(study, out, attrs, resolved, client, workers, resume, progress, report)
+        return _run(study, out, attrs, resolved, client, workers, resume, progress, report,
+                    timeout)
     finally:
         if client is not None:
             client.close()
 
 
-def _run(study, out, attrs, resolved, client, workers, resume, progress,
-         report) -> StudyOutcome:
+def _run(study, out, attrs, resolved, client, workers, resume, progress, report,
+         timeout=None) -> StudyOutcome:
     """`run_study` once the script is loaded (`attrs`) and its variants resolved (their
     parameters' JSON by name)."""
     if hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread():
@@ -100,14 +111,14 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress,
     rows = {v.name: Row(v.name, dict(v.parameters)) for v in study.variants}
     try:
         return _run_into(writer, study, rows, attrs, resolved, client, workers, resume,
-                         progress, report)
+                         progress, report, timeout)
     except BaseException as exc:  # a bug or a bad state here: keep what was stored
         writer.close("failed", f"{type(exc).__name__}: {exc}", list(rows.values()))
         raise
 
 
 def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, progress,
-              report) -> StudyOutcome:
+              report, timeout) -> StudyOutcome:
     peaks: dict[str, dict] = {}
     todo = []
     for v in study.variants:
@@ -120,13 +131,13 @@ def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, pro
         else:
             todo.append({"name": v.name, "script": attrs["script"],
                          "source": attrs["script_source"],
-                         "parameters": {**study.fixed, **v.parameters}})
+                         "parameters": {**study.fixed, **v.parameters}, "timeout": timeout})
     total = len(rows)
 
     def tally():
         if progress is not None:
             progress(sum(r.status == "complete" for r in rows.values()),
-                     sum(r.status in ("failed", "interrupted") for r in rows.values()), total)
+                     sum(r.status in NOT_DONE for r in rows.values()), total)
 
     def on_result(result: dict) -> None:
         name = result["name"]
@@ -161,7 +172,7 @@ def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, pro
             except StudyWriteError as exc:
                 write_error = str(exc)
     done = [r for r in rows.values() if r.status == "complete"]
-    failed = [r for r in rows.values() if r.status == "failed"]
+    failed = [r for r in rows.values() if r.status in ("failed", "timeout")]
     if write_error is not None:
         status = "failed"
         message = (f"{write_error}; the study stopped with {writer.stored_count} of {total} "
@@ -172,13 +183,14 @@ def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, pro
     elif failed:
         status = "failed"
         message = (f"{len(failed)} of {total} variants failed: "
-                   + ", ".join(r.variant for r in failed))
+                   + ", ".join(r.variant + (" (timeout)" if r.status == "timeout" else "")
+                               for r in failed))
     else:
         status, message = "complete", ""
     writer.close(status, message, list(rows.values()))
     if writer.saved_path == writer.temp_path:
-        message += (f"; {writer.path.name} holds a complete run, which a lesser one does not "
-                    f"replace: this study is kept in {writer.temp_path.name}")
+        message += (f"; {writer.path.name} holds a complete run or study, which a lesser one "
+                    f"does not replace: this study is kept in {writer.temp_path.name}")
     return StudyOutcome(writer.saved_path or writer.path, status, message, list(rows.values()),
                         peaks)
 
@@ -219,51 +231,106 @@ def _stop_signals_as_interrupt():
             signal.signal(sig, handler)
 
 
+LOST_LIMIT = 3  # a variant lost with its pool this often, without a culprit, fails
+
+
 def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
     """Run `tasks` on a pool of `workers` processes, at most one queued task per worker (so
-    that a stop starts nothing new); returns whether the study was interrupted."""
+    that a stop starts nothing new); returns whether the study was interrupted.
+
+    A worker that dies (the out-of-memory killer, a crash) breaks the pool: the variant it was
+    running fails (its claim file names it, `fem.study.worker`), the others that were running
+    go back to the queue, and a new pool runs them."""
     if workers < 1:
         raise StudyError(f"--workers must be at least 1, got {workers}")
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=ignore_sigint,
-                               mp_context=multiprocessing.get_context("spawn"))
-    queue, running = list(tasks), {}
+    claims = tempfile.TemporaryDirectory(prefix="fem-study-claims-")
+    queue = [{**t, "claims": claims.name} for t in tasks]
+    running: dict = {}
+    lost: dict[str, int] = {}
     interrupted = killed = False
+
+    def new_pool():
+        return ProcessPoolExecutor(max_workers=min(workers, len(queue) + len(running)),
+                                   initializer=init_worker, initargs=(os.getpid(),),
+                                   mp_context=multiprocessing.get_context("spawn"))
+
+    pool = new_pool()
 
     def submit():
         while queue and len(running) < workers:
             task = queue.pop(0)
             try:
                 running[pool.submit(run_variant, task)] = task
-            except Exception as exc:  # a broken pool: a worker process died
+            except BrokenProcessPool:  # seen at the next collect
+                queue.insert(0, task)
+                return
+            except Exception as exc:
                 on_result(_failed(task, exc))
 
     def collect(futures):
+        broken = False
         for fut in futures:  # stored before it leaves `running`, whatever interrupts
             try:
                 result = fut.result()
+            except BrokenProcessPool:
+                broken = True
+                continue
             except Exception as exc:
                 result = _failed(running[fut], exc)
             on_result(result)
             del running[fut]
+        return broken
+
+    def recover():
+        """After a worker died: fail the variant it ran, requeue the others, new pool."""
+        nonlocal pool
+        processes = _processes(pool)
+        wait(running)  # a broken pool ends every future at once
+        pool.shutdown(wait=True)
+        again = []
+        for fut, task in list(running.items()):
+            del running[fut]
+            if fut.exception() is None or not isinstance(fut.exception(), BrokenProcessPool):
+                try:
+                    on_result(fut.result())
+                except Exception as exc:
+                    on_result(_failed(task, exc))
+                continue
+            why = _culprit(Path(claims.name) / task["name"], processes)
+            lost[task["name"]] = lost.get(task["name"], 0) + 1
+            if why is None and lost[task["name"]] >= LOST_LIMIT:
+                why = f"lost with its worker pool {LOST_LIMIT} times"
+            if why is not None:
+                on_result({"name": task["name"], "status": "failed",
+                           "message": f"worker: {why}", "rows": 0, "peaks": {},
+                           "data": None})
+            else:
+                again.append(task)
+        queue[:0] = again
+        if queue:
+            pool = new_pool()
 
     try:
         submit()
         while running:
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            collect(finished)
+            if collect(finished):
+                recover()
             submit()
     except KeyboardInterrupt:
         interrupted = True
         queue.clear()
         # Ctrl-C in a terminal reached the workers too; a signal sent to this process alone
         # is passed on, so that the running variants stop after their current step.
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in _processes(pool).values():
             with contextlib.suppress(OSError):
                 os.kill(proc.pid, signal.SIGINT)
         try:
             while running:
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                collect(finished)
+                if collect(finished):
+                    for fut in [f for f in running if f.done()]:
+                        on_result(_failed(running.pop(fut), fut.exception()))
         except KeyboardInterrupt:  # a second one: stop at once
             killed = True
             _kill(pool)
@@ -273,11 +340,39 @@ def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
         raise
     finally:
         pool.shutdown(wait=not killed, cancel_futures=True)
+        claims.cleanup()
     return interrupted
 
 
+def _culprit(claim: Path, processes: dict) -> str | None:
+    """Why the variant of `claim` (left by the worker that ran it, if that one died while
+    running it) failed, or None if it did not die with its worker (then it runs again).
+    `processes`: the broken pool's processes by pid. A worker that the pool terminated itself
+    (SIGTERM, after another died) is no culprit."""
+    try:
+        pid = int(claim.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    proc = processes.get(pid)
+    code = None if proc is None else proc.exitcode
+    if code == -signal.SIGTERM or code in (0, 1):
+        return None
+    if code is not None and code < 0:
+        how = f"killed by {signal.Signals(-code).name}"
+        if code == -signal.SIGKILL:
+            how += " (by the out-of-memory killer?)"
+    else:
+        how = "gone" if code is None else f"ended with status {code}"
+    return f"its worker process {pid} died while running it: {how}"
+
+
+def _processes(pool) -> dict:
+    """The worker processes of `pool` by pid (a copy; none once it is shut down)."""
+    return dict(getattr(pool, "_processes", None) or {})
+
+
 def _kill(pool) -> None:
-    for proc in list(getattr(pool, "_processes", {}).values()):
+    for proc in _processes(pool).values():
         with contextlib.suppress(OSError):
             proc.kill()
 
