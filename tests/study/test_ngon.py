@@ -51,6 +51,10 @@ def test_overshoot_ratio_is_the_polygon_reach(study_file):
     _, rows = study_file
     assert [r["variant"] for r in rows] == ["4", "8", "16", "32", "64", "circle"]
     assert all(KEYS <= set(r) for r in rows) and all(r["status"] == "complete" for r in rows)
+    # as `study run --json` rows: parameters and peaks (signed, of every named response)
+    assert [r["parameters"] for r in rows] == [{"gaps": g} for g in (4, 8, 16, 32, 64,
+                                                                     "circle")]
+    assert all(r["peaks"]["fp2_displacement"] == r["peak_fp2_resultant"] for r in rows)
     dbar = restrainer_gaps()[0]
     for r in rows[:-1]:
         n = int(r["variant"])

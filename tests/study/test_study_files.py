@@ -23,7 +23,7 @@ from click.testing import CliRunner
 
 import fem.results
 from fem.cli import main
-from fem.results.study import Row, StudyWriter
+from fem.results.study import Row, StudyResults, StudyWriter
 from fem.results.writer import temporary_path
 from fem.script import run_script
 
@@ -154,7 +154,7 @@ def test_a_failed_study_replaces_neither_a_complete_study_nor_a_complete_run(tmp
     assert study(SPRING, "--vary", "load=2.0", "--set", "steps=10",
                  "--out", run_file).exit_code == 1
     with fem.results.open(run_file) as res:
-        assert res.complete and not hasattr(res, "rows") and res.rows == 5
+        assert res.complete and not isinstance(res, StudyResults) and res.rows == 5
 
 
 def test_kill_9_of_the_client_kills_its_workers_and_resume_continues(tmp_path):
