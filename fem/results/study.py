@@ -4,8 +4,10 @@ Layout (the contract is docs/results.md, "Study files"): root attributes ``forma
 "fem-study"``, ``format_version``, the script and the study's settings; ``/variants/<name>``
 holds the complete layout of a ``fem run`` results file (its root attributes on the group);
 ``/summary`` is a table with one row per variant (parameters, status, chosen peaks, run time).
-Only the study's client process writes the file, opening it for each finished variant and
-closing it again, so the file is consistent whenever the client is stopped.
+Only the study's client process writes the file (`StudyWriter`: under its lock, into
+``<file>.part``, renamed onto ``<file>`` at the end, as a run file), opening it for each
+finished variant and closing it again, so the file is consistent whenever the client is
+stopped.
 """
 
 from __future__ import annotations
@@ -117,12 +119,16 @@ class StudyWriter:
         from ``<file>`` if need be)."""
         part, target = self.temp_path, self.path
         if part.exists() and not resume:
-            if not is_study_file(part):
-                part.unlink()  # not ours to keep: a stray file (an earlier run's is renamed)
-                return "w"
-            raise ResultsFileError(
-                f"{part} holds the variants of an earlier study into {target.name} that did not "
-                f"finish ({_holding(part)}): continue it with --resume, or delete {part.name}")
+            if is_study_file(part):
+                raise ResultsFileError(
+                    f"{part} holds the variants of an earlier study into {target.name} that did "
+                    f"not finish ({_holding(part)}): continue it with --resume, or delete "
+                    f"{part.name}")
+            if h5py.is_hdf5(part):
+                raise ResultsFileError(f"{part} holds the steps of an earlier run into "
+                                       f"{target.name} that did not finish: open it, or delete "
+                                       "it")
+            return "w"  # not HDF5: nothing anyone could read
         if not resume:
             return "w"
         for source_file in (part, target):
@@ -359,7 +365,7 @@ class StudyResults:
     def message(self) -> str:
         return self.attrs.get("message", "")
 
-    truncated = False  # (a study file is rewritten whole by each store)
+    truncated = False  # (each store closes the file whole)
 
     @property
     def complete(self) -> bool:
