@@ -113,6 +113,7 @@ class StudyWriter:
         self._index: dict[str, int] = {}
         self._layout: _Layout | None = None  # the columns of /summary
         self.stored_count = 0
+        self._closed = False
 
     def _prepare(self, source: str, resume: bool) -> str:
         """Where the study starts: "w" (a new ``.part``) or "a" (continue the ``.part``, made
@@ -199,13 +200,14 @@ class StudyWriter:
         with self._file() as f:
             self._room(f, 2 * len(data or b"") + 4096)
             variants = f["variants"]
-            if name in variants:
+            existed = name in variants
+            if existed:
                 del variants[name]
             if data is not None:
                 with h5py.File(io.BytesIO(data), "r") as src:
                     src.copy(src, variants, name=name)  # the whole file, attributes and all
                 variants[name].attrs.update(attrs)
-                self.stored_count += 1
+            self.stored_count += (data is not None) - existed
             if self._layout is None or not set(row.values) <= set(self._layout.values):
                 self._layout = _write_summary(f, rows)
             else:
@@ -213,7 +215,10 @@ class StudyWriter:
 
     def close(self, status: str, message: str, rows: list[Row]) -> None:
         """Write the final summary and `status`, and put the file in place (class
-        docstring); `saved_path` says where it is. Unlock."""
+        docstring); `saved_path` says where it is. Unlock. (Once: later calls do nothing.)"""
+        if self._closed:
+            return
+        self._closed = True
         try:
             with contextlib.suppress(StudyWriteError):
                 with self._file() as f:

@@ -104,17 +104,22 @@ def _run(study, out, attrs, resolved, client, workers, resume, progress, report,
          timeout=None) -> StudyOutcome:
     """`run_study` once the script is loaded (`attrs`) and its variants resolved (their
     parameters' JSON by name)."""
-    if hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread():
-        # a file-size limit: the writes fail with EFBIG (and say so) instead of killing us
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    writer = StudyWriter(out, attrs, resume=resume)
-    rows = {v.name: Row(v.name, dict(v.parameters)) for v in study.variants}
+    xfsz = hasattr(signal, "SIGXFSZ") and threading.current_thread() is threading.main_thread()
+    # a file-size limit: the writes fail with EFBIG (and say so) instead of killing us
+    old = signal.signal(signal.SIGXFSZ, signal.SIG_IGN) if xfsz else None
     try:
-        return _run_into(writer, study, rows, attrs, resolved, client, workers, resume,
-                         progress, report, timeout)
-    except BaseException as exc:  # a bug or a bad state here: keep what was stored
-        writer.close("failed", f"{type(exc).__name__}: {exc}", list(rows.values()))
-        raise
+        writer = StudyWriter(out, attrs, resume=resume)
+        rows = {v.name: Row(v.name, dict(v.parameters)) for v in study.variants}
+        try:
+            return _run_into(writer, study, rows, attrs, resolved, client, workers, resume,
+                             progress, report, timeout)
+        except BaseException as exc:  # keep what was stored (close does nothing twice)
+            writer.close("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed",
+                         f"{type(exc).__name__}: {exc}", list(rows.values()))
+            raise
+    finally:
+        if xfsz:
+            signal.signal(signal.SIGXFSZ, old)
 
 
 def _run_into(writer, study, rows, attrs, resolved, client, workers, resume, progress,
