@@ -74,8 +74,9 @@ def _claim(folder, name: str):
 
 @contextlib.contextmanager
 def _time_limit(seconds):
-    """SIGINT to this process after `seconds` (the run stops after its current step) and again
-    after a grace of a tenth more (at once); yields a list that holds True once it fired.
+    """SIGINT to this process after `seconds` (the run stops after its current step) and, if
+    it still runs, again a tenth of that plus 1 s later (it stops at once); yields a list that
+    holds True once it fired.
     Only in the main thread of a pool process, where `run_script` handles SIGINT."""
     fired: list[bool] = []
     if not seconds or threading.current_thread() is not threading.main_thread():
