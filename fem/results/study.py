@@ -35,10 +35,9 @@ from fem.results.reader import Peak, Results, ResultsFileError, _text, process_a
 from fem.results.writer import (
     RESERVE_MARGIN,
     ResultsWriteError,
-    holds_a_complete_run,
+    put_in_place,
     reserve,
     temporary_path,
-    trim,
 )
 
 STUDY_FORMAT = "fem-study"
@@ -226,15 +225,10 @@ class StudyWriter:
                     _write_summary(f, rows)
             with self._file() as f:
                 f.attrs.update({"status": status, "message": message, "end_time": _now()})
-            trim(self.temp_path)
             if self.stored_count == 0 and status != "complete":
                 self.temp_path.unlink(missing_ok=True)  # nothing better than what is there
                 return
-            if status != "complete" and holds_a_complete_run(self.path):
-                self.saved_path = self.temp_path
-                return
-            os.replace(self.temp_path, self.path)
-            self.saved_path = self.path
+            self.saved_path = put_in_place(self.temp_path, self.path, status == "complete")
         finally:
             lock.release(self._lock)
 

@@ -501,12 +501,7 @@ class ResultsWriter:
                 return
             if self._write_error is None:  # no room for more: /status holds the outcome
                 self._final_attrs(status, message)
-            trim(self.temp_path)
-            if status != "complete" and holds_a_complete_run(self.path):
-                self.saved_path = self.temp_path
-                return
-            os.replace(self.temp_path, self.path)
-            self.saved_path = self.path
+            self.saved_path = put_in_place(self.temp_path, self.path, status == "complete")
         finally:
             lock.release(self._lock)
 
@@ -541,7 +536,18 @@ class ResultsWriter:
         return False
 
 
-def holds_a_complete_run(path: Path) -> bool:
+def put_in_place(temp: Path, target: Path, complete: bool) -> Path:
+    """Rename the finished ``.part`` file `temp` onto `target` (atomically), trimmed of its
+    reserved space - unless the run is not `complete` and `target` holds a complete run or
+    study, which a lesser one never replaces: then `temp` stays. Returns where the file is."""
+    _trim(temp)
+    if not complete and _holds_a_complete_run(target):
+        return temp
+    os.replace(temp, target)
+    return target
+
+
+def _holds_a_complete_run(path: Path) -> bool:
     """Whether `path` is a complete results file or a complete study file (`fem study`)."""
     import fem.results  # (the package imports this module)
 
@@ -554,7 +560,7 @@ def holds_a_complete_run(path: Path) -> bool:
         return False
 
 
-def trim(path: Path) -> None:
+def _trim(path: Path) -> None:
     """Give back the space reserved beyond the end of the HDF5 file at `path`."""
     try:
         with h5py.File(path, "r") as f:
