@@ -21,7 +21,8 @@ _scheduler = click.option("--scheduler", metavar="ADDRESS",
                                "tcp://host:8786) instead of local processes; needs the "
                                "'cluster' extra.")
 _resume = click.option("--resume", is_flag=True,
-                       help="Keep the variants already complete in --out; run the others.")
+                       help="Keep the variants already complete in --out (or in the "
+                            "--out.part of a study that did not finish); run the others.")
 _json = click.option("--json", "as_json", is_flag=True,
                      help="Print the summary as JSON, one object per variant.")
 _sets = click.option("--set", "assignments", multiple=True, metavar="NAME=VALUE",
