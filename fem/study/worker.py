@@ -112,7 +112,9 @@ def _run_variant(task: dict) -> dict:
     limit = task.get("timeout")
     out = {"name": task["name"], "status": "failed", "message": "", "rows": 0, "peaks": {},
            "data": None}
-    with tempfile.TemporaryDirectory(prefix="fem-study-") as tmp:
+    # (in the client's claims folder, when there is one, which the client removes at the end:
+    # so a worker killed mid-run leaves nothing behind)
+    with tempfile.TemporaryDirectory(prefix="fem-study-", dir=task.get("claims")) as tmp:
         script = Path(task["script"])
         try:
             same = script.is_file() and script.read_text(encoding="utf-8") == task["source"]
