@@ -248,7 +248,7 @@ def _run_local(tasks: list[dict], workers: int, on_result) -> bool:
     go back to the queue, and a new pool runs them."""
     if workers < 1:
         raise StudyError(f"--workers must be at least 1, got {workers}")
-    claims = tempfile.TemporaryDirectory(prefix="fem-study-claims-")
+    claims = tempfile.TemporaryDirectory(prefix="fem-study-claims-", ignore_cleanup_errors=True)
     queue = [{**t, "claims": claims.name} for t in tasks]
     running: dict = {}
     lost: dict[str, int] = {}
