@@ -7,22 +7,31 @@ in `models/` use kN, mm, s.
 """
 
 from fem._version import __version__
-from fem.analysis import StaticAnalysis
-from fem.errors import (
-    AnalysisError,
-    ConvergenceError,
-    ElementError,
-    FEMError,
-    ModelError,
-    SingularMatrixError,
-)
-from fem.loads import Constant, Linear, Path, Ramp, Sine
-from fem.modal import modal_analysis
-from fem.model import Model
-from fem.transient import TransientAnalysis, static_gravity
 
-__all__ = [
-    "AnalysisError", "Constant", "ConvergenceError", "ElementError", "FEMError", "Linear",
-    "Model", "ModelError", "Path", "Ramp", "Sine", "SingularMatrixError", "StaticAnalysis",
-    "TransientAnalysis", "modal_analysis", "static_gravity", "__version__",
-]
+# The API names are imported on first use (PEP 562), so that ``import fem`` (and ``fem
+# --version``, ``fem --help``, ``fem info``) loads neither numba nor the compiled step.
+_API = {
+    "StaticAnalysis": "fem.analysis", "AnalysisError": "fem.errors",
+    "ConvergenceError": "fem.errors", "ElementError": "fem.errors", "FEMError": "fem.errors",
+    "ModelError": "fem.errors", "SingularMatrixError": "fem.errors", "Constant": "fem.loads",
+    "Linear": "fem.loads", "Path": "fem.loads", "Ramp": "fem.loads", "Sine": "fem.loads",
+    "modal_analysis": "fem.modal", "Model": "fem.model", "TransientAnalysis": "fem.transient",
+    "static_gravity": "fem.transient",
+}
+
+__all__ = [*sorted(_API), "__version__"]
+
+
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fem' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_API})

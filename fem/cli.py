@@ -14,12 +14,12 @@ from pathlib import Path
 
 import click
 
-import fem
+from fem._version import __version__
 from fem.cli_errors import clean_errors
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(fem.__version__, "--version", prog_name="fem")
+@click.version_option(__version__, "--version", prog_name="fem")
 def main():
     """fem: response-history analysis of structures on triple friction pendulum bearings."""
     logging.basicConfig(level=logging.WARNING, format="warning: %(message)s")

@@ -29,7 +29,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fem.assembler import operator
 from fem.errors import FEMError, ModelError
 
 
@@ -147,6 +146,8 @@ class _Entry(NamedTuple):
 
 
 def _entry_of(domain, a: int) -> _Entry:
+    from fem.assembler import operator  # scipy and numba: not for `fem info`
+
     rows = []
     for t in (domain.dofmap.T_f, domain.dofmap.T_p):
         row = operator(t[a])  # the product's own CSR order (duplicates summed, sorted)

@@ -29,6 +29,7 @@ from fem.models.buildings import BAY, TOTAL_WEIGHT, BuildingTags, G, add_superst
 from fem import Constant, Model
 from fem.algorithms import Newton
 from fem.errors import ModelError
+from fem.expressions import Expression, accel, disp, element, hypot, reaction
 
 BEARING_HEIGHT = 125.0  # mm, the Figure 4 link heights 50 + 25 + 50 (spec section 5)
 PLAN = [(0.0, 0.0), (BAY, 0.0), (BAY, BAY), (0.0, BAY)]  # columns 1-4, as add_superstructure
@@ -38,8 +39,9 @@ PLAN = [(0.0, 0.0), (BAY, 0.0), (BAY, BAY), (0.0, BAY)]  # columns 1-4, as add_s
 class Bearing:
     """One bearing between a ground node and a basemat joint, as the building sees it.
 
-    `fp2(state)`, `fp3(state)`: relative displacement (x, y) in mm across FP element 2
-    (surface 1) and FP element 3 (surface 4); `dbar`: their displacement capacity (mm);
+    `fp2`, `fp3`: relative displacement (x, y) in mm across FP element 2 (surface 1) and FP
+    element 3 (surface 4), as two response expressions (`fem.expressions`); `dbar`: their
+    displacement capacity (mm);
     `handle`: what the builder created (e.g. the `TripleFPAssembly`).
     """
 
@@ -47,15 +49,13 @@ class Bearing:
     basemat: int
     W: float
     dbar: float
-    fp2: Callable
-    fp3: Callable
+    fp2: tuple[Expression, Expression]
+    fp3: tuple[Expression, Expression]
     handle: object = None
 
 
-def _relative(lower: int, upper: int) -> Callable:
-    def across(s):
-        return s.disp(upper)[:2] - s.disp(lower)[:2]
-    return across
+def _relative(lower: int, upper: int) -> tuple[Expression, Expression]:
+    return tuple(disp(upper, d) - disp(lower, d) for d in ("ux", "uy"))
 
 
 def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float,
@@ -86,13 +86,8 @@ def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
     add_triple_fp_element(model, tag, ground, basemat, real)
     R = real.R_eff
 
-    def surface(i, scale):
-        components = (f"u{i}y", f"u{i}z")
-
-        def across(s):  # basic shears y, z of a vertical link act along global X, Y
-            return scale * np.array([s.element(tag, "surface_displacement", c)
-                                     for c in components])
-        return across
+    def surface(i, scale):  # basic shears y, z of a vertical link act along global X, Y
+        return tuple(scale * element(tag, "surface_displacement", f"u{i}{c}") for c in "yz")
 
     scale2, scale3 = (R[0] - R[1]) / R[0], (R[3] - R[2]) / R[3]
     return Bearing(ground, basemat, real.W, real.d[0] * scale2, surface(1, scale2),
@@ -156,48 +151,39 @@ def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float =
     return out
 
 
-def _plan(name_x, name_y, fx, fy, units, what):
-    """(name, function, units, description) of a plan pair and its resultant (which takes the
-    components of the same state view, not evaluated again)."""
-    def x(s):
-        return s.shared(name_x, fx)
-
-    def y(s):
-        return s.shared(name_y, fy)
-
+def _plan(name_x, name_y, x, y, units, what):
+    """(name, expression, units, description) of a plan pair and its resultant."""
     return [(name_x, x, units, what + ", X"), (name_y, y, units, what + ", Y"),
-            (name_x[:-2], lambda s: math.hypot(x(s), y(s)), units, what + ", plan resultant")]
+            (name_x[:-2], hypot(x, y), units, what + ", plan resultant")]
 
 
 def declare_responses(building: IsolatedBuilding) -> None:
-    """The named responses of `shear_building.py` (interfaces.md), on `building.model`."""
+    """The named responses of `shear_building.py` (interfaces.md), on `building.model`, as
+    expressions (`fem.expressions`: evaluated a block of steps at a time)."""
     m, frame, W = building.model, building.frame, building.W
     base, roof, ground = frame.base_master, frame.roof_master, tuple(building.ground)
     b1 = building.bearings[0]
     items = []
     items += _plan("isolator_displacement_x", "isolator_displacement_y",
-                   lambda s: s.disp(base, "ux"), lambda s: s.disp(base, "uy"), "mm",
+                   disp(base, "ux"), disp(base, "uy"), "mm",
                    "isolation-system displacement (basemat relative to the ground)")
     items += _plan("isolator_force_ratio_x", "isolator_force_ratio_y",
-                   lambda s: -s.reaction(ground, "ux").sum() / W,
-                   lambda s: -s.reaction(ground, "uy").sum() / W, "-",
+                   -sum(reaction(g, "ux") for g in ground) / W,
+                   -sum(reaction(g, "uy") for g in ground) / W, "-",
                    "total bearing shear / total weight")
     items[-1] = ("base_shear_ratio", items[-1][1], "-",
                  "resultant total bearing shear / total weight")
     items += _plan("roof_acceleration_x", "roof_acceleration_y",
-                   lambda s: s.accel(roof, "ux", absolute=True) / G,
-                   lambda s: s.accel(roof, "uy", absolute=True) / G, "g",
-                   "absolute roof acceleration")
-    items += _plan("drift_x", "drift_y", lambda s: s.disp(roof, "ux") - s.disp(base, "ux"),
-                   lambda s: s.disp(roof, "uy") - s.disp(base, "uy"), "mm",
+                   accel(roof, "ux", absolute=True) / G, accel(roof, "uy", absolute=True) / G,
+                   "g", "absolute roof acceleration")
+    items += _plan("drift_x", "drift_y", disp(roof, "ux") - disp(base, "ux"),
+                   disp(roof, "uy") - disp(base, "uy"), "mm",
                    "superstructure drift (roof relative to basemat)")
-    for k, across in ((2, b1.fp2), (3, b1.fp3)):
-        items += _plan(f"fp{k}_displacement_x", f"fp{k}_displacement_y",
-                       lambda s, a=across: s.shared(a, a)[0],
-                       lambda s, a=across: s.shared(a, a)[1], "mm",
+    for k, (x, y) in ((2, b1.fp2), (3, b1.fp3)):
+        items += _plan(f"fp{k}_displacement_x", f"fp{k}_displacement_y", x, y, "mm",
                        f"relative displacement across FP element {k} of bearing 1")
     for i, g in enumerate(ground, 1):
-        items.append((f"bearing_axial_force_{i}", lambda s, g=g: s.reaction(g, "uz"), "kN",
+        items.append((f"bearing_axial_force_{i}", reaction(g, "uz"), "kN",
                       f"axial force of bearing {i} (compression positive)"))
     for name, function, units, description in items:
         m.response(name, function, units=units, description=description)

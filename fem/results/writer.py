@@ -43,6 +43,7 @@ import numpy as np
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, FEMError, ModelError
+from fem.expressions import BulkResponses, Expression
 from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
@@ -141,12 +142,19 @@ class _Table:
     flush triggered by time rather than by rows still writes a partial chunk.)
     """
 
-    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None):
+    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None, *,
+                 scratch=None, derived=(), derive=None):
         self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
+        scratch = scratch or {}  # name -> (shape, dtype): buffered per row, not stored
         row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
-                        for s, t, _ in columns.values())
+                        for s, t, *_ in (*columns.values(), *scratch.values()))
         capacity = int(np.clip(BUFFER_BYTES // max(row_bytes, 1), 1, rows_per_flush))
+        for name, (shape, dtype) in scratch.items():
+            self.buffers[name] = np.zeros((capacity, *shape), dtype)
+        # columns `derived` are filled at write-out by derive(buffers, rows), not per row
+        self.direct = [name for name in (*columns, *scratch) if name not in derived]
+        self.derive = derive
         for name, (shape, dtype, attrs) in columns.items():
             dtype = np.dtype(dtype)
             one = max(1, int(np.prod(shape))) * dtype.itemsize
@@ -167,11 +175,17 @@ class _Table:
     @property
     def pending_bytes(self) -> int:
         """Uncompressed bytes of the buffered rows (a bound on what `write_out` writes)."""
-        return sum(b[: self.n].nbytes for b in self.buffers.values())
+        return sum(self.buffers[name][: self.n].nbytes for name in self.datasets)
+
+    def next_row(self, name: str) -> np.ndarray:
+        """The buffer row the next `append` commits, of column or scratch `name` (to fill in
+        place before that `append`)."""
+        return self.buffers[name][self.n]
 
     def append(self, values: dict) -> None:
-        for name, buf in self.buffers.items():
-            buf[self.n] = values[name]
+        buffers = self.buffers
+        for name in self.direct:
+            buffers[name][self.n] = values[name]
         self.n += 1
         if self.n == self.capacity:
             self.write_out()
@@ -181,6 +195,8 @@ class _Table:
             return
         if reserve and self.reserve is not None:
             self.reserve(self.pending_bytes)
+        if self.derive is not None:
+            self.derive(self.buffers, self.n)
         for name, ds in self.datasets.items():
             _write_rows(ds, self.written, self.buffers[name][: self.n])
         self.written, self.n = self.written + self.n, 0
@@ -219,7 +235,13 @@ class ResultsWriter:
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
         self.responses = list(model.responses) if model is not None else []
-        self._limited = [r for r in self.responses if r.limit is not None]
+        # expressions (fem.expressions) are evaluated per block at write-out; functions
+        # per step
+        self._bulk_responses = [r for r in self.responses if isinstance(r.function, Expression)]
+        self._step_responses = [r for r in self.responses
+                                if not isinstance(r.function, Expression)]
+        self._bulk = None
+        self._limited = [r for r in self._step_responses if r.limit is not None]
         self._check(model)
         # full nodal vectors the node recorders take: computed first in each step's view, so
         # the named responses read their values from them
@@ -263,7 +285,15 @@ class ResultsWriter:
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
             check_name(response.name, "response")
+        self._bind_bulk(domain)
+        for response in self._step_responses:
             response.evaluate(view)
+
+    def _bind_bulk(self, domain) -> None:
+        """Compile the expression responses for `domain` (again, if the model changed)."""
+        if self._bulk_responses and (self._bulk is None or self._bulk.domain is not domain):
+            self._bulk = BulkResponses(domain, [r.function for r in self._bulk_responses],
+                                       [r.name for r in self._bulk_responses])
 
     def _open(self, units: str, attrs: dict) -> None:
         try:
@@ -307,9 +337,13 @@ class ResultsWriter:
             "retries": ((), np.int32, None)}
         self._main = _Table(f, columns, self.flush_every, self._make_room)
         group = f.create_group("responses", track_order=True)
+        bulk = [r.name for r in self._bulk_responses]
         self._response_table = _Table(group, {
             r.name: ((), np.float64, {"units": r.units, "description": r.description})
-            for r in self.responses}, self.flush_every, self._make_room)
+            for r in self.responses}, self.flush_every, self._make_room,
+            scratch={"_raw": ((self._bulk.width if bulk else 0,), np.float64),
+                     "_time": ((), np.float64)},
+            derived=(*bulk, "_raw"), derive=self._derive_responses)
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -377,15 +411,15 @@ class ResultsWriter:
         info = view.step_info
         for quantity in self._full:
             view.full(quantity)
-        values = {r.name: r.evaluate(view) for r in self.responses}
+        values = {r.name: r.evaluate(view) for r in self._step_responses}
+        if self._bulk is not None:
+            if self._bulk.domain is not domain:
+                self._rebind_bulk(domain)
+            self._bulk.capture(view, self._response_table.next_row("_raw"))
+        values["_time"] = view.time
         for r in self._limited:
             if abs(values[r.name]) > r.limit and r.name not in self._warned:
-                self._warned.add(r.name)
-                units = f" {r.units}" if r.units else ""
-                self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
-                          f"{view.time:g} passes its limit {r.limit:g}{units}"
-                          f"{f' ({r.description})' if r.description else ''}: the results "
-                          "beyond it are physically meaningless")
+                self._limit_warning(r, values[r.name], view.time)
         samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
         row = self.rows
         dt, step = info.get("dt"), info.get("step")
@@ -401,6 +435,36 @@ class ResultsWriter:
         if (self.rows - self._rows_at_flush >= self.flush_every
                 or now - self._last_flush >= self.flush_seconds):
             self.flush()
+
+    def _rebind_bulk(self, domain) -> None:
+        """The model changed (a new domain): write out the rows captured so far, then read
+        the new domain's state."""
+        self._response_table.write_out()
+        self._bind_bulk(domain)
+        raw = self._response_table.buffers["_raw"]
+        if raw.shape[1] != self._bulk.width:
+            self._response_table.buffers["_raw"] = np.zeros((len(raw), self._bulk.width))
+
+    def _derive_responses(self, buffers: dict, n: int) -> None:
+        """The expression responses of the `n` buffered rows, from their raw state; the first
+        step passing a response's limit is warned about as `record` does."""
+        if self._bulk is None or n == 0:
+            return
+        values = self._bulk.evaluate(buffers["_raw"][:n])
+        for k, r in enumerate(self._bulk_responses):
+            buffers[r.name][:n] = values[:, k]
+            if r.limit is not None and r.name not in self._warned:
+                over = np.flatnonzero(np.abs(values[:, k]) > r.limit)
+                if over.size:
+                    i = over[0]
+                    self._limit_warning(r, values[i, k], buffers["_time"][i])
+
+    def _limit_warning(self, r, value: float, time: float) -> None:
+        self._warned.add(r.name)
+        units = f" {r.units}" if r.units else ""
+        self.warn(f"named response {r.name!r} = {value:.6g}{units} at time {time:g} passes its "
+                  f"limit {r.limit:g}{units}{f' ({r.description})' if r.description else ''}: "
+                  "the results beyond it are physically meaningless")
 
     def warn(self, message: str) -> None:
         """Log the warning `message` (once) and keep it for the file's ``warnings``."""

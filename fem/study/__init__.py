@@ -7,7 +7,19 @@ all in one study file (`fem.results.study`; layout in docs/results.md). Presets:
 restrainer polygon against the circle on the bidirectional building).
 """
 
-from fem.study.runner import Study, StudyOutcome, run_study
-from fem.study.variants import Variant, grid, parse_vary
+# imported on first use (PEP 562): `fem.study.cli` is part of every `fem` command, and the
+# runner loads h5py and the scripting API
+_API = {"Study": "fem.study.runner", "StudyOutcome": "fem.study.runner",
+        "run_study": "fem.study.runner", "Variant": "fem.study.variants",
+        "grid": "fem.study.variants", "parse_vary": "fem.study.variants"}
 
-__all__ = ["Study", "StudyOutcome", "Variant", "grid", "parse_vary", "run_study"]
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fem.study' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(module), name)

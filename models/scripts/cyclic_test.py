@@ -25,6 +25,7 @@ from fem.models.loops import plot_loop
 from fem.models.native_bearing import add_triple_fp_element
 
 from fem import Constant, Model, Sine
+from fem.expressions import disp, reaction
 from fem.parameter_checks import at_least, between, one_of, positive
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.responses import StateView
@@ -72,9 +73,9 @@ def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=Tru
                                          inner_restrainer=inner_restrainer)
     model.pattern("weight", Constant()).load(top, fz=-series.W)
     model.pattern("drive", Sine(period, amplitude=amplitude)).impose(top, ux=1.0)
-    model.response("bearing_displacement", lambda s: s.disp(top, "ux") - s.disp(bottom, "ux"),
-                   units="mm", description="top relative to bottom, along X")
-    model.response("bearing_force_ratio", lambda s: -s.reaction(bottom, "ux") / series.W,
+    model.response("bearing_displacement", disp(top, "ux") - disp(bottom, "ux"), units="mm",
+                   description="top relative to bottom, along X")
+    model.response("bearing_force_ratio", -reaction(bottom, "ux") / series.W,
                    units="-", description="horizontal force / W")
     return model, series, assembly
 

@@ -37,6 +37,7 @@ from fem.models.native_bearing import add_triple_fp_element
 from fem import Constant, Model
 from fem.damping import Rayleigh
 from fem.energy import record_energy
+from fem.expressions import accel, disp, element, reaction
 from fem.parameter_checks import at_least, between, one_of, positive
 from fem.recorders import ElementRecorder, NodeRecorder
 from fem.transient import TransientAnalysis, static_gravity
@@ -86,35 +87,33 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
     gravity.load(share.basemat, fy=-series.W / 3).load(share.roof, fy=-2 * series.W / 3)
 
     base, roof = share.basemat, share.roof
-    model.response("isolator_displacement_x", lambda s: s.disp(base, "ux"), units="mm",
+    model.response("isolator_displacement_x", disp(base, "ux"), units="mm",
                    description="bearing displacement (basemat relative to the ground)",
                    limit=real.capacity)  # the series model is unlimited, the bearing is not
-    model.response("isolator_force_ratio_x", lambda s: -s.reaction(share.ground, "ux") / series.W,
+    model.response("isolator_force_ratio_x", -reaction(share.ground, "ux") / series.W,
                    units="-", description="bearing horizontal force / the weight it carries")
-    model.response("roof_acceleration_x", lambda s: s.accel(roof, "ux", absolute=True) / G,
+    model.response("roof_acceleration_x", accel(roof, "ux", absolute=True) / G,
                    units="g", description="absolute roof acceleration")
-    model.response("drift_x", lambda s: s.disp(roof, "ux") - s.disp(base, "ux"), units="mm",
+    model.response("drift_x", disp(roof, "ux") - disp(base, "ux"), units="mm",
                    description="superstructure drift (roof relative to basemat)")
     if bearing == "series":
         fp2 = tags.link_ends((1,))
         fp3 = tags.link_ends((4,))
-        model.response("fp2_displacement_x",
-                       lambda s: s.disp(fp2[1], "ux") - s.disp(fp2[0], "ux"), units="mm",
+        model.response("fp2_displacement_x", disp(fp2[1], "ux") - disp(fp2[0], "ux"),
+                       units="mm",
                        description="relative displacement of FP element 2 (surface 1)")
-        model.response("fp3_displacement_x",
-                       lambda s: s.disp(fp3[1], "ux") - s.disp(fp3[0], "ux"), units="mm",
+        model.response("fp3_displacement_x", disp(fp3[1], "ux") - disp(fp3[0], "ux"),
+                       units="mm",
                        description="relative displacement of FP element 3 (surface 4)")
     else:
         R = paper_bearing(friction).R_eff
         for i, name, scale in ((1, "fp2", (R[0] - R[1]) / R[0]), (4, "fp3", (R[3] - R[2]) / R[3])):
             # 2D: the basic shear of a vertical link is along -X
-            model.response(f"surface{i}_displacement_x",
-                           lambda s, i=i: -s.element(tags, "surface_displacement", f"u{i}"),
+            surface = -element(tags, "surface_displacement", f"u{i}")
+            model.response(f"surface{i}_displacement_x", surface,
                            units="mm", description=f"plan displacement on surface {i}")
-            model.response(f"{name}_displacement_x",
-                           lambda s, i=i, c=scale: -c * s.element(tags, "surface_displacement",
-                                                                   f"u{i}"),
-                           units="mm", description=f"the series model's element {name[-1]} "
+            model.response(f"{name}_displacement_x", scale * surface, units="mm",
+                           description=f"the series model's element {name[-1]} "
                            f"equivalent: u{i} Rbar/Reff{i} (spec section 3)")
     return model, share, tags
 

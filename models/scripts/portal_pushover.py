@@ -15,6 +15,7 @@ P h^3 / (24 E Ic) for a rigid beam (the test of this script checks the recorded 
 from fem.integrators.load_control import LoadControl
 
 from fem import Model, Path, Ramp, StaticAnalysis
+from fem.expressions import disp, element, reaction
 from fem.parameter_checks import at_least, between, positive
 from fem.recorders import ElementRecorder, NodeRecorder
 
@@ -56,15 +57,13 @@ def build(lateral_load, weight, height, span) -> Model:
     lateral = m.pattern("lateral", series=Path([1.0, 2.0], [0.0, 1.0], hold=True))
     lateral.load(3, fx=lateral_load)
 
-    def base_shear(s):
-        return -float(s.reaction([1, 2], "ux").sum())
-
-    m.response("roof_drift", lambda s: float(s.disp([3, 4], "ux").mean()), units="mm",
+    base_shear = -(reaction(1, "ux") + reaction(2, "ux"))
+    m.response("roof_drift", (disp(3, "ux") + disp(4, "ux")) / 2, units="mm",
                description="mean lateral displacement of the beam ends")
     m.response("base_shear", base_shear, units="kN", description="sum of base reactions, +X")
-    m.response("base_shear_ratio", lambda s: base_shear(s) / weight, units="-",
+    m.response("base_shear_ratio", base_shear / weight, units="-",
                description="base shear / weight")
-    m.response("left_column_axial", lambda s: s.element(1, "local_force", "N_i"), units="kN",
+    m.response("left_column_axial", element(1, "local_force", "N_i"), units="kN",
                description="axial force at the base of the left column (local, end i)")
     return m
 

@@ -1,0 +1,368 @@
+"""Named responses as expressions over recorded channels, evaluated in bulk.
+
+A named response declared as an expression instead of a function is evaluated by the results
+writer a block of steps at a time: each step copies the raw state the expressions read into a
+buffer row (reduced displacements, velocities, accelerations, ground acceleration, the few
+reactions and element response components asked for), and each flush turns the block into the
+response values with one matrix product (plus the few `hypot` and `abs` of the block)::
+
+    from fem.expressions import accel, disp, hypot, reaction
+    drift_x = disp(roof, "ux") - disp(base, "ux")
+    model.response("drift_x", drift_x, units="mm")
+    model.response("base_shear_ratio", -sum(reaction(g, "ux") for g in ground) / W)
+    model.response("roof_acceleration_x", accel(roof, "ux", absolute=True) / 9806.65)
+    model.response("drift", hypot(drift_x, disp(roof, "uy") - disp(base, "uy")))
+
+Channels (model units, global axes, as `fem.responses.StateView`): `disp`, `vel`, `accel`
+(relative, or ``absolute=True``), `reaction` of one node's DOF, and `element` (one component of
+an element response). Expressions combine by ``+``, ``-``, multiplication and division by
+numbers, `sum`, `hypot` and `abs`; anything else is a function (``lambda s: ...``), evaluated per
+step as before. An expression is also callable on a `StateView`, giving the same number per step.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem.errors import ModelError
+
+NODAL_CHANNELS = ("displacement", "velocity", "acceleration", "absolute_acceleration",
+                  "reaction")
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One recorded scalar: `quantity` (a nodal quantity, or ``"element"``) of node or element
+    `tag`; `dof` the DOF name (nodal), or (response, component) of an element."""
+
+    quantity: str
+    tag: int
+    dof: object
+
+    def value(self, view) -> float:
+        if self.quantity == "element":
+            return view.element(self.tag, *self.dof)
+        return view.nodal(self.quantity, self.tag, self.dof)
+
+    def __str__(self) -> str:
+        if self.quantity == "element":
+            return f"element({self.tag}, {self.dof[0]!r}, {self.dof[1]!r})"
+        return f"{self.quantity}({self.tag}, {self.dof!r})"
+
+
+class Function:
+    """A nonlinear function (`hypot`, `abs`) of expressions; an atom of an `Expression`."""
+
+    __slots__ = ("name", "args")
+
+    def __init__(self, name: str, args: tuple):
+        self.name, self.args = name, args
+
+    def value(self, view) -> float:
+        values = [a(view) for a in self.args]
+        return math.hypot(*values) if self.name == "hypot" else abs(values[0])
+
+    def block(self, args: list[np.ndarray]) -> np.ndarray:
+        if self.name == "hypot":
+            return np.hypot(args[0], args[1]) if len(args) == 2 else np.sqrt(
+                sum(a * a for a in args))
+        return np.abs(args[0])
+
+
+class Expression:
+    """``constant + sum(coefficient * atom)``, an atom being a `Channel` or a `Function`."""
+
+    __slots__ = ("terms", "constant")
+
+    def __init__(self, terms: dict, constant: float = 0.0):
+        self.terms, self.constant = terms, float(constant)
+
+    # ------------------------------------------------------------------ arithmetic
+    def _combine(self, other, sign: float) -> Expression:
+        if isinstance(other, numbers.Real) and not isinstance(other, bool):
+            return Expression(dict(self.terms), self.constant + sign * float(other))
+        if not isinstance(other, Expression):
+            return NotImplemented
+        terms = dict(self.terms)
+        for atom, c in other.terms.items():
+            terms[atom] = terms.get(atom, 0.0) + sign * c
+        return Expression(terms, self.constant + sign * other.constant)
+
+    def __add__(self, other):
+        return self._combine(other, 1.0)
+
+    __radd__ = __add__  # sum() starts from 0
+
+    def __sub__(self, other):
+        return self._combine(other, -1.0)
+
+    def __rsub__(self, other):
+        return (-self)._combine(other, 1.0)
+
+    def __mul__(self, factor):
+        if not isinstance(factor, numbers.Real) or isinstance(factor, bool):
+            if isinstance(factor, Expression):
+                raise ModelError("a response expression can be multiplied by a number only "
+                                 "(for a product of two responses, declare a function: "
+                                 "lambda s: ...)")
+            return NotImplemented
+        factor = float(factor)
+        return Expression({a: c * factor for a, c in self.terms.items()},
+                          self.constant * factor)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, divisor):
+        if not isinstance(divisor, numbers.Real) or isinstance(divisor, bool):
+            raise ModelError("a response expression can be divided by a number only (for a "
+                             "ratio of two responses, declare a function: lambda s: ...)")
+        if divisor == 0:
+            raise ModelError("a response expression divided by zero")
+        return self * (1.0 / float(divisor))
+
+    def __neg__(self):
+        return self * -1.0
+
+    def __pos__(self):
+        return self
+
+    def __abs__(self):
+        return Expression({Function("abs", (self,)): 1.0})
+
+    # ------------------------------------------------------------------ per step
+    def __call__(self, view) -> float:
+        """The value at the state of `view` (a `fem.responses.StateView`)."""
+        value = self.constant
+        for atom, c in self.terms.items():
+            value += c * atom.value(view)
+        return value
+
+    def channels(self) -> list[Channel]:
+        """Every channel it reads, inner functions' arguments included (first use order)."""
+        out: dict = {}
+        for atom in self.terms:
+            if isinstance(atom, Channel):
+                out[atom] = None
+            else:
+                for arg in atom.args:
+                    out.update(dict.fromkeys(arg.channels()))
+        return list(out)
+
+    def __repr__(self) -> str:
+        parts = [f"{c:g}*{a}" if isinstance(a, Channel) else f"{c:g}*{a.name}(...)"
+                 for a, c in self.terms.items()]
+        return " + ".join(parts + ([f"{self.constant:g}"] if self.constant else [])) or "0"
+
+
+def _dof(dof) -> str:
+    if not isinstance(dof, str):
+        raise ModelError(f"a response channel needs a DOF name (e.g. 'ux'), got {dof!r}")
+    return dof
+
+
+def _tag(tag, what: str) -> int:
+    if isinstance(tag, bool) or not isinstance(tag, numbers.Integral):
+        raise ModelError(f"a response channel takes one {what} tag (an integer), got {tag!r}; "
+                         "add channels of several with sum(...)")
+    return int(tag)
+
+
+def _channel(quantity: str, tag, dof) -> Expression:
+    return Expression({Channel(quantity, _tag(tag, "node"), _dof(dof)): 1.0})
+
+
+def disp(node, dof) -> Expression:
+    """Displacement of `node` along DOF `dof`."""
+    return _channel("displacement", node, dof)
+
+
+def vel(node, dof) -> Expression:
+    """Velocity of `node` along DOF `dof`."""
+    return _channel("velocity", node, dof)
+
+
+def accel(node, dof, absolute: bool = False) -> Expression:
+    """Acceleration of `node` along `dof`, relative to the ground or (`absolute`) plus the
+    ground acceleration on the translations."""
+    return _channel("absolute_acceleration" if absolute else "acceleration", node, dof)
+
+
+def reaction(node, dof) -> Expression:
+    """Support reaction of `node` along `dof` (zero where the DOF is not supported)."""
+    return _channel("reaction", node, dof)
+
+
+def element(tag, response: str, component: str) -> Expression:
+    """Component `component` of response `response` of element `tag`."""
+    if not isinstance(response, str) or not isinstance(component, str):
+        raise ModelError(f"element({tag!r}, ...): response and component must be names, got "
+                         f"{response!r}, {component!r}")
+    return Expression({Channel("element", _tag(tag, "element"), (response, component)): 1.0})
+
+
+def hypot(*args) -> Expression:
+    """sqrt(sum of squares) of expressions (a plan resultant)."""
+    if len(args) < 2 or not all(isinstance(a, Expression) for a in args):
+        raise ModelError("hypot(...) takes two or more response expressions")
+    return Expression({Function("hypot", tuple(args)): 1.0})
+
+
+class BulkResponses:
+    """Expressions compiled against a domain: `capture` copies one step's raw state into a
+    row of a buffer, `evaluate` turns a block of such rows into the values (rows, responses).
+
+    The raw row holds, in this order, only what some channel needs: the reduced
+    displacements, velocities, accelerations (free DOFs), the ground acceleration (ndm), the
+    prescribed displacements and velocities, the reactions and the element components asked
+    for. Every nodal channel is a row of T_f (and T_p) applied to them, so the channels of a
+    block are one product with the matrix `_channel_matrix` (raw, channels).
+    """
+
+    def __init__(self, domain, expressions: list[Expression], names: list[str]):
+        from fem.responses import StateView  # the lookups of nodes and element components
+
+        self.domain = domain
+        self.expressions = list(expressions)
+        view = StateView(domain)
+        channels: dict[Channel, int] = {}
+        for name, e in zip(names, self.expressions, strict=True):
+            for ch in e.channels():
+                if ch not in channels:
+                    try:  # a missing node, DOF, element or component: name the response
+                        ch.value(view)
+                    except ModelError as exc:
+                        raise ModelError(f"named response {name!r}: {exc}") from None
+                    channels[ch] = len(channels)
+        self.channels = list(channels)
+        self._compile(view)
+
+    # ------------------------------------------------------------------ compiling
+    def _compile(self, view) -> None:
+        d = self.domain
+        nf, ndm, ndf = d.nfree, d.ndm, d.ndf
+        T_f, T_p = d.dofmap.T_f.tocsr(), d.dofmap.T_p.tocsr()
+        np_ = T_p.shape[1]
+        reduced = {"displacement": "q", "velocity": "qd", "acceleration": "qdd",
+                   "absolute_acceleration": "qdd"}
+        needs: dict[str, int] = {}  # raw segment -> its size
+        imposed = bool(d.imposed_vectors)
+        for ch in self.channels:
+            if ch.quantity in reduced:
+                needs[reduced[ch.quantity]] = nf
+                if ch.quantity == "absolute_acceleration":
+                    needs["ag"] = ndm
+                if imposed and ch.quantity in ("displacement", "velocity"):
+                    needs["up" if ch.quantity == "displacement" else "vp"] = np_
+        reactions = [ch for ch in self.channels if ch.quantity == "reaction"]
+        elements = [ch for ch in self.channels if ch.quantity == "element"]
+        if reactions:
+            needs["reaction"] = len(reactions)
+        order = ("q", "qd", "qdd", "ag", "up", "vp", "reaction")
+        self._segments, start = {}, 0
+        for key in order:
+            if key in needs:
+                self._segments[key] = (start, start + needs[key])
+                start += needs[key]
+        # element components: one slice per (group, response), taken per step
+        self._element_reads = []
+        by_read: dict = {}
+        for ch in elements:
+            group, row, col = view._locate_element(ch.tag, *ch.dof)
+            by_read.setdefault((id(group), ch.dof[0]), (group, ch.dof[0], []))[2].append(
+                (row, col, ch))
+        element_column = {}
+        for group, response, items in by_read.values():
+            rows = np.array([r for r, _, _ in items], np.int64)
+            cols = np.array([c for _, c, _ in items], np.int64)
+            self._element_reads.append((group, response, rows, cols, start))
+            for k, (_, _, ch) in enumerate(items):
+                element_column[ch] = start + k
+            start += len(items)
+        self.width = start
+        reaction_index = []
+        M = np.zeros((self.width, len(self.channels)))
+        for j, ch in enumerate(self.channels):
+            if ch.quantity == "element":
+                M[element_column[ch], j] = 1.0
+                continue
+            a = int(view._locate_nodal(ch.tag, ch.dof).index)
+            if ch.quantity == "reaction":
+                k = len(reaction_index)
+                reaction_index.append(a)
+                M[self._segments["reaction"][0] + k, j] = 1.0
+                continue
+            s0 = self._segments[reduced[ch.quantity]][0]
+            row = T_f.getrow(a)
+            np.add.at(M[:, j], s0 + row.indices, row.data)
+            if imposed and ch.quantity in ("displacement", "velocity"):
+                p0 = self._segments["up" if ch.quantity == "displacement" else "vp"][0]
+                row = T_p.getrow(a)
+                np.add.at(M[:, j], p0 + row.indices, row.data)
+            if ch.quantity == "absolute_acceleration" and a % ndf < ndm:
+                M[self._segments["ag"][0] + a % ndf, j] = 1.0
+        self._reaction_index = np.array(reaction_index, np.int64)
+        self._channel_matrix = M
+        self._compile_expressions()
+
+    def _compile_expressions(self) -> None:
+        """Atoms: the channels, then each function (after the functions it contains); the
+        responses are one matrix over the atoms plus constants."""
+        col: dict = {ch: j for j, ch in enumerate(self.channels)}
+        self._functions: list = []  # (function, [(atom columns, coefficients, constant)])
+
+        def visit(expr: Expression):
+            for atom in expr.terms:
+                if isinstance(atom, Function) and atom not in col:
+                    for arg in atom.args:
+                        visit(arg)
+                    self._functions.append((atom, [linear(arg) for arg in atom.args]))
+                    col[atom] = len(col)
+
+        def linear(expr: Expression):
+            return (np.array([col[a] for a in expr.terms], np.int64),
+                    np.array(list(expr.terms.values())), expr.constant)
+
+        for e in self.expressions:
+            visit(e)
+        self._atoms = len(col)
+        A = np.zeros((self._atoms, len(self.expressions)))
+        for k, e in enumerate(self.expressions):
+            for atom, c in e.terms.items():
+                A[col[atom], k] += c
+        self._response_matrix = A
+        self._constants = np.array([e.constant for e in self.expressions])
+
+    # ------------------------------------------------------------------ per step, per block
+    def capture(self, view, out: np.ndarray) -> None:
+        """Copy the raw state of `view` (its committed state) into the row `out` (width,)."""
+        d, c, seg = self.domain, self.domain.committed, self._segments
+        for key, (a, b) in seg.items():
+            if key == "q":
+                out[a:b] = c.q
+            elif key == "qd":
+                out[a:b] = c.qd
+            elif key == "qdd":
+                out[a:b] = c.qdd
+            elif key == "ag":
+                out[a:b] = d.ground_acceleration
+            elif key == "up":
+                out[a:b] = d.prescribed_values(view.time)[0]
+            elif key == "vp":
+                out[a:b] = d.prescribed_values(view.time)[1]
+            else:
+                out[a:b] = view.full("reaction")[self._reaction_index]
+        for group, response, rows, cols, start in self._element_reads:
+            out[start:start + len(rows)] = view.group_response(group, response)[rows, cols]
+
+    def evaluate(self, raw: np.ndarray) -> np.ndarray:
+        """Values (rows, expressions) of the raw rows `raw` (rows, width)."""
+        atoms = np.empty((len(raw), self._atoms))
+        atoms[:, : len(self.channels)] = raw @ self._channel_matrix
+        for j, (function, args) in enumerate(self._functions, len(self.channels)):
+            values = [atoms[:, cols] @ coefs + constant for cols, coefs, constant in args]
+            atoms[:, j] = function.block(values)
+        return atoms @ self._response_matrix + self._constants
