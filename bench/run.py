@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/run.py [--quick] [--repeats N] [--duration S] [--only NAME ...]
                                   [--reference]
+    .venv/bin/python bench/run.py --end-to-end [--repeats N] [--only NAME ...]
 
 Cases (a case whose script or element type is missing on this branch is skipped and listed):
 
@@ -34,6 +35,17 @@ model, its gravity stage and its analysis. "CPU" is the process CPU time of the 
 stages (``time.process_time``; on a loaded shared machine wall time includes waiting for a
 core). Newton iterations count every iteration of every solve, failed attempts included;
 ``fail`` is the number of failed attempts (each retried by the next fallback).
+
+``--end-to-end`` (`end_to_end`) times whole processes instead, as a user runs them: for each
+case, the CPU (user + system, of the child process) of ``fem run SCRIPT --out FILE`` (every
+named response and recorder of the script written), of the same run over 0.01 s of record (the
+fixed start-up: imports, model, kernels loaded from the cache, gravity, file), and of the
+analysis stage alone recording nothing (the in-memory worker above, no peaks kept); per step,
+the recording run's CPU beyond the start-up against the analysis alone; beside them the CPU of
+``fem --version``, of ``python -c "import numpy, scipy, h5py, numba"`` and, for the paper
+building, of OpenSees's whole process (``--worker opensees-x``: Python, openseespy, the model,
+gravity and the earthquake). Warm kernel cache: a first round, not counted, fills it. Repeats
+are interleaved, medians reported.
 """
 
 from __future__ import annotations
@@ -86,7 +98,7 @@ class BenchSession:
     named responses."""
 
     def __init__(self, peak_names):
-        self.peaks = dict.fromkeys(peak_names, 0.0)
+        self.peaks = dict.fromkeys(peak_names, 0.0)  # none: the analysis records nothing
         self.stages, self.analyses = [], []
 
     def start(self, model, recorders=(), **_):
@@ -94,7 +106,7 @@ class BenchSession:
 
         self.view = StateView
         self.responses = [model.responses[n] for n in self.peaks if n in model.responses]
-        return [self]
+        return [self] if self.responses else []
 
     def record(self, domain) -> None:
         view, peaks = self.view(domain), self.peaks
@@ -144,7 +156,7 @@ def missing(name: str) -> str | None:
     return None
 
 
-def worker(name: str, duration: float | None, profile: str | None) -> dict:
+def worker(name: str, duration: float | None, profile: str | None, peaks: bool = True) -> dict:
     """One run of case `name` in this process; the measurements as a dict."""
     if name in OPENSEES:
         from opensees_building import run
@@ -162,7 +174,7 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
         elif script_name == "cyclic_test.py":
             params["cycles"] = max(1, round(duration / 10.0))
     values = script.resolve(params)
-    session = BenchSession(peak_names)
+    session = BenchSession(peak_names if peaks else ())
     cpu, wall = time.process_time(), time.perf_counter()
     if profile:
         import cProfile
@@ -184,7 +196,7 @@ def worker(name: str, duration: float | None, profile: str | None) -> dict:
     return {
         "case": name, "steps": steps, "iterations": its, "failed": fails,
         "cpu_total": cpu, "wall_total": wall, "cpu": last[1], "wall": last[2],
-        "maxrss_mb": _maxrss_mb(), "peak": session.peaks[peak_names[0]],
+        "maxrss_mb": _maxrss_mb(), "peak": session.peaks.get(peak_names[0], math.nan),
         "peaks": session.peaks,
     } | extra
 
@@ -193,10 +205,12 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(name: str, duration: float | None) -> dict:
+def run_case(name: str, duration: float | None, peaks: bool = True) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", name]
     if duration is not None:
         cmd += ["--duration", repr(duration)]
+    if not peaks:
+        cmd += ["--no-peaks"]
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
     if out.returncode != 0 or not lines:
@@ -235,6 +249,78 @@ def table(results: dict[str, list[dict]], reference: float | None = None) -> str
     return "\n".join(lines)
 
 
+END_TO_END = ("building-x-triple-fast", "building-x-fast", "sdof")  # scripts with a duration
+FEM = Path(sys.executable).with_name("fem")
+
+
+def _child_cpu(cmd: list[str]) -> tuple[float, str]:
+    """(user + system CPU s, stdout) of running `cmd` to its end; ValueError if it fails."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if out.returncode != 0:
+        raise ValueError(f"{' '.join(cmd)}: {_last_error(out.stderr)}")
+    return (after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime), out.stdout
+
+
+def _fem_run(name: str, folder: Path, duration: float | None) -> list[str]:
+    script, params, _, _ = CASES[name]
+    params = dict(params) | ({} if duration is None else {"duration": duration})
+    sets = [arg for k, v in params.items() for arg in ("--set", f"{k}={v}")]
+    return [str(FEM), "run", str(SCRIPTS / script), *sets, "--out", str(folder / f"{name}.h5"),
+            "-q"]
+
+
+def end_to_end(names: list[str], repeats: int) -> list[str]:
+    """The whole-process table (module docstring, ``--end-to-end``); its lines."""
+    import tempfile
+
+    names = [n for n in names if n in CASES and CASES[n][0] in DYNAMIC] or list(END_TO_END)
+    fixed = {"fem --version": [str(FEM), "--version"],
+             "import numpy, scipy, h5py, numba": [sys.executable, "-c",
+                                                  "import numpy, scipy, h5py, numba"]}
+    opensees = missing("opensees-x") is None
+    if opensees:
+        fixed["OpenSees whole process (opensees-x)"] = [
+            sys.executable, str(Path(__file__).resolve()), "--worker", "opensees-x"]
+    cpu: dict = {}
+    steps: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        for k in range(repeats + 1):  # round 0 warms the kernel cache, not counted
+            for label, cmd in fixed.items():
+                cpu.setdefault(label, []).append(_child_cpu(cmd)[0])
+            for name in names:
+                full, text = _child_cpu(_fem_run(name, folder, None))
+                steps[name] = int(text.rsplit(",", 1)[-1].split()[0])
+                start, _ = _child_cpu(_fem_run(name, folder, 0.01))
+                alone = run_case(name, None, peaks=False)
+                if "error" in alone:
+                    raise ValueError(f"{name}: {alone['error']}")
+                for key, value in (("run", full), ("start", start), ("alone", alone["cpu"])):
+                    cpu.setdefault((name, key), []).append(value)
+                print(f"round {k}/{repeats} {name}: fem run {full:.2f} s, start-up {start:.2f} s,"
+                      f" analysis alone {alone['cpu']:.2f} s", file=sys.stderr)
+    med = {key: statistics.median(v[1:]) for key, v in cpu.items()}
+    lines = ["| process | CPU s |", "|---|---|"]
+    lines += [f"| {label} | {med[label]:.2f} |" for label in fixed]
+    lines += ["", "| case | steps | fem run CPU s | start-up (0.01 s run) CPU s | "
+              "analysis alone CPU s | recording run us/step | analysis alone us/step | "
+              "ratio | fem run / OpenSees |", "|" + "---|" * 9]
+    for name in names:
+        run, start, alone = (med[(name, k)] for k in ("run", "start", "alone"))
+        n = steps[name]
+        per_step, alone_step = (run - start) / n, alone / n
+        versus = (f"{run / med['OpenSees whole process (opensees-x)']:.2f}"
+                  if opensees and name in RATIOS else "-")
+        lines.append(f"| {name} | {n} | {run:.2f} | {start:.2f} | {alone:.2f} | "
+                     f"{1e6 * per_step:.0f} | {1e6 * alone_step:.0f} | "
+                     f"{per_step / alone_step:.2f} | {versus} |")
+    load = ", ".join(f"{x:.1f}" for x in _loadavg())
+    return [f"python {sys.version.split()[0]}; {repeats} repeats (median, after a warm-up "
+            f"round); load average {load}", *lines]
+
+
 def ratios(results: dict[str, list[dict]]) -> list[str]:
     """CPU ours / OpenSees (medians) where both ran, with both peaks."""
     out = []
@@ -260,10 +346,18 @@ def main(argv=None) -> int:
                     help=f"also run `reference` once (dt = {REFERENCE_DT} s) and print "
                          "abs(peak - ref)")
     ap.add_argument("--profile", default=None, help="with --worker: write cProfile stats here")
+    ap.add_argument("--end-to-end", action="store_true",
+                    help="whole `fem run` processes (CPU) against the analysis alone, "
+                         "start-up, `fem --version` and OpenSees's whole process")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--no-peaks", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(args.worker, args.duration, args.profile)))
+        print(json.dumps(worker(args.worker, args.duration, args.profile,
+                                peaks=not args.no_peaks)))
+        return 0
+    if args.end_to_end:
+        print("\n".join(end_to_end(args.only or [], args.repeats or 3)))
         return 0
     duration = args.duration if args.duration is not None else (5.0 if args.quick else None)
     repeats = args.repeats or (3 if args.quick else 5)

@@ -243,70 +243,109 @@ class BulkResponses:
     # ------------------------------------------------------------------ compiling
     def _compile(self, view) -> None:
         d = self.domain
-        nf, ndm, ndf = d.nfree, d.ndm, d.ndf
         T_f, T_p = d.dofmap.T_f.tocsr(), d.dofmap.T_p.tocsr()
-        np_ = T_p.shape[1]
         reduced = {"displacement": "q", "velocity": "qd", "acceleration": "qdd",
                    "absolute_acceleration": "qdd"}
-        needs: dict[str, int] = {}  # raw segment -> its size
         imposed = bool(d.imposed_vectors)
+        # raw segments: key -> (size, reader(view) -> values), in the order of the row
+        reads: dict = {}
         for ch in self.channels:
-            if ch.quantity in reduced:
-                needs[reduced[ch.quantity]] = nf
-                if ch.quantity == "absolute_acceleration":
-                    needs["ag"] = ndm
-                if imposed and ch.quantity in ("displacement", "velocity"):
-                    needs["up" if ch.quantity == "displacement" else "vp"] = np_
-        reactions = [ch for ch in self.channels if ch.quantity == "reaction"]
-        elements = [ch for ch in self.channels if ch.quantity == "element"]
-        if reactions:
-            needs["reaction"] = len(reactions)
-        order = ("q", "qd", "qdd", "ag", "up", "vp", "reaction")
-        self._segments, start = {}, 0
-        for key in order:
-            if key in needs:
-                self._segments[key] = (start, start + needs[key])
-                start += needs[key]
-        # element components: one slice per (group, response), taken per step
-        self._element_reads = []
-        by_read: dict = {}
-        for ch in elements:
-            group, row, col = view._locate_element(ch.tag, *ch.dof)
-            by_read.setdefault((id(group), ch.dof[0]), (group, ch.dof[0], []))[2].append(
-                (row, col, ch))
-        element_column = {}
-        for group, response, items in by_read.values():
-            rows = np.array([r for r, _, _ in items], np.int64)
-            cols = np.array([c for _, c, _ in items], np.int64)
-            self._element_reads.append((group, response, rows, cols, start))
-            for k, (_, _, ch) in enumerate(items):
-                element_column[ch] = start + k
-            start += len(items)
+            q = ch.quantity
+            if q in reduced:
+                name = reduced[q]
+                reads[name] = (d.nfree, lambda v, name=name: getattr(d.committed, name))
+                if q == "absolute_acceleration":
+                    reads["ag"] = (d.ndm, lambda v: v.shared(
+                        "ground_acceleration", lambda v: d.ground_acceleration))
+                if imposed and q in ("displacement", "velocity"):
+                    k = q == "velocity"
+                    reads["vp" if k else "up"] = (T_p.shape[1], lambda v, k=k:
+                                                  d.prescribed_values(v.time)[k])
+        full_index = {ch: int(view._locate_nodal(ch.tag, ch.dof).index)
+                      for ch in self.channels if ch.quantity != "element"}
+        weights = self._reaction_weights(reads, full_index)
+        element_column = self._element_reads(view, reads)
+        self._reads, start, offset = [], 0, {}
+        for key, (size, read) in reads.items():
+            offset[key] = start
+            self._reads.append((start, start + size, read))
+            start += size
         self.width = start
-        reaction_index = []
         M = np.zeros((self.width, len(self.channels)))
         for j, ch in enumerate(self.channels):
             if ch.quantity == "element":
-                M[element_column[ch], j] = 1.0
-                continue
-            a = int(view._locate_nodal(ch.tag, ch.dof).index)
-            if ch.quantity == "reaction":
-                k = len(reaction_index)
-                reaction_index.append(a)
-                M[self._segments["reaction"][0] + k, j] = 1.0
-                continue
-            s0 = self._segments[reduced[ch.quantity]][0]
-            row = T_f.getrow(a)
-            np.add.at(M[:, j], s0 + row.indices, row.data)
-            if imposed and ch.quantity in ("displacement", "velocity"):
-                p0 = self._segments["up" if ch.quantity == "displacement" else "vp"][0]
-                row = T_p.getrow(a)
-                np.add.at(M[:, j], p0 + row.indices, row.data)
-            if ch.quantity == "absolute_acceleration" and a % ndf < ndm:
-                M[self._segments["ag"][0] + a % ndf, j] = 1.0
-        self._reaction_index = np.array(reaction_index, np.int64)
+                key, k = element_column[ch]
+                M[offset[key] + k, j] = 1.0
+            elif ch.quantity == "reaction":
+                for key, w in weights:
+                    M[offset[key]: offset[key] + len(w), j] = w[:, j]
+            else:
+                a = full_index[ch]
+                row = T_f.getrow(a)
+                np.add.at(M[:, j], offset[reduced[ch.quantity]] + row.indices, row.data)
+                if imposed and ch.quantity in ("displacement", "velocity"):
+                    row = T_p.getrow(a)
+                    key = "up" if ch.quantity == "displacement" else "vp"
+                    np.add.at(M[:, j], offset[key] + row.indices, row.data)
+                if ch.quantity == "absolute_acceleration" and a % d.ndf < d.ndm:
+                    M[offset["ag"] + a % d.ndf, j] = 1.0
         self._channel_matrix = M
         self._compile_expressions()
+
+    def _reaction_weights(self, reads: dict, full_index: dict) -> list:
+        """Reactions as weights of raw segments: the forces of the element groups that touch
+        a supported DOF asked for, and the load factors of the patterns loading one.
+
+        ``Domain.reactions``: R = T_p^T (sum of element forces - sum_p s_p(t) F_p) at the
+        prescribed DOFs; so each reaction is a fixed weighting of the element forces (each
+        group's, raveled as ``Domain.group_dofs``) and of the pattern factors s_p(t). Returns
+        [(segment key, weights (segment size, channels))]."""
+        from fem.domain import _checked_force
+
+        d = self.domain
+        columns = [j for j, ch in enumerate(self.channels) if ch.quantity == "reaction"]
+        if not columns:
+            return []
+        where = {int(a): i for i, a in enumerate(d.prescribed)}
+        T_pc = d.dofmap.T_p.tocsc()
+        W = np.zeros((d.nall, len(self.channels)))  # full force DOF -> reaction channel
+        for j in columns:
+            i = where.get(full_index[self.channels[j]])
+            if i is not None:  # else the DOF is not supported: zero
+                col = T_pc.getcol(i)
+                np.add.at(W[:, j], col.indices, col.data)
+        out = []
+        for g, (group, idx) in enumerate(zip(d.groups, d.group_dofs, strict=True)):
+            w = W[idx.ravel()]
+            if np.any(w):
+                key = ("force", g)
+                reads[key] = (idx.size, lambda v, group=group: _checked_force(group).ravel())
+                out.append((key, w))
+        for p, (pattern, _, full) in enumerate(d.load_vectors):
+            w = -(full @ W)
+            if np.any(w):
+                key = ("load", p)
+                reads[key] = (1, lambda v, pattern=pattern: pattern.series(d.trial.time))
+                out.append((key, w[None, :]))
+        return out
+
+    def _element_reads(self, view, reads: dict) -> dict:
+        """One raw segment per (element group, response) asked for: the components of its
+        elements that some channel reads. Returns channel -> (segment key, position)."""
+        by_read: dict = {}
+        for ch in self.channels:
+            if ch.quantity == "element":
+                group, row, col = view._locate_element(ch.tag, *ch.dof)
+                key = ("element", id(group), ch.dof[0])
+                by_read.setdefault(key, (group, ch.dof[0], []))[2].append((row, col, ch))
+        out = {}
+        for key, (group, response, items) in by_read.items():
+            rows = np.array([r for r, _, _ in items], np.int64)
+            cols = np.array([c for _, c, _ in items], np.int64)
+            reads[key] = (len(items), lambda v, g=group, r=response, i=rows, j=cols:
+                          v.group_response(g, r)[i, j])
+            out.update({ch: (key, k) for k, (_, _, ch) in enumerate(items)})
+        return out
 
     def _compile_expressions(self) -> None:
         """Atoms: the channels, then each function (after the functions it contains); the
@@ -339,24 +378,8 @@ class BulkResponses:
     # ------------------------------------------------------------------ per step, per block
     def capture(self, view, out: np.ndarray) -> None:
         """Copy the raw state of `view` (its committed state) into the row `out` (width,)."""
-        d, c, seg = self.domain, self.domain.committed, self._segments
-        for key, (a, b) in seg.items():
-            if key == "q":
-                out[a:b] = c.q
-            elif key == "qd":
-                out[a:b] = c.qd
-            elif key == "qdd":
-                out[a:b] = c.qdd
-            elif key == "ag":
-                out[a:b] = d.ground_acceleration
-            elif key == "up":
-                out[a:b] = d.prescribed_values(view.time)[0]
-            elif key == "vp":
-                out[a:b] = d.prescribed_values(view.time)[1]
-            else:
-                out[a:b] = view.full("reaction")[self._reaction_index]
-        for group, response, rows, cols, start in self._element_reads:
-            out[start:start + len(rows)] = view.group_response(group, response)[rows, cols]
+        for a, b, read in self._reads:
+            out[a:b] = read(view)
 
     def evaluate(self, raw: np.ndarray) -> np.ndarray:
         """Values (rows, expressions) of the raw rows `raw` (rows, width)."""

@@ -43,7 +43,7 @@ import numpy as np
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, FEMError, ModelError
-from fem.expressions import BulkResponses, Expression
+from fem.expressions import BulkResponses, Channel, Expression
 from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
@@ -243,10 +243,7 @@ class ResultsWriter:
         self._bulk = None
         self._limited = [r for r in self._step_responses if r.limit is not None]
         self._check(model)
-        # full nodal vectors the node recorders take: computed first in each step's view, so
-        # the named responses read their values from them
-        self._full = list(dict.fromkeys(q for r in self.recorders
-                                        if isinstance(r, NodeRecorder) for q in r.quantities))
+        self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
@@ -357,8 +354,15 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
+            bulk = {}
+            if isinstance(rec, NodeRecorder):  # nodal values: linear in the state, per block
+                plan = self._node_plans[rec.name] = _node_plan(rec, layouts, self._domain)
+                bulk = dict(scratch={"_raw": ((plan.width,), np.float64)},
+                            derived=(*layouts, "_raw"),
+                            derive=lambda buffers, n, rec=rec: self._derive_nodal(rec, buffers,
+                                                                                 n))
             self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
-                                            self._make_room)
+                                            self._make_room, **bulk)
         if self.model is not None:
             write_model(f.create_group("model"), self.model)
         f.swmr_mode = True
@@ -398,9 +402,34 @@ class ResultsWriter:
             return
         for rec in self.recorders:
             if rec.skipped_last:
-                self._tables[rec.name].append({"time": view.time, "row": self.rows - 1,
-                                               **rec.sample(view)})
+                self._append_sample(rec, view, self.rows - 1)
                 rec.skipped_last = False
+
+    def _append_sample(self, rec, view, row: int) -> None:
+        """A row of recorder `rec`: its raw state (node recorders; values at write-out) or
+        its sample."""
+        table = self._tables[rec.name]
+        plan = self._node_plans.get(rec.name)
+        if plan is None:
+            table.append({"time": view.time, "row": row, **rec.sample(view)})
+            return
+        if plan.domain is not view.domain:  # the model changed: write out, then re-read
+            table.write_out()
+            rec.layouts(view.domain)  # refuses a change of what it records
+            plan = self._node_plans[rec.name] = _node_plan(rec, rec.layouts(view.domain),
+                                                           view.domain)
+            table.buffers["_raw"] = np.zeros((table.capacity, plan.width))
+        plan.capture(view, table.next_row("_raw"))
+        table.append({"time": view.time, "row": row})
+
+    def _derive_nodal(self, rec, buffers: dict, n: int) -> None:
+        if n:
+            values = self._node_plans[rec.name].evaluate(buffers["_raw"][:n])
+            start = 0
+            for q, lay in rec.layouts(self._node_plans[rec.name].domain).items():
+                size = lay.shape[0] * lay.shape[1]
+                buffers[q][:n] = values[:, start:start + size].reshape(n, *lay.shape)
+                start += size
 
     def record(self, domain) -> None:
         """Append the committed state of `domain` (call after every committed step)."""
@@ -409,8 +438,6 @@ class ResultsWriter:
             self.begin_stage("analysis")
         view = StateView(domain)
         info = view.step_info
-        for quantity in self._full:
-            view.full(quantity)
         values = {r.name: r.evaluate(view) for r in self._step_responses}
         if self._bulk is not None:
             if self._bulk.domain is not domain:
@@ -420,12 +447,12 @@ class ResultsWriter:
         for r in self._limited:
             if abs(values[r.name]) > r.limit and r.name not in self._warned:
                 self._limit_warning(r, values[r.name], view.time)
-        samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
+        due = [rec for rec in self.recorders if rec.due()]
         row = self.rows
         dt, step = info.get("dt"), info.get("step")
         self._response_table.append(values)
-        for name, sample in samples.items():
-            self._tables[name].append({"time": view.time, "row": row, **sample})
+        for rec in due:
+            self._append_sample(rec, view, row)
         self._main.append({"time": view.time, "step": row + 1 if step is None else step,
                            "stage": self._stage, "dt": math.nan if dt is None else dt,
                            **{k: _count(info.get(k)) for k in ("iterations", "substeps",
@@ -593,6 +620,13 @@ class ResultsWriter:
         else:
             self.close("failed", f"{type(exc).__name__}: {exc}")
         return False
+
+
+def _node_plan(rec, layouts: dict, domain) -> BulkResponses:
+    """The channels of node recorder `rec` (quantity, node, DOF, in its datasets' order)."""
+    channels = [Expression({Channel(q, int(t), d): 1.0})
+                for q, lay in layouts.items() for t in lay.tags for d in lay.components]
+    return BulkResponses(domain, channels, [f"node recorder {rec.name!r}"] * len(channels))
 
 
 def _holds_a_complete_run(path: Path) -> bool:
