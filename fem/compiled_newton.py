@@ -45,7 +45,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.assembler import csr_product, operator
-from fem.jit import inner
+from fem.jit import cache_trouble, inner
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE
 
 # results of `newton_hht`
@@ -402,17 +402,31 @@ def step_function(kernels: tuple):
             return None
     source = _source(kernels)
     name = "fem_step_" + hashlib.sha1(source.encode()).hexdigest()[:16]
-    path = _generated_folder() / f"{name}.py"
-    if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(source, encoding="utf-8")
-        tmp.replace(path)  # atomic: parallel study workers may write it at the same time
+    try:
+        path = _write_generated(name, source)
+    except OSError as exc:  # a full disk, no writable folder: the step in Python
+        cache_trouble("cannot hold the generated step module", exc)
+        _modules[kernels] = None
+        return None
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
     _modules[kernels] = module.step
     return module.step
+
+
+def _write_generated(name: str, source: str) -> Path:
+    """The file of the generated module `name`, written unless it holds `source`."""
+    path = _generated_folder() / f"{name}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8") != source:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        try:
+            tmp.write_text(source, encoding="utf-8")
+            tmp.replace(path)  # atomic: parallel study workers may write it at the same time
+        finally:
+            tmp.unlink(missing_ok=True)
+    return path
 
 
 def _generated_folder() -> Path:

@@ -13,6 +13,11 @@ defines a cached function, so a kernel would otherwise keep calling the old vers
 it imports from another module (a Bouc-Wen step, say) after that module changed. numba's
 ``CACHE_DIR`` setting is process-wide: other numba code run in the same process caches there too.
 
+A cache that cannot be used never stops a run: a damaged cache file (a truncated or corrupt
+pickle), a full disk or a folder that cannot be written warns once on stderr, naming the folder
+to delete, and the kernels concerned are compiled in memory instead. A read-only cache folder
+(filled beforehand, e.g. by ``fem compile`` in a Docker build) is read as usual.
+
 Kernels take and return plain float64/int64 arrays and scalars; they never raise for a failed
 local solve (numba's exceptions carry no state): they return a status that the calling Python
 code turns into an `ElementError` naming the element. Kernels may call other kernels.
@@ -27,7 +32,7 @@ import sys
 from pathlib import Path
 
 import numba
-from numba.core import event
+from numba.core import caching, event
 
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -85,12 +90,83 @@ def _set_cache_dir() -> None:
 _set_cache_dir()
 
 
+def cache_folder() -> str:
+    """The kernel cache folder of this process (numba's CACHE_DIR)."""
+    return str(numba.config.CACHE_DIR or "(numba's default, beside the sources)")
+
+
+_warned_cache = []
+
+
+def cache_trouble(what: str, exc: BaseException) -> None:
+    """Warn once per process that the kernel cache cannot be used (`what`: what failed)."""
+    if _warned_cache:
+        return
+    _warned_cache.append(what)
+    folder = cache_folder()
+    print(f"fem: warning: the kernel cache {folder} {what} ({type(exc).__name__}: "
+          f"{' '.join(str(exc).split())}); compiling the kernels concerned in memory instead, "
+          f"which costs time on every run. Delete the folder {folder} (it is rebuilt), free "
+          "space or make it writable, or set NUMBA_CACHE_DIR to another folder.",
+          file=sys.stderr, flush=True)
+
+
+class _ReadableLocator(caching.UserProvidedCacheLocator):
+    """numba's locator of ``CACHE_DIR``, also for a folder that exists but cannot be written
+    (numba's own skips such a folder, and the kernels cached in it)."""
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if not numba.config.CACHE_DIR or not os.path.exists(py_file):
+            return None
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            if not os.path.isdir(self.get_cache_path()):
+                return None  # nothing to read: numba's other locators
+        return self
+
+
+class _Impl(caching.CompileResultCacheImpl):
+    _locator_classes = [_ReadableLocator, *caching.CompileResultCacheImpl._locator_classes]
+
+
+class SafeCache(caching.FunctionCache):
+    """numba's on-disk function cache, whose failures (a damaged file, a full disk, a folder
+    that cannot be written) warn once (`cache_trouble`) instead of failing the run: a kernel
+    that cannot be loaded is compiled, one that cannot be saved stays in memory."""
+
+    _impl_class = _Impl
+
+    def load_overload(self, sig, target_context):
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as exc:  # noqa: BLE001 - unpickling raises many kinds
+            cache_trouble("cannot be read", exc)
+            return None
+
+    def save_overload(self, sig, data):
+        try:
+            super().save_overload(sig, data)
+        except Exception as exc:  # noqa: BLE001 - an I/O or pickling failure
+            cache_trouble("cannot be written", exc)
+
+
 def kernel(func=None, **options):
-    """``@kernel``: numba ``njit`` with `OPTIONS` (cache on disk, no GIL, numpy's error model:
-    inf/nan instead of exceptions); `options` override them."""
+    """``@kernel``: numba ``njit`` with `OPTIONS` (cache on disk through `SafeCache`, no GIL,
+    numpy's error model: inf/nan instead of exceptions); `options` override them."""
     if func is None:
         return functools.partial(kernel, **options)
-    return numba.njit(**{**OPTIONS, **options})(func)
+    options = {**OPTIONS, **options}
+    cache = options.pop("cache")
+    dispatcher = numba.njit(**options)(func)
+    if cache:
+        try:
+            dispatcher._cache = SafeCache(dispatcher.py_func)
+        except RuntimeError as exc:  # numba finds no folder at all to cache in
+            cache_trouble("cannot be used", exc)
+    return dispatcher
 
 
 inner = kernel  # a kernel that only other kernels call (a per-point material step, say)
