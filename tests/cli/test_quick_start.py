@@ -1,0 +1,72 @@
+"""`fem --version`, `fem --help` and `fem info` import nothing heavy (issue 22, item 3).
+
+Each command runs in a fresh interpreter; afterwards the modules it loaded are listed. numba
+(the kernels, the compiled step), scipy, matplotlib and dask must not be among them; `fem info`
+may load numpy and h5py, which it reads the file with."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+HEAVY = ("numba", "llvmlite", "scipy", "matplotlib", "dask", "distributed", "fem.jit",
+         "fem.compiled_newton", "fem.model", "fem.script")
+
+PROBE = textwrap.dedent("""
+    import json, sys
+    from fem.cli import main
+    try:
+        main(sys.argv[1:], prog_name="fem")
+    except SystemExit as exc:
+        code = exc.code
+    print(json.dumps({"code": code, "modules": sorted(sys.modules)}))
+""")
+
+
+def loaded(*args):
+    out = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True,
+                         text=True, timeout=120)
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    return report["code"], report["modules"], out.stdout
+
+
+def heavy(modules):
+    return [m for m in modules if m.split(".")[0] in HEAVY or m in HEAVY]
+
+
+@pytest.fixture(scope="module")
+def results_file(tmp_path_factory):
+    from fem.integrators.load_control import LoadControl
+
+    from fem import Linear, Model, StaticAnalysis
+    from fem.expressions import disp
+    from fem.results import ResultsWriter
+
+    path = tmp_path_factory.mktemp("quick") / "run.h5"
+    m = Model(ndm=2)
+    m.node(1, 0.0, 0.0)
+    m.node(2, 1000.0, 0.0)
+    m.fix(1)
+    m.element("elastic_beam_2d", 1, (1, 2), E=200.0, A=1e4, Iz=1e7)
+    m.pattern("push", series=Linear()).load(2, fy=1.0)
+    m.response("tip", disp(2, "uy"), units="mm")
+    with ResultsWriter(path, m) as w:
+        StaticAnalysis(m, LoadControl(0.5), recorders=[w]).analyze(2)
+    return path
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["run", "--help"],
+                                  ["study", "--help"]])
+def test_version_and_help_load_nothing_heavy(args):
+    code, modules, text = loaded(*args)
+    assert code == 0, text
+    assert heavy(modules) == []
+    assert "numpy" not in modules and "h5py" not in modules
+
+
+def test_info_loads_only_numpy_and_h5py_beside_the_package(results_file):
+    code, modules, text = loaded("info", str(results_file))
+    assert code == 0 and "complete" in text
+    assert heavy(modules) == []
