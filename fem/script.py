@@ -360,7 +360,7 @@ class Session:
         self._stage = None
         self.warnings: list[str] = []  # filled by run_script while the script runs
 
-    def start(self, model, recorders=(), *, flush_every: int = 100,
+    def start(self, model, recorders=(), *, flush_every: int = 1000,
               flush_seconds: float = 5.0) -> list:
         """Create the results file for `model` with `recorders` (`fem.recorders`) and the
         model's named responses; returns the recorder list to give to every analysis.

@@ -143,7 +143,7 @@ class _Table:
     """
 
     def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None, *,
-                 scratch=None, derived=(), derive=None):
+                 scratch=None, in_place=(), derive=None):
         self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
         scratch = scratch or {}  # name -> (shape, dtype): buffered per row, not stored
@@ -152,8 +152,9 @@ class _Table:
         capacity = int(np.clip(BUFFER_BYTES // max(row_bytes, 1), 1, rows_per_flush))
         for name, (shape, dtype) in scratch.items():
             self.buffers[name] = np.zeros((capacity, *shape), dtype)
-        # columns `derived` are filled at write-out by derive(buffers, rows), not per row
-        self.direct = [name for name in (*columns, *scratch) if name not in derived]
+        # columns `in_place` are not given to `append`: filled before it (`next_row`) or at
+        # write-out, by derive(buffers, rows)
+        self.direct = [name for name in (*columns, *scratch) if name not in in_place]
         self.derive = derive
         for name, (shape, dtype, attrs) in columns.items():
             dtype = np.dtype(dtype)
@@ -225,7 +226,7 @@ class ResultsWriter:
     """
 
     def __init__(self, path, model=None, recorders=(), *, units: str = "", attrs=None,
-                 flush_every: int = 100, flush_seconds: float = 5.0):
+                 flush_every: int = 1000, flush_seconds: float = 5.0):
         if int(flush_every) < 1 or not flush_seconds > 0:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
@@ -340,7 +341,7 @@ class ResultsWriter:
             for r in self.responses}, self.flush_every, self._make_room,
             scratch={"_raw": ((self._bulk.width if bulk else 0,), np.float64),
                      "_time": ((), np.float64)},
-            derived=(*bulk, "_raw"), derive=self._derive_responses)
+            in_place=(*bulk, "_raw"), derive=self._derive_responses)
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -354,11 +355,11 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
-            bulk = {}
+            bulk = {"in_place": tuple(layouts)}  # filled by _append_sample
             if isinstance(rec, NodeRecorder):  # nodal values: linear in the state, per block
                 plan = self._node_plans[rec.name] = _node_plan(rec, layouts, self._domain)
                 bulk = dict(scratch={"_raw": ((plan.width,), np.float64)},
-                            derived=(*layouts, "_raw"),
+                            in_place=(*layouts, "_raw"),
                             derive=lambda buffers, n, rec=rec: self._derive_nodal(rec, buffers,
                                                                                  n))
             self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
@@ -411,7 +412,9 @@ class ResultsWriter:
         table = self._tables[rec.name]
         plan = self._node_plans.get(rec.name)
         if plan is None:
-            table.append({"time": view.time, "row": row, **rec.sample(view)})
+            for q, values in rec._sample(view).items():  # cast to the column's dtype here
+                table.next_row(q)[...] = values
+            table.append({"time": view.time, "row": row})
             return
         if plan.domain is not view.domain:  # the model changed: write out, then re-read
             table.write_out()
