@@ -253,3 +253,13 @@ def export(file, folder, debug):
 from fem.study.cli import study  # noqa: E402  (the `fem study` group, defined in its own module)
 
 main.add_command(study)
+
+
+@main.command("compile")
+@clean_errors
+def compile_kernels(debug):
+    """Compile every element kernel and Newton step the shipped scripts use, into the kernel
+    cache, once (e.g. in a Docker build, or before a study): later runs load them."""
+    from fem.precompile import compile_shipped
+
+    compile_shipped(echo=click.echo)

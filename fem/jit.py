@@ -37,20 +37,31 @@ from numba.core import caching, event
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-class _CompileNotice(event.Listener):
-    """Prints one line the first time a kernel of this package is compiled in this process."""
+# what a compilation is, and roughly how long it takes (CPU, measured on a 2-core machine on
+# a cold cache: the native bearing's kernels 33 s, the series assembly's 11 s; the Newton step
+# of a combination of element types 17-23 s)
+NOTICES = {
+    "kernels": "fem: compiling element kernels into the cache {folder} (once per element type "
+               "and installation; 10-35 s per type) ...",
+    "step": "fem: compiling the Newton step of this model's combination of element types (once "
+            "per combination; 15-25 s; `fem compile` does every shipped one ahead) ...",
+}
 
-    shown = False
+
+class _CompileNotice(event.Listener):
+    """Prints one line the first time an element kernel, and the first time a generated
+    Newton step (`fem.compiled_newton`), is compiled in this process."""
+
+    shown: set = set()
 
     def on_start(self, ev) -> None:
-        if self.shown:
-            return
         dispatcher = (ev.data or {}).get("dispatcher")
         module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        if module.startswith(("fem.", "fem_step_")):  # fem_step_*: fem.compiled_newton
-            type(self).shown = True
-            print("fem: compiling element kernels (first run only; cached afterwards) ...",
-                  file=sys.stderr, flush=True)
+        kind = "step" if module.startswith("fem_step_") else (
+            "kernels" if module.startswith("fem.") else None)
+        if kind is not None and kind not in self.shown:
+            self.shown.add(kind)
+            print(NOTICES[kind].format(folder=cache_folder()), file=sys.stderr, flush=True)
 
     def on_end(self, ev) -> None:
         pass
