@@ -15,12 +15,12 @@ from pathlib import Path
 
 import click
 
-import fem
+from fem._version import __version__
 from fem.cli_errors import clean_errors
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(fem.__version__, "--version", prog_name="fem")
+@click.version_option(__version__, "--version", prog_name="fem")
 def main():
     """fem: response-history analysis of structures on triple friction pendulum bearings."""
     logging.basicConfig(level=logging.WARNING, format="warning: %(message)s")
@@ -281,3 +281,13 @@ def export(file, folder, debug):
 from fem.study.cli import study  # noqa: E402  (the `fem study` group, defined in its own module)
 
 main.add_command(study)
+
+
+@main.command("compile")
+@clean_errors
+def compile_kernels(debug):
+    """Compile every element kernel and Newton step the shipped scripts use, into the kernel
+    cache, once (e.g. in a Docker build, or before a study): later runs load them."""
+    from fem.precompile import compile_shipped
+
+    compile_shipped(echo=click.echo)

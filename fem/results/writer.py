@@ -45,6 +45,7 @@ import numpy as np
 from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam
 from fem.errors import AnalysisError, FEMError, ModelError
+from fem.expressions import BulkResponses, Channel, Expression
 from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
@@ -190,12 +191,20 @@ class _Table:
     flush triggered by time rather than by rows still writes a partial chunk.)
     """
 
-    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None):
+    def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None, *,
+                 scratch=None, in_place=(), derive=None):
         self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
+        scratch = scratch or {}  # name -> (shape, dtype): buffered per row, not stored
         row_bytes = sum(max(1, int(np.prod(s))) * np.dtype(t).itemsize
-                        for s, t, _ in columns.values())
+                        for s, t, *_ in (*columns.values(), *scratch.values()))
         capacity = int(np.clip(BUFFER_BYTES // max(row_bytes, 1), 1, rows_per_flush))
+        for name, (shape, dtype) in scratch.items():
+            self.buffers[name] = np.zeros((capacity, *shape), dtype)
+        # columns `in_place` are not given to `append`: filled before it (`next_row`) or at
+        # write-out, by derive(buffers, rows)
+        self.direct = [name for name in (*columns, *scratch) if name not in in_place]
+        self.derive = derive
         for name, (shape, dtype, attrs) in columns.items():
             dtype = np.dtype(dtype)
             one = max(1, int(np.prod(shape))) * dtype.itemsize
@@ -216,11 +225,17 @@ class _Table:
     @property
     def pending_bytes(self) -> int:
         """Uncompressed bytes of the buffered rows (a bound on what `write_out` writes)."""
-        return sum(b[: self.n].nbytes for b in self.buffers.values())
+        return sum(self.buffers[name][: self.n].nbytes for name in self.datasets)
+
+    def next_row(self, name: str) -> np.ndarray:
+        """The buffer row the next `append` commits, of column or scratch `name` (to fill in
+        place before that `append`)."""
+        return self.buffers[name][self.n]
 
     def append(self, values: dict) -> None:
-        for name, buf in self.buffers.items():
-            buf[self.n] = values[name]
+        buffers = self.buffers
+        for name in self.direct:
+            buffers[name][self.n] = values[name]
         self.n += 1
         if self.n == self.capacity:
             self.write_out()
@@ -230,6 +245,8 @@ class _Table:
             return
         if reserve and self.reserve is not None:
             self.reserve(self.pending_bytes)
+        if self.derive is not None:
+            self.derive(self.buffers, self.n)
         for name, ds in self.datasets.items():
             _write_rows(ds, self.written, self.buffers[name][: self.n])
         self.written, self.n = self.written + self.n, 0
@@ -277,7 +294,7 @@ class ResultsWriter:
     """
 
     def __init__(self, path, model=None, recorders=(), *, units: str = "", attrs=None,
-                 flush_every: int = 100, flush_seconds: float = 5.0):
+                 flush_every: int = 1000, flush_seconds: float = 5.0):
         if int(flush_every) < 1 or not flush_seconds > 0:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
@@ -287,12 +304,15 @@ class ResultsWriter:
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
         self.responses = list(model.responses) if model is not None else []
-        self._limited = [r for r in self.responses if r.limit is not None]
+        # expressions (fem.expressions) are evaluated per block at write-out; functions
+        # per step
+        self._bulk_responses = [r for r in self.responses if isinstance(r.function, Expression)]
+        self._step_responses = [r for r in self.responses
+                                if not isinstance(r.function, Expression)]
+        self._bulk = None
+        self._limited = [r for r in self._step_responses if r.limit is not None]
         self._check(model)
-        # full nodal vectors the node recorders take: computed first in each step's view, so
-        # the named responses read their values from them
-        self._full = list(dict.fromkeys(q for r in self.recorders
-                                        if isinstance(r, NodeRecorder) for q in r.quantities))
+        self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
@@ -331,7 +351,15 @@ class ResultsWriter:
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
             check_name(response.name, "response")
+        self._bind_bulk(domain)
+        for response in self._step_responses:
             response.evaluate(view)
+
+    def _bind_bulk(self, domain) -> None:
+        """Compile the expression responses for `domain` (again, if the model changed)."""
+        if self._bulk_responses and (self._bulk is None or self._bulk.domain is not domain):
+            self._bulk = BulkResponses(domain, [r.function for r in self._bulk_responses],
+                                       [r.name for r in self._bulk_responses])
 
     def _open(self, units: str, attrs: dict) -> None:
         kept = keep_aside(self.temp_path)  # we hold the lock: no live run writes it
@@ -379,9 +407,13 @@ class ResultsWriter:
             "retries": ((), np.int32, None)}
         self._main = _Table(f, columns, self.flush_every, self._make_room)
         group = f.create_group("responses", track_order=True)
+        bulk = [r.name for r in self._bulk_responses]
         self._response_table = _Table(group, {
             r.name: ((), np.float64, {"units": r.units, "description": r.description})
-            for r in self.responses}, self.flush_every, self._make_room)
+            for r in self.responses}, self.flush_every, self._make_room,
+            scratch={"_raw": ((self._bulk.width if bulk else 0,), np.float64),
+                     "_time": ((), np.float64)},
+            in_place=(*bulk, "_raw"), derive=self._derive_responses)
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -395,8 +427,15 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
+            bulk = {"in_place": tuple(layouts)}  # filled by _append_sample
+            if isinstance(rec, NodeRecorder):  # nodal values: linear in the state, per block
+                plan = self._node_plans[rec.name] = _node_plan(rec, layouts, self._domain)
+                bulk = dict(scratch={"_raw": ((plan.width,), np.float64)},
+                            in_place=(*layouts, "_raw"),
+                            derive=lambda buffers, n, rec=rec: self._derive_nodal(rec, buffers,
+                                                                                 n))
             self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
-                                            self._make_room)
+                                            self._make_room, **bulk)
         if self.model is not None:
             write_model(f.create_group("model"), self.model)
         f.swmr_mode = True
@@ -436,9 +475,36 @@ class ResultsWriter:
             return
         for rec in self.recorders:
             if rec.skipped_last:
-                self._tables[rec.name].append({"time": view.time, "row": self.rows - 1,
-                                               **rec.sample(view)})
+                self._append_sample(rec, view, self.rows - 1)
                 rec.skipped_last = False
+
+    def _append_sample(self, rec, view, row: int) -> None:
+        """A row of recorder `rec`: its raw state (node recorders; values at write-out) or
+        its sample."""
+        table = self._tables[rec.name]
+        plan = self._node_plans.get(rec.name)
+        if plan is None:
+            for q, values in rec._sample(view).items():  # cast to the column's dtype here
+                table.next_row(q)[...] = values
+            table.append({"time": view.time, "row": row})
+            return
+        if plan.domain is not view.domain:  # the model changed: write out, then re-read
+            table.write_out()
+            rec.layouts(view.domain)  # refuses a change of what it records
+            plan = self._node_plans[rec.name] = _node_plan(rec, rec.layouts(view.domain),
+                                                           view.domain)
+            table.buffers["_raw"] = np.zeros((table.capacity, plan.width))
+        plan.capture(view, table.next_row("_raw"))
+        table.append({"time": view.time, "row": row})
+
+    def _derive_nodal(self, rec, buffers: dict, n: int) -> None:
+        if n:
+            values = self._node_plans[rec.name].evaluate(buffers["_raw"][:n])
+            start = 0
+            for q, lay in rec.layouts(self._node_plans[rec.name].domain).items():
+                size = lay.shape[0] * lay.shape[1]
+                buffers[q][:n] = values[:, start:start + size].reshape(n, *lay.shape)
+                start += size
 
     def record(self, domain) -> None:
         """Append the committed state of `domain` (call after every committed step)."""
@@ -447,23 +513,21 @@ class ResultsWriter:
             self.begin_stage("analysis")
         view = StateView(domain)
         info = view.step_info
-        for quantity in self._full:
-            view.full(quantity)
-        values = {r.name: r.evaluate(view) for r in self.responses}
+        values = {r.name: r.evaluate(view) for r in self._step_responses}
+        if self._bulk is not None:
+            if self._bulk.domain is not domain:
+                self._rebind_bulk(domain)
+            self._bulk.capture(view, self._response_table.next_row("_raw"))
+        values["_time"] = view.time
         for r in self._limited:
             if abs(values[r.name]) > r.limit and r.name not in self._warned:
-                self._warned.add(r.name)
-                units = f" {r.units}" if r.units else ""
-                self.warn(f"named response {r.name!r} = {values[r.name]:.6g}{units} at time "
-                          f"{view.time:g} passes its limit {r.limit:g}{units}"
-                          f"{f' ({r.description})' if r.description else ''}: the results "
-                          "beyond it are physically meaningless")
-        samples = {rec.name: rec.sample(view) for rec in self.recorders if rec.due()}
+                self._limit_warning(r, values[r.name], view.time)
+        due = [rec for rec in self.recorders if rec.due()]
         row = self.rows
         dt, step = info.get("dt"), info.get("step")
         self._response_table.append(values)
-        for name, sample in samples.items():
-            self._tables[name].append({"time": view.time, "row": row, **sample})
+        for rec in due:
+            self._append_sample(rec, view, row)
         self._main.append({"time": view.time, "step": row + 1 if step is None else step,
                            "stage": self._stage, "dt": math.nan if dt is None else dt,
                            **{k: _count(info.get(k)) for k in ("iterations", "substeps",
@@ -473,6 +537,36 @@ class ResultsWriter:
         if (self.rows - self._rows_at_flush >= self.flush_every
                 or now - self._last_flush >= self.flush_seconds):
             self.flush()
+
+    def _rebind_bulk(self, domain) -> None:
+        """The model changed (a new domain): write out the rows captured so far, then read
+        the new domain's state."""
+        self._response_table.write_out()
+        self._bind_bulk(domain)
+        raw = self._response_table.buffers["_raw"]
+        if raw.shape[1] != self._bulk.width:
+            self._response_table.buffers["_raw"] = np.zeros((len(raw), self._bulk.width))
+
+    def _derive_responses(self, buffers: dict, n: int) -> None:
+        """The expression responses of the `n` buffered rows, from their raw state; the first
+        step passing a response's limit is warned about as `record` does."""
+        if self._bulk is None or n == 0:
+            return
+        values = self._bulk.evaluate(buffers["_raw"][:n])
+        for k, r in enumerate(self._bulk_responses):
+            buffers[r.name][:n] = values[:, k]
+            if r.limit is not None and r.name not in self._warned:
+                over = np.flatnonzero(np.abs(values[:, k]) > r.limit)
+                if over.size:
+                    i = over[0]
+                    self._limit_warning(r, values[i, k], buffers["_time"][i])
+
+    def _limit_warning(self, r, value: float, time: float) -> None:
+        self._warned.add(r.name)
+        units = f" {r.units}" if r.units else ""
+        self.warn(f"named response {r.name!r} = {value:.6g}{units} at time {time:g} passes its "
+                  f"limit {r.limit:g}{units}{f' ({r.description})' if r.description else ''}: "
+                  "the results beyond it are physically meaningless")
 
     def warn(self, message: str) -> None:
         """Log the warning `message` (once) and keep it for the file's ``warnings``."""
@@ -598,6 +692,13 @@ def put_in_place(temp: Path, target: Path, complete: bool) -> Path:
         return temp
     os.replace(temp, target)
     return target
+
+
+def _node_plan(rec, layouts: dict, domain) -> BulkResponses:
+    """The channels of node recorder `rec` (quantity, node, DOF, in its datasets' order)."""
+    channels = [Expression({Channel(q, int(t), d): 1.0})
+                for q, lay in layouts.items() for t in lay.tags for d in lay.components]
+    return BulkResponses(domain, channels, [f"node recorder {rec.name!r}"] * len(channels))
 
 
 def _holds_a_complete_run(path: Path) -> bool:
