@@ -253,3 +253,7 @@ def export(file, folder, debug):
 from fem.study.cli import study  # noqa: E402  (the `fem study` group, defined in its own module)
 
 main.add_command(study)
+
+from fem.spectrum_cli import spectrum  # noqa: E402  (`fem spectrum`, in its own module)
+
+main.add_command(spectrum)
