@@ -182,7 +182,7 @@ class TripleFPBearing:
 
 
 def paper_bearing(friction: Literal["single", "fast", "velocity"] = "single",
-                  W: float = 50.0) -> TripleFPBearing:
+                  W: float = 50.0, friction_factor: float = 1.0) -> TripleFPBearing:
     """The tested bearing of Fenz & Constantinou (2008), Table 3 (spec section 4).
 
     Reff1 = Reff4 = 435 mm, Reff2 = Reff3 = 53 mm; d1 = d4 = 64 mm, d2 = d3 = 19 mm.
@@ -191,8 +191,14 @@ def paper_bearing(friction: Literal["single", "fast", "velocity"] = "single",
     faster than ~30 mm/s has; the constant-friction case that El Centro x 2.15 does not drive
     past the bearing's capacity, unlike the slow values);
     friction="velocity": 0.02-0.04, 0.01-0.02 (2 and 3), 0.06-0.13, a = 0.10 s/mm everywhere.
+    `friction_factor` multiplies every coefficient, slow and fast (a property modification
+    factor: the upper- and lower-bound bearings of a design study, ASCE 7 section 17.2.8.4).
     """
-    slow_fast = {1: (0.02, 0.04), 2: (0.01, 0.02), 3: (0.01, 0.02), 4: (0.06, 0.13)}
+    f = float(friction_factor)
+    if not (math.isfinite(f) and f > 0):
+        raise BearingError(f"friction_factor must be a positive number, got {friction_factor!r}")
+    slow_fast = {i: (f * slow, f * fast) for i, (slow, fast) in
+                 {1: (0.02, 0.04), 2: (0.01, 0.02), 3: (0.01, 0.02), 4: (0.06, 0.13)}.items()}
     if friction in ("single", "fast"):
         surfaces = tuple(SurfaceFriction.single(slow if friction == "single" else fast)
                          for slow, fast in slow_fast.values())

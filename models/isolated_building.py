@@ -59,10 +59,12 @@ def _relative(lower: int, upper: int) -> Callable:
 
 
 def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float,
-                   hysteresis: str = "bouc_wen") -> Bearing:
+                   hysteresis: str = "bouc_wen", friction_factor: float = 1.0) -> Bearing:
     """The Figure 4 assembly of the paper's bearing (spec sections 4-6; inner element
-    unlimited, as Table 3) between `ground` and `basemat`."""
-    series = series_parameters(paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN)),
+    unlimited, as Table 3) between `ground` and `basemat`; `friction_factor` multiplies every
+    friction coefficient (`paper_bearing`)."""
+    series = series_parameters(paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN),
+                                             friction_factor=friction_factor),
                                inner_capacity="unlimited")
     assembly = add_triple_fp(model, ground, basemat, series, gaps=gaps, axis=axis,
                              hysteresis=hysteresis)
@@ -73,15 +75,15 @@ def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
                    _relative(*assembly.link_ends((4,))), assembly)
 
 
-def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float
-                   ) -> Bearing:
+def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float,
+                   friction_factor: float = 1.0) -> Bearing:
     """The native `triple_fp` element of the paper's bearing (`fem.models.native_bearing`)
     between `ground` and `basemat`. Its restrainers are exact circles on each surface, so
     `gaps` and `axis` do not apply. FP elements 2 and 3 are read as their series-model
     equivalents, u1 (Reff1 - Reff2)/Reff1 and u4 (Reff4 - Reff3)/Reff4 (spec section 3)."""
     from fem.models.native_bearing import add_triple_fp_element
 
-    real = paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN))
+    real = paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN), friction_factor=friction_factor)
     tag = max(model.elements, default=0) + 1
     add_triple_fp_element(model, tag, ground, basemat, real)
     R = real.R_eff
@@ -108,7 +110,7 @@ def first_newton(bearing: str) -> Newton:
 
 
 # The one place where a bearing model is chosen: name -> builder(model, ground, basemat,
-# friction=, gaps=, axis=) returning a `Bearing`.
+# friction=, gaps=, axis=, friction_factor=) returning a `Bearing`.
 BEARING_BUILDERS: dict[str, Callable[..., Bearing]] = {"series": series_bearing,
                                                        "triple": triple_bearing}
 
@@ -128,11 +130,13 @@ class IsolatedBuilding:
 
 
 def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float = 0.0,
-                            bearing: str = "series", period: float = 0.20) -> IsolatedBuilding:
+                            bearing: str = "series", period: float = 0.20,
+                            friction_factor: float = 1.0) -> IsolatedBuilding:
     """The 3D building on four bearings, its gravity pattern and named responses.
 
     `gaps`: restrainers per FP element 2 and 3 (2 along `axis` degrees from X, N >= 4 at
-    360/N-degree steps from `axis`, or "circle"); `bearing`: a key of `BEARING_BUILDERS`.
+    360/N-degree steps from `axis`, or "circle"); `bearing`: a key of `BEARING_BUILDERS`;
+    `friction_factor`: multiplies every friction coefficient of every bearing.
     """
     if bearing not in BEARING_BUILDERS:
         raise ModelError(f"isolated building: bearing must be one of "
@@ -145,7 +149,8 @@ def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float =
     out = IsolatedBuilding(model, frame, ground=ground)
     for g, b in zip(ground, frame.base_joints, strict=True):
         out.bearings.append(BEARING_BUILDERS[bearing](model, g, b, friction=friction,
-                                                      gaps=gaps, axis=axis))
+                                                      gaps=gaps, axis=axis,
+                                                      friction_factor=friction_factor))
     gravity = model.pattern("gravity", Constant())
     n = len(PLAN)
     for joint in frame.base_joints:
