@@ -205,3 +205,145 @@ def plot(file, out, trajectories, debug):
         if trajectories:
             path = plotting.save(plots.ngon_trajectories(res), trajectories)
             click.echo(f"wrote {path}")
+
+
+@study.command("suite")
+@click.argument("script", type=click.Path(path_type=Path))
+@click.option("--suite", "suite_file", required=True,
+              type=click.Path(dir_okay=False, path_type=Path),
+              help='A suite file: a JSON list of {"name", "x", "y", "scale"} (paths relative '
+                   "to it); models/data/suite.json is the bundled one.")
+@click.option("--target", metavar="SMS,SM1,TL|FILE.csv",
+              help="Target spectrum: the ASCE 7 two-parameter shape, or a CSV of period (s), "
+                   "Sa (g). Without it each pair keeps its suite file's scale.")
+@click.option("--period-range", "period_range", metavar="LO,HI|D=MM",
+              help="Periods (s) the scaling matches over, sampled every 0.01 s; D=<mm>: 0.75 "
+                   "to 1.25 times the paper bearing's effective period at that design "
+                   "displacement. Required with --target.")
+@click.option("--combine", type=click.Choice(["rotd100", "srss"]), default="rotd100",
+              show_default=True, help="The spectrum of a pair that is scaled.")
+@click.option("--bounds", metavar="NAME=FACTOR,...",
+              help="Factors on every friction coefficient, e.g. lower=0.8,upper=1.3 "
+                   "(nominal=1.0 is added unless a bound has factor 1).")
+@click.option("--orientations", type=click.IntRange(1, 2), default=2, show_default=True,
+              help="1: x along X; 2: also x and y swapped.")
+@click.option("--scales", metavar="S1,S2,...",
+              help="Multipliers of every pair's factor (an incremental dynamic analysis).")
+@_study_options
+def suite(script, suite_file, target, period_range, combine, bounds, orientations, scales,
+          assignments, out, workers, scheduler, resume, as_json, quiet, debug):
+    """Run SCRIPT for every pair of a record suite scaled to a target spectrum, in each
+    orientation, at each bound (and scale), into one study file; label each run ok, limit
+    or failed, and print the summary."""
+    from fem.script import parse_assignments
+    from fem.study import suite as suites
+
+    entries = suites.read_suite(suite_file)
+    if target and not period_range:
+        raise click.UsageError("--target needs --period-range LO,HI (or D=<mm>)")
+    lo, hi, how = suites.parse_period_range(period_range) if period_range else (
+        None, None, "")
+    goal = suites.parse_target(target) if target else None
+    try:
+        factors_of = [float(s) for s in scales.split(",")] if scales else None
+    except ValueError:
+        raise click.BadParameter(f"expected numbers, got {scales!r}",
+                                 param_hint="--scales") from None
+    if factors_of and not all(math.isfinite(s) and s > 0 for s in factors_of):
+        raise click.BadParameter("scales must be positive", param_hint="--scales")
+    if lo is None:
+        lo, hi = 1.0, 1.0  # no range asked: the spectra at 1 s only, stored for reference
+    scaling = suites.scale_suite(entries, goal, lo, hi, combine)
+    if goal is not None:
+        click.echo(f"period range {lo:g}-{hi:g} s ({how}); target {goal.text}; "
+                   f"{combine} factors: " + ", ".join(f"{k} {v:.4g}"
+                                                     for k, v in scaling.factors.items())
+                   + f" (raised together by {scaling.raised:.4g})", err=True)
+    study_ = suites.suite_study(script, entries, scaling, suites.parse_bounds(bounds),
+                                orientations, factors_of, parse_assignments(assignments),
+                                target=goal, period_range=(lo, hi, how), combine=combine)
+    outcome = _run(study_, out, workers, scheduler, resume, quiet)
+    _print_suite(outcome, as_json)
+    _finish(outcome)
+
+
+def _print_suite(outcome, as_json: bool) -> None:
+    import fem.results
+    from fem.study.summary import variant_labels
+
+    with fem.results.open(outcome.path) as res:
+        items = variant_labels(res)
+    if as_json:
+        click.echo(json.dumps([{"variant": it.name, "parameters": it.row.parameters,
+                                "status": it.row.status,
+                                "peaks": outcome.peaks.get(it.name, {}),
+                                "runtime_s": _finite(it.row.runtime_s),
+                                "message": it.row.message, "record": it.about["record"],
+                                "bound": it.about["bound"],
+                                "orientation": it.about["orientation"],
+                                "scale_factor": it.about["scale_factor"], "label": it.label,
+                                "label_reason": it.reason} for it in items], indent=2))
+        return
+    _table([{"variant": it.name, "record": it.about["record"],
+             "orientation": it.about["orientation"], "bound": it.about["bound"],
+             "scale_factor": it.about["scale_factor"], "status": it.row.status,
+             "label": it.label, "runtime_s": it.row.runtime_s,
+             "why": it.reason} for it in items],
+           ["variant", "record", "orientation", "bound", "scale_factor", "status", "label",
+            "runtime_s", "why"])
+    click.echo("")
+    _print_summary(outcome.path)
+
+
+def _print_summary(path) -> None:
+    import fem.results
+    from fem.study.summary import fragility, governing, summarize
+
+    with fem.results.open(path) as res:
+        summary = summarize(res)
+    rows = []
+    for bound, per in summary.items():
+        groups = [(None, per)] if "labels" in per else list(per.items())
+        for scale, values in groups:
+            labels = values["labels"]
+            for name, v in values.items():
+                if name == "labels":
+                    continue
+                rows.append({"bound": bound, "scale": scale, "response": name,
+                             "mean": v["mean"], "max": v["max"], "runs": v["runs"]})
+            rows.append({"bound": bound, "scale": scale, "response": "(labels)",
+                         "mean": f"ok {labels['ok']}, limit {labels['limit']}, "
+                                 f"failed {labels['failed']}"})
+    columns = ["bound", *(["scale"] if any(r["scale"] for r in rows) else []), "response",
+               "mean", "max", "runs"]
+    _table(rows, columns)
+    click.echo("")
+    click.echo("governing bound (largest mean peak):")
+    for name, (bound, scale, mean) in governing(summary).items():
+        click.echo(f"  {name}: {bound}" + (f" at scale {scale}" if scale else "")
+                   + f" ({mean:.6g})")
+    for bound, per in fragility(summary).items():
+        click.echo(f"fraction limit or failed, {bound}: " + ", ".join(
+            f"scale {s} {f:.2f}" if f is not None else f"scale {s} -" for s, f in per.items()))
+
+
+@study.command("summary")
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True,
+              help='JSON: {bound: {response: {"mean", "max", "runs"}, "labels": {"ok", '
+                   '"limit", "failed"}}}; with --scales keyed by bound, then scale.')
+@clean_errors
+def summary(file, as_json, debug):
+    """Per bound (and scale) of the suite study FILE: mean and maximum peak of every named
+    response over the runs, label counts, the governing bound, and the fraction of runs
+    labelled limit or failed at each scale."""
+    import fem.results
+    from fem.study.summary import summarize
+
+    if as_json:
+        with fem.results.open(file) as res:
+            if not hasattr(res, "rows"):
+                raise click.UsageError(f"{file}: not a study file")
+            click.echo(json.dumps(summarize(res), indent=2))
+        return
+    _print_summary(file)

@@ -43,13 +43,15 @@ def peak_columns(peaks: dict) -> dict:
 @dataclass
 class Study:
     """A script, its variants, the overrides they share (`fixed`), and `summarize`: the
-    function from a variant's peaks ({name: signed peak}) to its summary values."""
+    function from a variant's peaks ({name: signed peak}) to its summary values; `attrs`:
+    more root attributes of the study file (e.g. a suite's scaling, `fem.study.suite`)."""
 
     script: Path
     variants: list[Variant]
     fixed: dict = field(default_factory=dict)
     preset: str = ""
     summarize: Callable[[dict], dict] = peak_columns
+    attrs: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -80,7 +82,7 @@ def run_study(study: Study, out, *, workers: int | None = None, scheduler: str |
             raise ScriptError(f"variant {v.name} ({v.label()}): {exc}") from None
     attrs = {"script": str(script.path.resolve()), "script_source": script.source,
              "title": script.title, "preset": study.preset, "fixed": to_json(study.fixed),
-             "defaults": to_json(script.parameters)}
+             "defaults": to_json(script.parameters), **study.attrs}
     client = _connect(scheduler) if scheduler else None
     try:
         return _run(study, out, attrs, resolved, client, workers, resume, progress, report)
