@@ -198,10 +198,9 @@ def effective_period(displacement: float, friction_factor: float = 1.0) -> float
     T = 2 pi sqrt(D / (g F(D) / W)), F(D) on the bearing's monotonic loading curve (the
     paper's Table 1, `fem.models.oracle.LoadingCurve`) with its fast friction values, i.e. the
     secant stiffness at D (ASCE 7 eq. 17.5-2 with K_eff = F(D) / D)."""
+    from fem.groundmotion import G_MM
     from fem.models.bearings import paper_bearing
     from fem.models.oracle import LoadingCurve, OracleError
-
-    from fem.groundmotion import G_MM
 
     bearing = paper_bearing("velocity", W=1.0, friction_factor=friction_factor)
     curve = LoadingCurve.from_bearing(bearing, friction="fast")
