@@ -192,14 +192,22 @@ def ngon(gaps, scale, dt, duration, script, assignments, out, workers, scheduler
                    "one panel per variant, inside their restrainer (the paper's Figure 10).")
 @clean_errors
 def plot(file, out, trajectories, debug):
-    """Plot the ngon study FILE: overshoot ratio and peak responses against N."""
+    """Plot the ngon study FILE: overshoot ratio and peak responses against N; or the suite
+    study FILE: scaled spectra, peaks per bound, and the fraction limit or failed by scale."""
     import fem.results
     from fem import plotting
     from fem.study import plots
 
     with fem.results.open(file) as res:
+        if hasattr(res, "rows") and res.attrs.get("preset") == "suite":
+            from fem.study.suite_plots import suite_figure
+
+            path = plotting.save(suite_figure(res), out or Path(file).with_suffix(".png"))
+            click.echo(f"wrote {path}")
+            return
         if not hasattr(res, "rows") or res.attrs.get("preset") != "ngon":
-            raise click.UsageError(f"{file}: not the file of a `fem study ngon` study")
+            raise click.UsageError(f"{file}: not the file of a `fem study ngon` or "
+                                   "`fem study suite` study")
         path = plotting.save(plots.ngon_summary(res.rows), out or Path(file).with_suffix(".png"))
         click.echo(f"wrote {path}")
         if trajectories:

@@ -244,3 +244,11 @@ def test_building_with_native_bearings_short_window(tmp_path):
     assert rows["elc"]["label"] == "ok" and rows["elc"]["status"] == "complete"
     assert rows["elc_x8"]["label"] == "limit"  # not 'failed'
     assert "bearing displacement capacity" in rows["elc_x8"]["label_reason"]
+
+
+def test_plot_of_a_suite(push_study, tmp_path):
+    out, _ = push_study
+    figure = tmp_path / "suite.png"
+    result = invoke("study", "plot", out, "--out", figure)
+    assert result.exit_code == 0, result.output
+    assert figure.stat().st_size > 10_000
