@@ -252,3 +252,22 @@ def test_plot_of_a_suite(push_study, tmp_path):
     result = invoke("study", "plot", out, "--out", figure)
     assert result.exit_code == 0, result.output
     assert figure.stat().st_size > 10_000
+
+
+def test_pandas_views(push_study):
+    pytest.importorskip("pandas")
+    from fem.results.frames import responses_frame, summary_frame
+
+    out, result = push_study
+    rows = {r["variant"]: r for r in json.loads(result.stdout)}
+    with fem.results.open(out) as res:
+        frame = summary_frame(res)
+        with res.variant("elc_o1_upper") as run:
+            history = responses_frame(run)
+    assert len(frame) == 12 and set(frame["label"]) <= {"ok", "limit"}
+    assert frame.loc["elc_o1_upper", "bound"] == "upper"
+    assert frame.loc["elc_o2_lower", "scale_factor"] == rows["elc_o2_lower"]["scale_factor"]
+    assert history.index.name == "time" and len(history) == 10  # the 10 steps of the push
+    assert history["displacement_x"].abs().max() == pytest.approx(
+        abs(rows["elc_o1_upper"]["peaks"]["displacement_x"]), rel=1e-12)
+    assert history.attrs["units"]["displacement"] == "mm"
