@@ -5,8 +5,9 @@ governing bound of each response; with ``--scales``, the fraction of pairs label
 
 A variant's label is found from the study file alone (`variant_labels`): its status, and its
 stored steps against the limits the script declared (stored with the study, attribute
-``suite``). The means and maxima take the complete runs (labels ``ok`` and ``limit``); a
-failed run has no peaks to take.
+``suite``). The means and maxima take the complete runs only (labels ``ok`` and ``limit``): a
+run that stopped, even one labelled ``limit`` because it passed a limit before it stopped, has
+no peaks to take (what it holds after the limit may be anything).
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def _responses(rows) -> list[str]:
 
 def _aggregate(items: list[Labelled]) -> dict:
     out = {}
-    done = [it for it in items if it.label in ("ok", "limit")]
+    done = [it for it in items if it.row.status == "complete"]
     for name in _responses([it.row for it in items]):
         values = [abs(v) for it in done
                   if (v := it.row.values.get(f"peak_{name}")) is not None and math.isfinite(v)]

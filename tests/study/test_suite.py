@@ -206,6 +206,8 @@ def test_labels_ok_limit_failed(tmp_path):
         s = summarize(res)
     assert list(s["nominal"]) == ["1", "2", "4", "60"]
     assert s["nominal"]["4"]["labels"] == {"ok": 0, "limit": 1, "failed": 0}
+    assert s["nominal"]["4"]["displacement"]["runs"] == 0  # stopped: no peaks taken
+    assert s["nominal"]["1"]["displacement"]["runs"] == 1
     text = invoke("study", "summary", out).output
     assert "fraction limit or failed, nominal: scale 1 0.00, scale 2 0.00, scale 4 1.00" in text
 
