@@ -253,11 +253,11 @@ def suite(script, suite_file, target, period_range, combine, bounds, orientation
         None, None, "")
     goal = suites.parse_target(target) if target else None
     try:
-        factors_of = [float(s) for s in scales.split(",")] if scales else None
+        multipliers = [float(s) for s in scales.split(",")] if scales else None
     except ValueError:
         raise click.BadParameter(f"expected numbers, got {scales!r}",
                                  param_hint="--scales") from None
-    if factors_of and not all(math.isfinite(s) and s > 0 for s in factors_of):
+    if multipliers and not all(math.isfinite(s) and s > 0 for s in multipliers):
         raise click.BadParameter("scales must be positive", param_hint="--scales")
     if lo is None:
         lo, hi = 1.0, 1.0  # no range asked: the spectra at 1 s only, stored for reference
@@ -268,7 +268,7 @@ def suite(script, suite_file, target, period_range, combine, bounds, orientation
                                                      for k, v in scaling.factors.items())
                    + f" (raised together by {scaling.raised:.4g})", err=True)
     study_ = suites.suite_study(script, entries, scaling, suites.parse_bounds(bounds),
-                                orientations, factors_of, parse_assignments(assignments),
+                                orientations, multipliers, parse_assignments(assignments),
                                 target=goal, period_range=(lo, hi, how), combine=combine)
     outcome = _run(study_, out, workers, scheduler, resume, quiet)
     _print_suite(outcome, as_json)

@@ -174,8 +174,6 @@ def read_target_csv(path) -> Target:
             continue
         try:
             T, sa = (float(x) for x in row[:2])
-            if len(row) < 2:
-                raise ValueError
         except ValueError:
             if number == 1 and not periods:
                 continue  # a header
