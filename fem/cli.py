@@ -291,3 +291,8 @@ def compile_kernels(debug):
     from fem.precompile import compile_shipped
 
     compile_shipped(echo=click.echo)
+
+
+from fem.spectrum_cli import spectrum  # noqa: E402  (`fem spectrum`, in its own module)
+
+main.add_command(spectrum)
