@@ -165,6 +165,7 @@ class _State:
         self.regions: dict[int, dict] = {}
         self.recorders: list = []
         self.eigen = None
+        self.view = None  # (committed state, StateView): see _view
         self.analyzed = False
         self.wipe_analysis()
 
@@ -563,10 +564,12 @@ def loadConst(*args) -> None:
     hold_loads(m)
     if "-time" in options:
         m.domain().reset_time(_number("loadConst", options["-time"][0], "-time"))
+    _state.view = None
 
 
 def setTime(t) -> None:
     _state.require_model("setTime").domain().reset_time(_number("setTime", t, "time"))
+    _state.view = None
 
 
 def getTime() -> float:
@@ -906,13 +909,34 @@ def nodeEigenvector(tag, mode, dof=None):
 
 
 # ---------------------------------------------------------------------- results
+def _view(m: Model) -> StateView:
+    """A view of the committed state, kept until the next commit (a script that reads
+    several values after each step computes each full vector once)."""
+    d = m.domain()
+    kept = _state.view
+    if kept is None or kept[0] is not d.committed or kept[1].domain is not d:
+        kept = _state.view = (d.committed, StateView(d))
+    return kept[1]
+
+
+_QUANTITIES = {"disp": "displacement", "vel": "velocity", "accel": "acceleration",
+               "reaction": "reaction"}
+
+
 def _nodal(command: str, what: str, tag, dof):
-    m = _state.require_model(command)
-    values = m.domain().node_values(what, _int(command, tag, "node"))
+    m = _state.model
+    if m is None:
+        _state.require_model(command)
+    if type(tag) is not int:
+        tag = _int(command, tag, "node")
+    if tag not in m.nodes:
+        _refuse(command, f"node {tag} does not exist")
+    view = _view(m)
     if dof is None:
-        return np.asarray(values, float).tolist()
-    _state.dof_name(command, dof)
-    return float(values[int(dof) - 1])
+        return np.asarray(view.nodal(_QUANTITIES[what], tag), float).tolist()
+    if type(dof) is not int or not 1 <= dof <= m.ndf:
+        dof = m.dof_names.index(_state.dof_name(command, dof)) + 1
+    return float(view.nodal(_QUANTITIES[what], tag, m.dof_names[dof - 1]))
 
 
 def nodeDisp(tag, dof=None):
@@ -962,7 +986,7 @@ def _element_response(command: str, tag, name: str) -> np.ndarray:
     if tag not in m.elements:
         _refuse(command, f"element {tag} does not exist")
     fem_name = _RESPONSES[name]
-    view = StateView(m.domain())
+    view = _view(m)
     if fem_name == "basic_force" and m.elements[tag].type_name == "truss":
         fem_name = "axial_force"
     try:
@@ -1002,10 +1026,6 @@ class _TextRecorder:
         self.file.close()
 
 
-_NODAL = {"disp": "displacement", "vel": "velocity", "accel": "acceleration",
-          "reaction": "reaction"}
-
-
 def recorder(kind: str, *args) -> int:
     """``recorder('Node', '-file', f, ['-time'], '-node', *tags | '-nodeRange', a, b, '-dof',
     *dofs, 'disp' | 'vel' | 'accel' | 'reaction')``, ``recorder('Element', '-file', f,
@@ -1029,9 +1049,9 @@ def recorder(kind: str, *args) -> int:
         _refuse(command, "only -file output is supported")
     precision = _int(command, options.get("-precision", [6])[0], "-precision")
     if kind == "Node":
-        if response not in _NODAL:
+        if response not in _QUANTITIES:
             _refuse(command, f"response {response!r} is not supported (supported: "
-                             f"{', '.join(_NODAL)})")
+                             f"{', '.join(_QUANTITIES)})")
         tags = [_int(command, t, "node") for t in options.get("-node", options.get("-nodes",
                                                                                    []))]
         if "-nodeRange" in options:
@@ -1039,7 +1059,7 @@ def recorder(kind: str, *args) -> int:
             tags = [t for t in m.nodes if a <= t <= b]
         dofs = [_int(command, d, "DOF") - 1 for d in options.get("-dof", [])] \
             or list(range(m.ndf))
-        quantity = _NODAL[response]
+        quantity = _QUANTITIES[response]
 
         def values(domain):
             view = StateView(domain)
