@@ -38,6 +38,26 @@ class ModalResult:
         return self.shapes[mode, int(np.flatnonzero(self.node_tags == tag)[0])]
 
 
+def _lowest_modes(kc: np.ndarray, mc: np.ndarray, n_modes: int):
+    """The `n_modes` lowest (omega^2, mass-normalized shapes) of kc phi = omega^2 mc phi, dense.
+
+    Solved as the largest eigenvalues 1/omega^2 of mc phi = (1/omega^2) kc phi (inverse
+    iteration's form: kc's Cholesky factor is well conditioned for the low modes), not through
+    mc's factor, which loses the low modes' digits when some masses are tiny (an OpenSees
+    model's 1e-10 placeholder masses: relative error eps * omega_max^2 / omega_1^2). A
+    stiffness that is not positive definite (a mechanism) falls back to mc's factor."""
+    n = len(mc)
+    try:
+        mu, phi = sla.eigh(mc, kc, subset_by_index=(n - n_modes, n - 1))
+    except np.linalg.LinAlgError:
+        return sla.eigh(kc, mc, subset_by_index=(0, n_modes - 1))
+    mu, phi = mu[::-1], phi[:, ::-1]
+    with np.errstate(divide="ignore"):
+        w2 = np.where(mu > 0, 1.0 / mu, -1.0)
+    phi = phi / np.sqrt(np.einsum("ij,ik,kj->j", phi, mc, phi))
+    return w2, phi
+
+
 def modal_analysis(model, n_modes: int = 3) -> ModalResult:
     d = model.domain()
     k = d.matrix(d.stiffness_data("tangent")).tocsr()
@@ -62,7 +82,7 @@ def modal_analysis(model, n_modes: int = 3) -> ModalResult:
         kc, x = k.toarray(), None
     mc = m[massive][:, massive].toarray()
     if len(massive) <= DENSE_LIMIT:
-        w2, phi = sla.eigh(0.5 * (kc + kc.T), mc, subset_by_index=(0, n_modes - 1))
+        w2, phi = _lowest_modes(0.5 * (kc + kc.T), mc, n_modes)
     else:
         w2, phi = spla.eigsh(kc, n_modes, mc, sigma=0.0, which="LM")
         order = np.argsort(w2)
