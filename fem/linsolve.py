@@ -1,11 +1,18 @@
-"""The one place that factorizes: LU with factorization reuse (SuperLU; LAPACK when small).
+"""The one place that factorizes: LU with factorization reuse (LAPACK when small; UMFPACK or
+SuperLU when sparse).
 
 `LinearSolver.solve(K, b)` refactorizes only when K's values differ from those of the last
 factorization (the pattern is fixed per domain), so linear models, modified Newton and repeated
 right-hand sides cost one factorization. Systems of up to `DENSE_LIMIT` equations (a bearing
-test, a one-bearing model) are factorized densely by LAPACK, where SuperLU's set-up would cost
-more than the factorization itself. A singular matrix - a mechanism or an unrestrained DOF
-- raises `SingularMatrixError` naming a node and DOF that take part in it.
+test, a one-bearing model) are factorized densely by LAPACK, where a sparse solver's set-up
+would cost more than the factorization itself. Above `UMFPACK_LIMIT` equations, when the
+optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes: its
+fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for these nearly
+symmetric tangents) are computed once per sparsity pattern, each new K costs only the numeric
+factorization - 4 to 10 times less CPU than SuperLU at 1,000 to 3,000 equations of a 3D frame
+(bench/sparse_solvers.py, README "Sparse solver"). Otherwise (or when UMFPACK's pivots fail the
+test below) SuperLU factorizes, which has no symbolic reuse. A singular matrix - a mechanism or
+an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that take part in it.
 """
 
 from __future__ import annotations
@@ -39,6 +46,16 @@ FACTOR_OPTIONS = (
 NATURAL_LIMIT = 2000
 NATURAL_OPTIONS = dict(permc_spec="NATURAL", diag_pivot_thresh=0.01,
                        options={"SymmetricMode": True})
+# Above this many equations UMFPACK (kvxopt) is used when installed: measured on the grid
+# building's tangents (bench/sparse_solvers.py), it costs less CPU than SuperLU from here on.
+UMFPACK_LIMIT = DENSE_LIMIT
+
+try:
+    from kvxopt import matrix as _kvx_matrix
+    from kvxopt import spmatrix as _kvx_spmatrix
+    from kvxopt import umfpack as _umfpack
+except ImportError:  # the optional extra fem[sparse]: SuperLU alone
+    _umfpack = None
 
 
 class _DenseLU:
@@ -96,6 +113,67 @@ def _to_dense(indptr, indices, data, a, scale):
     return finite
 
 
+class _UmfpackPattern:
+    """UMFPACK's symbolic analysis of one sparsity pattern, and numeric factorizations of
+    matrices with that pattern (P R K Q = L U: R scales the rows, P and Q permute)."""
+
+    def __init__(self, k: sp.csr_matrix):
+        n = k.shape[0]
+        # CSR data -> CSC data order: UMFPACK takes compressed columns
+        order = sp.csr_matrix((np.arange(k.nnz, dtype=float), k.indices, k.indptr),
+                              shape=k.shape).tocsc()
+        order.sort_indices()
+        self.order = order.data.astype(np.int64)
+        self.indices, self.indptr = k.indices, k.indptr
+        cols = np.repeat(np.arange(n), np.diff(order.indptr))
+        self.values = np.asarray(k.data, dtype=float)[self.order]
+        self.matrix = _kvx_spmatrix(self.values, order.indices, cols, (n, n))
+        self.rows, self.cols = order.indices.astype(np.int64), cols
+        self.symbolic = _umfpack.symbolic(self.matrix)
+
+    def matches(self, k: sp.csr_matrix) -> bool:
+        if k.indices is self.indices and k.indptr is self.indptr:
+            return True
+        return (k.nnz == len(self.order) and np.array_equal(k.indptr, self.indptr)
+                and np.array_equal(k.indices, self.indices))
+
+    def factorize(self, k: sp.csr_matrix):
+        """The factorization of K (this pattern), or None when a pivot fails the test of
+        `PIVOT_TOLERANCE` against its column of R K."""
+        self.values = np.asarray(k.data, dtype=float)[self.order]
+        self.matrix.V = _kvx_matrix(self.values)  # same pattern, same (CSC) order
+        try:
+            numeric = _umfpack.numeric(self.matrix, self.symbolic)
+        except ArithmeticError:
+            return None
+        low, up, p, q, r = _umfpack.get_numeric(self.matrix, numeric)
+        n = k.shape[0]
+        scale = np.zeros(n)
+        row_scale = np.empty(n)
+        row_scale[np.asarray(r.I)[:, 0]] = np.asarray(r.V)[:, 0]
+        np.maximum.at(scale, self.cols, np.abs(self.values * row_scale[self.rows]))
+        column = np.empty(n, dtype=np.int64)  # column of K of pivot j: Q[column[j], j] = 1
+        column[np.asarray(q.J)[:, 0]] = np.asarray(q.I)[:, 0]
+        ui, uj = np.asarray(up.I)[:, 0], np.asarray(up.J)[:, 0]
+        on_diagonal = ui == uj
+        pivot = np.zeros(n)
+        pivot[ui[on_diagonal]] = np.asarray(up.V)[on_diagonal, 0]
+        col = scale[column]
+        if not (col.min() > 0 and np.all(np.abs(pivot) > PIVOT_TOLERANCE * col)):
+            return None
+        return _UmfpackLU(self.matrix, numeric)
+
+
+class _UmfpackLU:
+    def __init__(self, matrix, numeric):
+        self.matrix, self.numeric = matrix, numeric
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        x = _kvx_matrix(np.array(b, dtype=float))
+        _umfpack.solve(self.matrix, self.numeric, x)
+        return np.array(x)[:, 0] if x.size[1] == 1 else np.array(x)
+
+
 class LinearSolver:
     """Direct sparse solver. `label(i)` names reduced DOF i (e.g. ``"node 3 uy"``)."""
 
@@ -104,7 +182,14 @@ class LinearSolver:
         self._data = None
         self._lu = None
         self._pattern = (None, None, None)  # int64 (indices, indptr) of the last K's pattern
+        self._umfpack = None  # `_UmfpackPattern` of the last K's pattern
         self.factorizations = 0
+
+    @property
+    def backend(self) -> str:
+        """Which library factorizes a sparse K (above `DENSE_LIMIT` equations): "UMFPACK"
+        (kvxopt installed) or "SuperLU"."""
+        return "UMFPACK" if _umfpack is not None else "SuperLU"
 
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if k.shape[0] == 0:
@@ -134,6 +219,14 @@ class LinearSolver:
         scale = np.empty(k.shape[0])
         if not _column_scale(k.indices, np.asarray(k.data, dtype=float), scale):
             self._raise_not_finite(k)
+        if _umfpack is not None and k.shape[0] > UMFPACK_LIMIT:
+            pattern = self._umfpack
+            if pattern is None or not pattern.matches(k):
+                pattern = self._umfpack = _UmfpackPattern(k)
+            lu = pattern.factorize(k)
+            if lu is not None:
+                self._accept(lu, k)
+                return
         kc = k.tocsc()
         first = (NATURAL_OPTIONS,) if k.shape[0] <= NATURAL_LIMIT else ()
         for options in first + FACTOR_OPTIONS:
