@@ -46,9 +46,11 @@ FACTOR_OPTIONS = (
 NATURAL_LIMIT = 2000
 NATURAL_OPTIONS = dict(permc_spec="NATURAL", diag_pivot_thresh=0.01,
                        options={"SymmetricMode": True})
-# Above this many equations UMFPACK (kvxopt) is used when installed: measured on the grid
-# building's tangents (bench/sparse_solvers.py), it costs less CPU than SuperLU from here on.
-UMFPACK_LIMIT = DENSE_LIMIT
+# Above this many equations UMFPACK (kvxopt) is used when installed. Measured on the grid
+# building's tangents (bench/sparse_solvers.py, CPU per factorization with the pivot test): at
+# 300 equations SuperLU in the domain's order and UMFPACK cost the same (1.7 / 2.0 ms), at 900
+# UMFPACK 0.7x, at 1,764 0.5x, at 2,916 0.1x SuperLU's MMD order.
+UMFPACK_LIMIT = 500
 
 try:
     from kvxopt import matrix as _kvx_matrix
@@ -184,12 +186,18 @@ class LinearSolver:
         self._pattern = (None, None, None)  # int64 (indices, indptr) of the last K's pattern
         self._umfpack = None  # `_UmfpackPattern` of the last K's pattern
         self.factorizations = 0
+        self.analyses = 0  # UMFPACK symbolic analyses (one per sparsity pattern)
 
     @property
     def backend(self) -> str:
         """Which library factorizes a sparse K (above `DENSE_LIMIT` equations): "UMFPACK"
         (kvxopt installed) or "SuperLU"."""
         return "UMFPACK" if _umfpack is not None else "SuperLU"
+
+    def settings(self) -> dict:
+        """What the results file records (`fem.results.writer.describe`): the whole system is
+        factorized (see `fem.condensation` for the other path)."""
+        return {"path": "full", "backend": self.backend}
 
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if k.shape[0] == 0:
@@ -223,6 +231,7 @@ class LinearSolver:
             pattern = self._umfpack
             if pattern is None or not pattern.matches(k):
                 pattern = self._umfpack = _UmfpackPattern(k)
+                self.analyses += 1
             lu = pattern.factorize(k)
             if lu is not None:
                 self._accept(lu, k)

@@ -28,6 +28,7 @@ import math
 
 from fem.algorithms import Newton
 from fem.analysis import StaticAnalysis
+from fem.condensation import default_solver
 from fem.convergence import with_max_iter
 from fem.damping import LowRankSolver
 from fem.energy import EnergyBalance, records_energy
@@ -89,8 +90,11 @@ class TransientAnalysis:
         self.algorithm = algorithm or Newton()
         self.fallbacks = default_fallbacks(self.algorithm) if fallbacks is None \
             else list(fallbacks)
-        # passes plain matrices through; solves the low-rank modal-damping term exactly
-        self.solver = LowRankSolver(solver or LinearSolver(self.domain.label))
+        # passes plain matrices through; solves the low-rank modal-damping term exactly. By
+        # default the linear part is condensed onto the bearings' DOFs where that applies
+        # (fem.condensation; `solver.base.settings()` says which path and why)
+        self.solver = LowRankSolver(solver or (default_solver(self.domain) if self.dynamic
+                                               else LinearSolver(self.domain.label)))
         self.recorders = list(recorders)
         self.damping = damping
         self.max_bisections, self.grow_after = int(max_bisections), int(grow_after)

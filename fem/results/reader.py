@@ -557,7 +557,8 @@ class Results:
         for s in self.stages:
             kind = s.settings.get("type", "")
             lines.append(f"    stage {s.name!r}: {s.rows} steps" + (f" ({kind})" if kind
-                                                                        else ""))
+                                                                        else "")
+                         + _solver_note(s.settings))
         if "model" in self._file:
             m = self._file["model"]
             types = ", ".join(f"{t} x {len(tags)}" for t, (tags, _) in self.elements.items())
@@ -573,3 +574,16 @@ class Results:
                          f"{qty}")
         return "\n".join(lines)
 
+
+def _solver_note(settings: dict) -> str:
+    """"; linear solver: ..." for a stage whose settings record the solver's path (the whole
+    system factorized, or condensed onto the nonlinear elements' DOFs: `fem.condensation`)."""
+    solver = settings.get("solver")
+    solver = solver.get("base", solver) if isinstance(solver, dict) else None
+    if not isinstance(solver, dict) or "path" not in solver:
+        return ""
+    if solver["path"] == "condensed":
+        return (f"; linear solver: condensed onto {solver.get('interface')} of "
+                f"{solver.get('equations')} equations, {solver.get('backend')}")
+    why = f" ({solver['reason']})" if solver.get("reason") else ""
+    return f"; linear solver: whole system{why}"

@@ -40,3 +40,64 @@ def test_a_soft_dof_beside_a_very_stiff_one_solves(n):
 def test_a_free_chain_is_a_mechanism(n):
     with pytest.raises(SingularMatrixError, match="a pivot vanishes|not finite"):
         LinearSolver().solve(chain(n, fixed=False), np.ones(n))
+
+
+def frame_tangent(seed: int = 0) -> sp.csr_matrix:
+    """An unsymmetric, diagonally strong matrix with the pattern of a 3D grid of 6-DOF joints
+    (7 x 7 x 4 joints, 1176 equations), like a frame building's effective tangent."""
+    shape = (7, 7, 4)
+    joints = np.arange(np.prod(shape)).reshape(shape)
+    pairs = [(a, b) for axis in range(3) for a, b in zip(
+        np.take(joints, range(shape[axis] - 1), axis).ravel(),
+        np.take(joints, range(1, shape[axis]), axis).ravel(), strict=True)]
+    rng = np.random.default_rng(seed)
+    n = joints.size * 6
+    k = sp.lil_matrix((n, n))
+    for a, b in pairs:
+        idx = np.r_[6 * a:6 * a + 6, 6 * b:6 * b + 6]
+        block = rng.standard_normal((12, 12))
+        k[np.ix_(idx, idx)] = k[np.ix_(idx, idx)].toarray() + block
+    k = sp.csr_matrix(k) + sp.identity(n, format="csr") * 60.0
+    k.sort_indices()
+    return k
+
+
+def test_sparse_solve_matches_dense_and_analyses_the_pattern_once():
+    from fem import linsolve
+
+    solver = LinearSolver()
+    first = frame_tangent(0)
+    b = np.random.default_rng(3).standard_normal((first.shape[0], 2))
+    for seed in range(4):  # new values, same pattern: a numeric factorization each
+        k = first.copy()
+        k.data = frame_tangent(seed).data
+        x = solver.solve(k, b)
+        exact = np.linalg.solve(k.toarray(), b)
+        assert np.max(np.abs(x - exact)) <= 1e-12 * np.max(np.abs(exact))
+    assert solver.factorizations == 4
+    assert solver.analyses == (1 if linsolve._umfpack is not None else 0)
+    assert solver.backend == ("UMFPACK" if linsolve._umfpack is not None else "SuperLU")
+    grown = sp.csr_matrix(first + sp.eye(first.shape[0], k=600))  # a new pattern
+    x = solver.solve(grown, b[:, 0])
+    assert np.max(np.abs(grown @ x - b[:, 0])) <= 1e-11 * np.max(np.abs(b))
+    assert solver.analyses == (2 if linsolve._umfpack is not None else 0)
+
+
+@pytest.mark.parametrize("backend", ["UMFPACK", "SuperLU"])
+def test_each_sparse_backend_tells_a_mechanism(backend, monkeypatch):
+    from fem import linsolve
+
+    if backend == "UMFPACK" and linsolve._umfpack is None:
+        pytest.skip("kvxopt (fem[sparse]) not installed")
+    if backend == "SuperLU":
+        monkeypatch.setattr(linsolve, "_umfpack", None)
+    n = 600
+    k = sp.lil_matrix(chain(n, fixed=True))
+    k[0, 0] += 1e15
+    k = sp.csr_matrix(k)
+    solver = LinearSolver()
+    x = solver.solve(k, np.ones(n))
+    assert x[-1] == pytest.approx(n * (n - 1) / 2, rel=1e-9)
+    assert type(solver._lu).__name__ == ("_UmfpackLU" if backend == "UMFPACK" else "SuperLU")
+    with pytest.raises(SingularMatrixError, match="a pivot vanishes|not finite"):
+        LinearSolver().solve(chain(n, fixed=False), np.ones(n))

@@ -1,0 +1,119 @@
+"""Condensing the linear part onto the bearings' DOFs changes nothing but the cost.
+
+`fem.condensation.CondensingSolver` solves the same effective system as the full factorization
+(an exact Schur complement, no truncation): Newton must take the same iterations, and the
+histories agree to round-off, on the paper building and on a grid building, with the native
+triple_fp element and with the series assembly. The ground motion is a strong two-cycle sine
+(0.6 g at 1.25 Hz), so every bearing slides on several surfaces within the short run.
+"""
+
+import numpy as np
+import pytest
+from fem.models.buildings import G
+from fem.models.grid_building import build_grid_building
+from fem.models.isolated_building import build_isolated_building
+
+from fem import Model
+from fem.algorithms import Newton
+from fem.condensation import CondensingSolver, default_solver
+from fem.damping import Rayleigh
+from fem.groundmotion import GroundMotion
+from fem.integrators.newmark import Newmark
+from fem.linsolve import LinearSolver
+from fem.results.writer import describe
+from fem.transient import TransientAnalysis, static_gravity
+
+DT = 0.005
+
+
+def pulse() -> GroundMotion:
+    t = np.arange(0.0, 1.6, DT)
+    return GroundMotion(0.6 * np.sin(2 * np.pi * 1.25 * t), DT, units="g", name="sine")
+
+
+def run(model, solver_of, steps, dts=(DT,), damping=None):
+    """Gravity, then `steps` steps of each dt in `dts`; (analysis, solver, q after each step)."""
+    static_gravity(model, steps=1, patterns=["gravity"])
+    model.uniform_excitation("x", pulse(), g=G)
+    model.uniform_excitation("y", pulse().scaled(0.5), g=G)
+    d = model.domain()
+    solver = solver_of(d)
+    analysis = TransientAnalysis(model, Newmark(), algorithm=Newton(compiled=False),
+                                 solver=solver, damping=damping)
+    history = []
+    for dt in dts:
+        for _ in range(steps):
+            analysis.analyze(steps=1, dt=dt)
+            history.append(d.committed.q.copy())
+    return analysis, solver, np.array(history)
+
+
+def full(d):
+    return LinearSolver(d.label)
+
+
+def condensed(d):
+    return CondensingSolver(d, max_fraction=1.0)  # also where the interface is most DOFs
+
+
+MODELS = {
+    "paper triple_fp": lambda: build_isolated_building(bearing="triple", friction="fast").model,
+    "paper series": lambda: build_isolated_building(bearing="series", friction="fast").model,
+    "grid 2x2x2 triple_fp": lambda: build_grid_building(2, 2, bearing="triple").model,
+    "grid 1x1x1 series": lambda: build_grid_building(1, 1, bearing="series").model,
+}
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_same_iterations_and_results_as_the_full_factorization(name):
+    steps = 120
+    a_full, _, q_full = run(MODELS[name](), full, steps)
+    a_cond, solver, q_cond = run(MODELS[name](), condensed, steps)
+    assert solver.path == "condensed" and solver.reason is None
+    assert 0 < len(solver.interface) < solver.equations
+    assert a_cond.iterations == a_full.iterations
+    assert sum(a_full.iterations) > 2 * steps  # the bearings were nonlinear: Newton iterated
+    scale = np.max(np.abs(q_full))
+    assert np.max(np.abs(q_cond - q_full)) <= 1e-9 * scale
+    # K_bb and W once for the whole run at one dt; once more per sub-step size of a bisection
+    if max(a_cond.substeps) == 1:
+        assert solver.condensations == 1
+    else:
+        assert 1 < solver.condensations <= 1 + 2 * max(a_cond.substeps)
+
+
+def test_a_new_dt_condenses_anew_and_a_return_finds_the_cached_one():
+    """dt, then dt/2 (as a bisected step takes), then dt again; Rayleigh damping."""
+    def rayleigh():
+        return Rayleigh(alpha_m=0.05, beta_k=0.002)
+
+    dts = (DT, DT / 2, DT)
+    _, _, q_full = run(MODELS["grid 2x2x2 triple_fp"](), full, 40, dts, damping=rayleigh())
+    a, solver, q = run(MODELS["grid 2x2x2 triple_fp"](), condensed, 40, dts, damping=rayleigh())
+    assert solver.condensations == 2
+    assert np.max(np.abs(q - q_full)) <= 1e-9 * np.max(np.abs(q_full))
+
+
+def test_which_path_ran_is_recorded_and_why_not():
+    building = build_grid_building(2, 1, bearing="triple")
+    d = building.model.domain()
+    solver = default_solver(d)  # 108 equations: the compiled step factorizes the whole system
+    assert type(solver) is LinearSolver
+    analysis = TransientAnalysis(building.model, Newmark(), solver=CondensingSolver(d))
+    settings = describe(analysis)["solver"]["base"]
+    assert settings["path"] == "condensed"
+    assert settings["interface"] == 9 * 6 and settings["equations"] == 108
+    big = build_grid_building(4, 1, bearing="triple").model.domain()  # 300 equations
+    assert type(default_solver(big)) is CondensingSolver
+    # a linear model: nothing to condense
+    model = Model(ndm=3)
+    model.node(1, 0.0, 0.0, 0.0)
+    model.node(2, 0.0, 0.0, 1000.0)
+    model.fix(1)
+    model.mass(2, 1.0)
+    model.element("elastic_beam_3d", 1, (1, 2), E=200.0, G=80.0, A=1e4, Iy=1e8, Iz=1e8, J=1e8)
+    linear = CondensingSolver(model.domain())
+    assert linear.path == "full" and "no nonlinear element" in linear.reason
+    # the series assembly's internal nodes are most of a small building's DOFs
+    series = CondensingSolver(build_isolated_building(bearing="series").model.domain())
+    assert series.path == "full" and "nothing to condense" in series.reason
