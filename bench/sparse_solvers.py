@@ -28,11 +28,11 @@ import scipy.sparse.linalg as spla
 
 def tangent(bays: int, storeys: int) -> sp.csc_matrix:
     """K_eff of the building after gravity and three earthquake steps."""
+    from fem.integrators.newmark import Newmark
     from fem.models.buildings import G
     from fem.models.grid_building import build_grid_building
     from fem.models.ground_motions import el_centro
 
-    from fem.integrators.newmark import Newmark
     from fem.transient import TransientAnalysis, static_gravity
 
     model = build_grid_building(bays, storeys).model
@@ -185,8 +185,8 @@ def main(argv=None) -> int:
         rows = measure(k, args.rounds)
         base = statistics.median(rows[1]["times"])
         print(f"\nk = {bays}, S = {storeys}: {k.shape[0]} equations, {k.nnz} nonzeros")
-        print("| candidate | once CPU ms | per iteration CPU ms (median) | vs SuperLU MMD each time |"
-              " rel. residual |")
+        print("| candidate | once CPU ms | per iteration CPU ms (median) | "
+              "vs SuperLU MMD each time | rel. residual |")
         print("|---|---|---|---|---|")
         for r in rows:
             med = statistics.median(r["times"])

@@ -37,10 +37,16 @@ import scipy.sparse as sp
 from fem.errors import SingularMatrixError
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, LinearSolver, _DenseLU, _pivots_sound
 
+try:  # optional (fem[sparse]): one BLAS thread for the dense LU of S
+    from threadpoolctl import ThreadpoolController
+except ImportError:
+    ThreadpoolController = None
+
 INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
 MAX_FRACTION = 0.5  # interface / equations above this: nothing worth condensing
 CACHE = 3  # condensed linear parts kept (dt and its bisections)
 CHUNK = 256  # columns of K_bb^-1 K_bi formed at a time (memory ~ n_b x CHUNK)
+Z_BYTES = 64 * 2**20  # K_bb^-1 K_bi is kept (x_b = y - Z x_i) up to this size, else solved
 
 
 def interface_dofs(domain) -> np.ndarray:
@@ -75,9 +81,9 @@ def why_not(domain, interface: np.ndarray, max_fraction: float = MAX_FRACTION,
 class _Condensed:
     """K_bb's factorization, K_bi, K_ib and -W for one set of constant entries."""
 
-    def __init__(self, off: np.ndarray, lu_bb: LinearSolver, k_bb, k_bi, k_ib, minus_w):
+    def __init__(self, off: np.ndarray, lu_bb: LinearSolver, k_bb, k_bi, k_ib, minus_w, z):
         self.off, self.lu_bb, self.k_bb = off, lu_bb, k_bb
-        self.k_bi, self.k_ib, self.minus_w = k_bi, k_ib, minus_w
+        self.k_bi, self.k_ib, self.minus_w, self.z = k_bi, k_ib, minus_w, z
 
 
 class CondensingSolver:
@@ -137,7 +143,8 @@ class CondensingSolver:
         x_i = lu.solve(b_i - part.k_ib @ y)
         x = np.empty_like(b)
         x[self.interface] = x_i
-        x[self.interior] = part.lu_bb.solve(part.k_bb, b_b - part.k_bi @ x_i)
+        x[self.interior] = (y - part.z @ x_i) if part.z is not None else \
+            part.lu_bb.solve(part.k_bb, b_b - part.k_bi @ x_i)
         if not np.isfinite(x).all():
             return self._full(k, b)
         return x
@@ -191,16 +198,20 @@ class CondensingSolver:
         k_ib = sp.csr_matrix(k[i][:, b])
         lu_bb = LinearSolver(self.label.subset(b) if hasattr(self.label, "subset") else None)
         minus_w = np.zeros((len(i), len(i)), order="F")
+        keep = len(b) * len(i) * 8 <= Z_BYTES
+        z_all = np.empty((len(b), len(i))) if keep else None
         try:
             for start in range(0, len(i), CHUNK):
                 cols = slice(start, min(start + CHUNK, len(i)))
                 z = lu_bb.solve(k_bb, k_bi[:, cols].toarray())
                 minus_w[:, cols] = -(k_ib @ z)
+                if keep:
+                    z_all[:, cols] = z
         except SingularMatrixError as exc:
             self.reason = f"the linear part alone is singular ({exc})"
             return None
         self.condensations += 1
-        return _Condensed(off.copy(), lu_bb, k_bb, k_bi, k_ib, minus_w)
+        return _Condensed(off.copy(), lu_bb, k_bb, k_bi, k_ib, minus_w, z_all)
 
     def _schur_lu(self, k: sp.csr_matrix, part: _Condensed):
         _, pos, ri, ci, _ = self._positions(k)
@@ -209,8 +220,15 @@ class CondensingSolver:
         scale = np.max(np.abs(s), axis=0)
         if not np.isfinite(scale).all():
             return None
-        lu = _DenseLU(s)
+        if _BLAS is not None:  # a second BLAS thread costs ~10x the CPU on a loaded machine
+            with _BLAS.limit(limits=1, user_api="blas"):
+                lu = _DenseLU(s)
+        else:
+            lu = _DenseLU(s)
         return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
+
+
+_BLAS = ThreadpoolController() if ThreadpoolController is not None else None
 
 
 def default_solver(domain):
