@@ -35,6 +35,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = "2x1,4x1,6x1,8x1,10x1,2x5,4x5,6x5,8x5,16x5"
 DT = 0.005
+NAMES = {"condensed": "default solver", "full": "full factorization"}
 
 
 def window_record(seconds: float):
@@ -127,7 +128,7 @@ def plot(rows: list[dict], path: Path, note: str) -> None:
                 pts = sorted((r[key], 1e3 * r["cpu"] / r["steps"]) for r in mine
                              if r["storeys"] == storeys)
                 x, y = np.array(pts).T
-                label = f"{solver}, S = {storeys}"
+                label = f"{NAMES[solver]}, S = {storeys}"
                 if len(pts) > 1:
                     c, p = power_law(x, y)
                     label += f" (~ {key}^{p:.2f})"
@@ -152,7 +153,15 @@ def main(argv=None) -> int:
     ap.add_argument("--solvers", default="condensed,full")
     ap.add_argument("--worker")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--replot", metavar="LOG", help="only the plot, from the JSON lines (one "
+                    "per run) that an earlier run printed into LOG")
     args = ap.parse_args(argv)
+    if args.replot:
+        lines = Path(args.replot).read_text().splitlines()
+        rows = [json.loads(line) for line in lines if line.startswith("{")]
+        plot(rows, ROOT / "docs" / "grid_family.png", f"({rows[0]['steps'] * DT:g} s window, "
+             f"dt {DT} s)")
+        return 0
     if args.worker:
         bays, storeys = (int(v) for v in args.worker.split("x"))
         print(json.dumps(worker(bays, storeys, args.window, args.solvers)))

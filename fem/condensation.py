@@ -43,7 +43,10 @@ except ImportError:
     ThreadpoolController = None
 
 INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
-MAX_FRACTION = 0.5  # interface / equations above this: nothing worth condensing
+# interface / equations above this: nothing worth condensing. Measured (bench/grid_family.py):
+# at 1/6 (S = 5 storeys) condensation costs 0.25-0.33 of the full factorization per step, at
+# 1/2 (S = 1) the same at 972 equations and twice as much at 1,452
+MAX_FRACTION = 0.25
 CACHE = 3  # condensed linear parts kept (dt and its bisections)
 CHUNK = 256  # columns of K_bb^-1 K_bi formed at a time (memory ~ n_b x CHUNK)
 Z_BYTES = 64 * 2**20  # K_bb^-1 K_bi is kept (x_b = y - Z x_i) up to this size, else solved

@@ -9,8 +9,8 @@ would cost more than the factorization itself. Above `UMFPACK_LIMIT` equations, 
 optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes: its
 fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for these nearly
 symmetric tangents) are computed once per sparsity pattern, each new K costs only the numeric
-factorization - 4 to 10 times less CPU than SuperLU at 1,000 to 3,000 equations of a 3D frame
-(bench/sparse_solvers.py, README "Sparse solver"). Otherwise (or when UMFPACK's pivots fail the
+factorization - 1.5 to 7.7 times less CPU than SuperLU at 900 to 2,916 equations of a 3D frame
+(bench/sparse_solvers.py, README "Large models"). Otherwise (or when UMFPACK's pivots fail the
 test below) SuperLU factorizes, which has no symbolic reuse. A singular matrix - a mechanism or
 an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that take part in it.
 """
@@ -49,7 +49,7 @@ NATURAL_OPTIONS = dict(permc_spec="NATURAL", diag_pivot_thresh=0.01,
 # Above this many equations UMFPACK (kvxopt) is used when installed. Measured on the grid
 # building's tangents (bench/sparse_solvers.py, CPU per factorization with the pivot test): at
 # 300 equations SuperLU in the domain's order and UMFPACK cost the same (1.7 / 2.0 ms), at 900
-# UMFPACK 0.7x, at 1,764 0.5x, at 2,916 0.1x SuperLU's MMD order.
+# UMFPACK 0.7x, at 1,764 0.5x SuperLU in that order, at 2,916 0.13x SuperLU's MMD order.
 UMFPACK_LIMIT = 500
 
 try:
@@ -190,8 +190,8 @@ class LinearSolver:
 
     @property
     def backend(self) -> str:
-        """Which library factorizes a sparse K (above `DENSE_LIMIT` equations): "UMFPACK"
-        (kvxopt installed) or "SuperLU"."""
+        """Which library factorizes K above `UMFPACK_LIMIT` equations: "UMFPACK" (kvxopt
+        installed) or "SuperLU" (also between `DENSE_LIMIT` and `UMFPACK_LIMIT`)."""
         return "UMFPACK" if _umfpack is not None else "SuperLU"
 
     def settings(self) -> dict:

@@ -20,6 +20,7 @@ from fem.condensation import CondensingSolver, default_solver
 from fem.damping import Rayleigh
 from fem.groundmotion import GroundMotion
 from fem.linsolve import LinearSolver
+from fem.results.reader import _solver_note
 from fem.results.writer import describe
 from fem.transient import TransientAnalysis, static_gravity
 
@@ -109,8 +110,12 @@ def test_which_path_ran_is_recorded_and_why_not():
     settings = describe(analysis)["solver"]["base"]
     assert settings["path"] == "condensed"
     assert settings["interface"] == 9 * 6 and settings["equations"] == 108
-    big = build_grid_building(4, 1, bearing="triple").model.domain()  # 300 equations
-    assert type(default_solver(big)) is CondensingSolver
+    note = _solver_note(describe(analysis))  # what `fem info` prints for the stage
+    assert note.startswith("; linear solver: condensed onto 54 of 108 equations")
+    tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
+    assert type(default_solver(tall)) is CondensingSolver
+    flat = CondensingSolver(build_grid_building(4, 1, bearing="triple").model.domain())
+    assert flat.path == "full" and "touch 150 of 300 equations" in flat.reason
     # a linear model: nothing to condense
     model = Model(ndm=3)
     model.node(1, 0.0, 0.0, 0.0)
