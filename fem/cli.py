@@ -133,16 +133,13 @@ def run(script, out, assignments, quiet, debug):
     """Run the input script SCRIPT and write its results to an HDF5 file."""
     result = _run_script(script, out, assignments, quiet, debug)
     click.echo(f"{result.path}: complete, {result.rows} steps")
-    _exit_past_threads(0)
+    _exit_past_threads(result, 0)
 
 
-def _exit_past_threads(status: int) -> None:
-    """Exit with `status` now if the script left threads running (which Python would wait
-    for at exit, for ever): the results file is closed; say so on stderr."""
-    import threading
-
-    if any(t.is_alive() and not t.daemon and t is not threading.main_thread()
-           for t in threading.enumerate()):
+def _exit_past_threads(result, status: int) -> None:
+    """Exit with `status` now if the script of `result` left threads running (which Python
+    would wait for at exit, for ever): the results file is closed; say so on stderr."""
+    if any(t.is_alive() for t in result.threads):
         click.echo("warning: the script left threads running; fem exits without waiting for "
                    "them", err=True)
         sys.stdout.flush()
@@ -172,7 +169,7 @@ def _run_script(script, out, assignments, quiet: bool, debug: bool):
     click.echo(f"error: run {result.status}: {' '.join(result.message.split())}; {where}",
                err=True)
     status = 130 if result.status == "interrupted" else 1
-    _exit_past_threads(status)
+    _exit_past_threads(result, status)
     sys.exit(status)
 
 

@@ -234,7 +234,7 @@ def load_script(path) -> Script:
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:
-        with _script_dir_on_path(path):
+        with _script_context(path):
             loader.exec_module(module)
     except ProcessExit as exc:
         raise ScriptError(f"script {path}: called os._exit({exc.code!r}) while loading"
@@ -293,7 +293,7 @@ def _raise_process_exit(code):
 
 
 @contextlib.contextmanager
-def _script_dir_on_path(path: Path):
+def _script_context(path: Path):
     """While a script loads or runs: its folder first on sys.path, as ``python script.py``
     does; ``os._exit`` raising `ProcessExit`; and the working folder put back if the script
     changes it (with a warning)."""
@@ -498,6 +498,7 @@ class RunResult:
     exception: BaseException | None = None
     saved: bool = True
     warnings: tuple[str, ...] = ()
+    threads: tuple = ()  # non-daemon threads the script started and left running
 
 
 def run_script(script, out=None, params: dict | None = None, *, progress=None,
@@ -530,7 +531,7 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
         session.warnings = caught.messages
         status, message, error = "complete", "", None
         try:
-            with _script_dir_on_path(s.path):
+            with _script_context(s.path):
                 s.module.run(session, **values)
             signals.check()
         except KeyboardInterrupt as exc:
@@ -562,14 +563,14 @@ def run_script(script, out=None, params: dict | None = None, *, progress=None,
             raise ScriptError(str(exc)) from exc
         if session.writer is not None:
             status, message = session.writer.status, session.writer.message or message
-    strays = [t.name for t in threading.enumerate()
-              if t not in threads and t.is_alive() and not t.daemon]
+    strays = tuple(t for t in threading.enumerate()
+                   if t not in threads and t.is_alive() and not t.daemon)
     if strays:
         log.warning("script %s left %d thread(s) running (%s)", s.path.name, len(strays),
-                    ", ".join(strays))
+                    ", ".join(t.name for t in strays))
     rows = session.writer.rows_saved if session.writer is not None else 0
     saved = session.saved_path
     if saved is not None and out is not None and not Path(out).is_absolute():
         saved = Path(os.path.relpath(saved))  # as it was given
     return RunResult(saved or Path(out or path), status, message, rows, error,
-                     saved is not None, tuple(caught.messages))
+                     saved is not None, tuple(caught.messages), strays)
