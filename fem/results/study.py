@@ -30,7 +30,7 @@ import numpy as np
 
 from fem._version import __version__
 from fem.results import lock
-from fem.results.format import LIBVER
+from fem.results.format import LIBVER, STUDY_FORMAT
 from fem.results.reader import Peak, Results, ResultsFileError, _text, process_alive
 from fem.results.writer import (
     RESERVE_MARGIN,
@@ -40,7 +40,6 @@ from fem.results.writer import (
     temporary_path,
 )
 
-STUDY_FORMAT = "fem-study"
 STUDY_FORMAT_VERSION = 1
 
 

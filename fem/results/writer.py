@@ -46,8 +46,8 @@ from fem.errors import AnalysisError, FEMError, ModelError
 from fem.recorders import NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
-from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES
-from fem.results.reader import ResultsFileError
+from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES, STUDY_FORMAT
+from fem.results.reader import Results, ResultsFileError, _text
 
 log = logging.getLogger(__name__)
 
@@ -549,12 +549,16 @@ def put_in_place(temp: Path, target: Path, complete: bool) -> Path:
 
 def _holds_a_complete_run(path: Path) -> bool:
     """Whether `path` is a complete results file or a complete study file (`fem study`)."""
-    import fem.results  # (the package imports this module)
-
     if not path.is_file():
         return False
     try:
-        with fem.results.open(path) as res:
+        with h5py.File(path, "r") as f:  # a study file: its status attribute says
+            if _text(f.attrs.get("format", "")) == STUDY_FORMAT:
+                return _text(f.attrs.get("status", "")) == "complete"
+    except OSError:  # not plain HDF5, or a run still open for SWMR writing: ask the reader
+        pass
+    try:
+        with Results(path) as res:
             return res.complete
     except (ResultsFileError, OSError):
         return False
