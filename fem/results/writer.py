@@ -283,15 +283,14 @@ class ResultsWriter:
         view = StateView(domain)
         for response in self.responses:  # fails early, naming the response
             check_name(response.name, "response")
-        self._bind_bulk(domain)
+        self._bulk = self._bulk_plan(domain) if self._bulk_responses else None
         for response in self._step_responses:
             response.evaluate(view)
 
-    def _bind_bulk(self, domain) -> None:
-        """Compile the expression responses for `domain` (again, if the model changed)."""
-        if self._bulk_responses and (self._bulk is None or self._bulk.domain is not domain):
-            self._bulk = BulkResponses(domain, [r.function for r in self._bulk_responses],
-                                       [r.name for r in self._bulk_responses])
+    def _bulk_plan(self, domain) -> BulkResponses:
+        """The expression responses compiled for `domain`."""
+        return BulkResponses(domain, [r.function for r in self._bulk_responses],
+                             [r.name for r in self._bulk_responses])
 
     def _open(self, units: str, attrs: dict) -> None:
         try:
@@ -416,12 +415,9 @@ class ResultsWriter:
                 table.next_row(q)[...] = values
             table.append({"time": view.time, "row": row})
             return
-        if plan.domain is not view.domain:  # the model changed: write out, then re-read
-            table.write_out()
-            rec.layouts(view.domain)  # refuses a change of what it records
-            plan = self._node_plans[rec.name] = _node_plan(rec, rec.layouts(view.domain),
-                                                           view.domain)
-            table.buffers["_raw"] = np.zeros((table.capacity, plan.width))
+        if plan.domain is not view.domain:  # refused if what it records changed
+            plan = self._node_plans[rec.name] = _replan(
+                table, lambda: _node_plan(rec, rec.layouts(view.domain), view.domain))
         plan.capture(view, table.next_row("_raw"))
         table.append({"time": view.time, "row": row})
 
@@ -444,7 +440,7 @@ class ResultsWriter:
         values = {r.name: r.evaluate(view) for r in self._step_responses}
         if self._bulk is not None:
             if self._bulk.domain is not domain:
-                self._rebind_bulk(domain)
+                self._bulk = _replan(self._response_table, lambda: self._bulk_plan(domain))
             self._bulk.capture(view, self._response_table.next_row("_raw"))
         values["_time"] = view.time
         for r in self._limited:
@@ -465,15 +461,6 @@ class ResultsWriter:
         if (self.rows - self._rows_at_flush >= self.flush_every
                 or now - self._last_flush >= self.flush_seconds):
             self.flush()
-
-    def _rebind_bulk(self, domain) -> None:
-        """The model changed (a new domain): write out the rows captured so far, then read
-        the new domain's state."""
-        self._response_table.write_out()
-        self._bind_bulk(domain)
-        raw = self._response_table.buffers["_raw"]
-        if raw.shape[1] != self._bulk.width:
-            self._response_table.buffers["_raw"] = np.zeros((len(raw), self._bulk.width))
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
         """The expression responses of the `n` buffered rows, from their raw state; the first
@@ -623,6 +610,17 @@ class ResultsWriter:
         else:
             self.close("failed", f"{type(exc).__name__}: {exc}")
         return False
+
+
+def _replan(table: _Table, make_plan) -> BulkResponses:
+    """The model changed (a new domain): the rows `table` buffered are written out with the
+    plan that captured them, then the new plan ``make_plan()`` is made, the raw buffer fitted
+    to it."""
+    table.write_out()
+    plan = make_plan()
+    if table.buffers["_raw"].shape[1] != plan.width:
+        table.buffers["_raw"] = np.zeros((table.capacity, plan.width))
+    return plan
 
 
 def _node_plan(rec, layouts: dict, domain) -> BulkResponses:

@@ -10,12 +10,12 @@ import h5py
 import numpy as np
 import pytest
 from fem.integrators.load_control import LoadControl
+from fem.models import scripts
 
 import fem.results
 from fem import Linear, Model, StaticAnalysis
 from fem.errors import ModelError
 from fem.expressions import Expression, accel, disp, element, hypot, reaction, vel
-from fem.models import scripts
 from fem.responses import ResponseSet
 from fem.results import ResultsWriter
 from fem.script import run_script
@@ -151,7 +151,10 @@ def test_shipped_scripts_record_the_same_values_as_their_per_step_form(tmp_path,
     def as_function(self, name, function, *args, **kwargs):
         if isinstance(function, Expression):
             declared.append(name)
-            function = (lambda s, e=function: e(s))
+            expression = function
+
+            def function(s):
+                return expression(s)
         return add(self, name, function, *args, **kwargs)
 
     monkeypatch.setattr(ResponseSet, "add", as_function)
