@@ -29,9 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem.errors import ModelError
-
-NODAL_CHANNELS = ("displacement", "velocity", "acceleration", "absolute_acceleration",
-                  "reaction")
+from fem.responses import StateView
 
 
 @dataclass(frozen=True)
@@ -215,16 +213,16 @@ class BulkResponses:
     """Expressions compiled against a domain: `capture` copies one step's raw state into a
     row of a buffer, `evaluate` turns a block of such rows into the values (rows, responses).
 
-    The raw row holds, in this order, only what some channel needs: the reduced
-    displacements, velocities, accelerations (free DOFs), the ground acceleration (ndm), the
-    prescribed displacements and velocities, the reactions and the element components asked
-    for. Every nodal channel is a row of T_f (and T_p) applied to them, so the channels of a
-    block are one product with the matrix `_channel_matrix` (raw, channels).
+    The raw row holds only what some channel needs: the reduced displacements, velocities,
+    accelerations (free DOFs), the ground acceleration (ndm), the prescribed displacements and
+    velocities, the forces of the element groups at a supported DOF asked for and the factors
+    of the load patterns on one (reactions, `_reaction_weights`), and the element components
+    asked for. Every channel is a fixed weighting of them (a nodal value a row of T_f and T_p),
+    so the channels of a block are one product with the matrix `_channel_matrix` (raw width,
+    channels).
     """
 
     def __init__(self, domain, expressions: list[Expression], names: list[str]):
-        from fem.responses import StateView  # the lookups of nodes and element components
-
         self.domain = domain
         self.expressions = list(expressions)
         view = StateView(domain)
