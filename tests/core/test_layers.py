@@ -23,7 +23,8 @@ FOLDERS = {"fem": "fem", "elements": "fem.elements", "materials": "fem.materials
 # the element plug-in interface is part of the core contract (the registry checks against it)
 CORE_EXTRA = {"fem.elements.base"}
 DRIVERS = {"fem.analysis", "fem.transient", "fem"}  # `fem` = the public API facade
-CLI = {"fem.cli", "fem.cli_errors", "fem.script"}  # and the study runner, fem.study.*
+CLI = {"fem.cli", "fem.cli_errors", "fem.script",  # and the study runner, fem.study.*
+       "fem.precompile"}  # `fem compile`: runs the shipped scripts
 LAYERS = ("core", "elements/materials/integrators", "drivers", "models", "CLI")
 
 
