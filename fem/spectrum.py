@@ -194,3 +194,32 @@ def spectra(motions, periods=DEFAULT_PERIODS, damping: float = 0.05, names=None)
     if len(motions) == 2:
         out.rotd100, out.srss = values[2], np.hypot(values[0], values[1])
     return out
+
+
+def parse_periods(text: str | None):
+    """``"0.5,1,2"`` -> [0.5, 1.0, 2.0]; None: `fem.spectrum.DEFAULT_PERIODS`."""
+    if text is None:
+        return list(DEFAULT_PERIODS)
+    try:
+        return [float(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise SpectrumError(f"--periods expects T1,T2,... in s, got {text!r}") from None
+
+
+def spectra_figure(result, title: str = ""):
+    """Sa against T: each record, and RotD100 and SRSS of a pair."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.subplots()
+    for name, values in result.psa.items():
+        ax.plot(result.periods, values, lw=1.0, label=name)
+    if result.rotd100 is not None:
+        ax.plot(result.periods, result.rotd100, "k-", lw=1.6, label="RotD100")
+        ax.plot(result.periods, result.srss, "k--", lw=1.2, label="SRSS")
+    ax.set_xlabel("period T (s)")
+    ax.set_ylabel(f"pseudo-acceleration Sa (g), {100 * result.damping:g} % damping")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title(title, fontsize="medium")
+    return fig

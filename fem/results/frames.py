@@ -2,8 +2,9 @@
 
 `responses_frame(results)`: a run's named responses, one column each (units in
 ``frame.attrs["units"]``), indexed by time (s). `summary_frame(study)`: a study's summary, one
-row per variant - its parameters, status, run time, peak values and, for a suite study
-(`fem study suite`), its record, bound, orientation, scale, scale factor and label.
+row per variant - its parameters, status, run time, peak values, and the columns `extra` gives
+per variant (a suite study's record, bound, orientation, scale factor and label:
+`fem.study.summary.suite_frame`).
 """
 
 from __future__ import annotations
@@ -29,17 +30,12 @@ def responses_frame(results):
     return frame
 
 
-def summary_frame(study):
+def summary_frame(study, extra: dict | None = None):
     """The summary of `study` (a `fem.results.StudyResults`) as a DataFrame indexed by
-    variant."""
+    variant; `extra`: {variant: {column: value}} added to the rows."""
     pd = _pandas()
-    labels = {}
-    if study.attrs.get("preset") == "suite":
-        from fem.study.summary import variant_labels
-
-        labels = {it.name: {**it.about, "label": it.label, "label_reason": it.reason}
-                  for it in variant_labels(study)}
+    extra = extra or {}
     rows = [{"variant": r.variant, **r.parameters, "status": r.status,
-             "runtime_s": r.runtime_s, **labels.get(r.variant, {}), **r.values,
+             "runtime_s": r.runtime_s, **extra.get(r.variant, {}), **r.values,
              "message": r.message} for r in study.rows]
     return pd.DataFrame(rows).set_index("variant")

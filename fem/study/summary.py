@@ -121,3 +121,14 @@ def fragility(summary: dict) -> dict:
             bad = values["labels"]["limit"] + values["labels"]["failed"]
             out[bound][scale] = bad / n if n else None
     return out
+
+
+def suite_frame(study):
+    """The suite study's summary as a pandas DataFrame (`fem.results.frames.summary_frame`)
+    with each variant's record, bound, orientation, scale, scale_factor, label and
+    label_reason."""
+    from fem.results.frames import summary_frame
+
+    return summary_frame(study, {it.name: {**it.about, "label": it.label,
+                                           "label_reason": it.reason}
+                                 for it in variant_labels(study)})

@@ -258,12 +258,13 @@ def test_plot_of_a_suite(push_study, tmp_path):
 
 def test_pandas_views(push_study):
     pytest.importorskip("pandas")
-    from fem.results.frames import responses_frame, summary_frame
+    from fem.results.frames import responses_frame
+    from fem.study.summary import suite_frame
 
     out, result = push_study
     rows = {r["variant"]: r for r in json.loads(result.stdout)}
     with fem.results.open(out) as res:
-        frame = summary_frame(res)
+        frame = suite_frame(res)
         with res.variant("elc_o1_upper") as run:
             history = responses_frame(run)
     assert len(frame) == 12 and set(frame["label"]) <= {"ok", "limit"}
