@@ -18,6 +18,7 @@ The model lives in this module (one per process, as in openseespy); `wipe` start
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path as _FilePath
 
 import numpy as np
@@ -190,10 +191,37 @@ class _State:
         if self.analyzed:
             _refuse(command, "the model cannot change after an analysis has run in fem "
                              "(its domain would be rebuilt from rest); define every node, "
-                             "element, pattern and load first (a UniformExcitation pattern "
-                             "may follow)")
+                             "element and constraint first (patterns and loads may follow "
+                             "on linear models)")
         self.analysis = None
         return model
+
+    def adding_loads(self, command: str):
+        """Before a command that adds loads (a Plain pattern, a load, an sp): the domain whose
+        state `carry_state` moves onto the rebuilt one (None before any analysis)."""
+        model = self.require_model(command)
+        self.analysis = None
+        return model.domain() if self.analyzed else None
+
+    def carry_state(self, command: str, old) -> None:
+        """After loads were added to an analysed model: fem rebuilds its domain, so the
+        committed state moves onto the new one. Possible when the equations are the same
+        (no new imposed DOF) and every element is linear (elements keep no history)."""
+        if old is None:
+            return
+        new = self.model.domain()
+        if new is old:
+            return
+        nonlinear = [g.type_name for g in new.groups if not getattr(g, "linear", False)]
+        if not np.array_equal(new.dofmap.free, old.dofmap.free) or nonlinear:
+            why = (f"its {nonlinear[0]} elements would lose their state" if nonlinear
+                   else "it changes the free DOFs")
+            _refuse(command, f"fem cannot add this after an analysis has run ({why}, as fem "
+                             "rebuilds its domain); define it before the first analyze")
+        c = old.committed
+        new.set_trial(c.q.copy(), c.qd.copy(), c.qdd.copy(), time=c.time)
+        new.commit()
+        self.view = None
 
     def dof_name(self, command: str, dof) -> str:
         model = self.require_model(command)
@@ -504,7 +532,8 @@ def pattern(kind: str, tag, *args) -> None:
     if tag in _state.patterns:
         _refuse(command, f"pattern {tag} already exists")
     if kind == "Plain":
-        m = _state.changing(command)
+        old = _state.adding_loads(command)
+        m = _state.model
         values, options = _split_options(command, args, {"-fact": 1, "-factor": 1})
         if len(values) != 1:
             _refuse(command, "takes tag tsTag")
@@ -513,6 +542,7 @@ def pattern(kind: str, tag, *args) -> None:
         factor = _number(command, factor, "-fact")
         p = m.pattern(tag, series if factor == 1.0 else _Scaled(series, factor))
         _state.pattern = _state.patterns[tag] = p
+        _state.carry_state(command, old)
     elif kind == "UniformExcitation":
         m = _state.require_model(command)
         values, options = _split_options(command, args, {"-accel": 1, "-fact": 1,
@@ -540,20 +570,23 @@ def _current_pattern(command: str):
 
 def load(tag, *values) -> None:
     """``load(node, *values)`` in the last Plain pattern."""
-    m = _state.changing("load")
+    old = _state.adding_loads("load")
+    m = _state.model
     if len(values) != m.ndf or any(isinstance(v, str) for v in values):
         _refuse("load", f"node {tag}: takes {m.ndf} values (options such as -const or -pattern "
                         "are not supported)")
     forces = {m.force_names[i]: _number("load", v, "value") for i, v in enumerate(values)}
     _current_pattern("load").load(_int("load", tag, "node"), **forces)
+    _state.carry_state("load", old)
 
 
 def sp(tag, dof, value) -> None:
     """``sp(node, dof, value)``: an imposed displacement in the last Plain pattern."""
-    _state.changing("sp")
+    old = _state.adding_loads("sp")
     name = _state.dof_name("sp", dof)
     _current_pattern("sp").impose(_int("sp", tag, "node"),
                                   **{name: _number("sp", value, "value")})
+    _state.carry_state("sp", old)
 
 
 def loadConst(*args) -> None:
@@ -636,6 +669,10 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
+    if beta and "truss" in (groups or {r.type_name for r in m.elements.values()}):
+        # OpenSees's truss takes no stiffness-proportional damping (its -doRayleigh is 0)
+        groups = tuple(sorted(set(groups or {r.type_name for r in m.elements.values()})
+                              - {"truss"}))
     if kind == "current":
         from fem import registry
         nonlinear = [t for t in (groups or {r.type_name for r in m.elements.values()})
@@ -759,19 +796,18 @@ def integrator(kind: str, *args) -> None:
         if len(values) == 4 and not values[2] == values[0] == values[3]:
             _refuse(command, "an adaptive load step (minLambda, maxLambda other than "
                              "dLambda) is not supported")
-        make = (lambda: _ZeroLoadControl()) if values[0] == 0.0 \
-            else (lambda: LoadControl(values[0]))
+        make = _ZeroLoadControl if values[0] == 0.0 else partial(LoadControl, values[0])
     elif kind == "DisplacementControl":
         if len(values) not in (3, 6):
             _refuse(command, "takes node dof incr [numIter dUmin dUmax]")
         if len(values) == 6 and not values[4] == values[2] == values[5]:
             _refuse(command, "an adaptive displacement step is not supported")
         name = _state.dof_name(command, int(values[1]))
-        make = (lambda: DisplacementControl(int(values[0]), name, values[2]))
+        make = partial(DisplacementControl, int(values[0]), name, values[2])
     elif kind == "Newmark":
         if len(values) != 2:
             _refuse(command, "takes gamma beta")
-        make = (lambda: Newmark(beta=values[1], gamma=values[0]))
+        make = partial(Newmark, beta=values[1], gamma=values[0])
     elif kind == "HHT":
         if len(values) not in (1, 3):
             _refuse(command, "takes alpha [gamma beta]")
@@ -782,7 +818,7 @@ def integrator(kind: str, *args) -> None:
                                      and math.isclose(values[2], (2 - alpha) ** 2 / 4)):
             _refuse(command, "gamma and beta other than 1.5 - alpha and (2 - alpha)^2 / 4 are "
                              "not supported")
-        make = (lambda: HHT(alpha - 1.0))
+        make = partial(HHT, alpha - 1.0)
     else:
         _refuse("integrator", f"{kind!r} is not supported (supported: LoadControl, "
                               "DisplacementControl, Newmark, HHT)")

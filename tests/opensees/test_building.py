@@ -15,9 +15,9 @@ from __future__ import annotations
 import os
 
 import pytest
-from bench import opensees_building as building
 
 import fem.opensees
+from bench import opensees_building as building
 
 CLAIM, BOUND = 0.005, 0.0015
 slow = pytest.mark.skipif(not os.environ.get("FEM_SLOW"), reason="slow: set FEM_SLOW=1")

@@ -1,0 +1,176 @@
+"""fem.opensees commands against real OpenSees on small models where fem's own API means
+something else (HHT's alpha, the Path series' end, loadConst -time, analyze's return code), the
+text recorders, and the one-line refusal of what is outside the subset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fem.opensees
+from fem.opensees import OpenSeesError
+
+REL = 1e-9  # linear models: both programs solve the same equations (measured ~1e-13)
+
+
+def _oscillator(ops, integrator, *, static_first=False, damping=False):
+    """One mass on an axial spring (2D truss, k = 3 kN/mm, m = 0.01), a Path load at dt 0.1 s:
+    with Newmark it ends at 0.5 and is zero after its end (a jump), with HHT it ends at 0
+    (continuous: OpenSees's HHT evaluates the load at t_n + alpha dt, fem's averages the step's
+    end values, which differ only across a jump); optionally a static load held by loadConst."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 2)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 100.0, 0.0, "-mass", 0.01, 0.01)
+    ops.fix(1, 1, 1)
+    ops.fix(2, 0, 1)
+    ops.uniaxialMaterial("Elastic", 1, 300.0)
+    ops.element("truss", 1, 1, 2, 1.0, 1)
+    if static_first:
+        ops.timeSeries("Linear", 1)
+        ops.pattern("Plain", 1, 1)
+        ops.load(2, 5.0, 0.0)
+        ops.constraints("Plain")
+        ops.numberer("Plain")
+        ops.system("BandGeneral")
+        ops.test("NormDispIncr", 1e-12, 10)
+        ops.algorithm("Newton")
+        ops.integrator("LoadControl", 0.5)
+        ops.analysis("Static")
+        assert ops.analyze(2) == 0
+        ops.loadConst("-time", 0.0)
+        ops.wipeAnalysis()
+    values = (0.0, 1.0, 0.5) if integrator[0] == "Newmark" else (0.0, 1.0, 0.5, 0.0)
+    ops.timeSeries("Path", 2, "-dt", 0.1, "-values", *values, "-factor", 2.0)
+    ops.pattern("Plain", 2, 2)
+    ops.load(2, 1.0, 0.0)
+    if damping:
+        ops.rayleigh(0.5, 0.0, 0.002, 0.0)
+    ops.constraints("Plain")
+    ops.numberer("Plain")
+    ops.system("BandGeneral")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Newton")
+    ops.integrator(*integrator)
+    ops.analysis("Transient")
+    out = []
+    for _ in range(40):
+        assert ops.analyze(1, 0.01) == 0
+        out.append((ops.getTime(), ops.nodeDisp(2, 1), ops.nodeVel(2, 1), ops.nodeAccel(2, 1)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("integrator", [("Newmark", 0.5, 0.25), ("HHT", 0.9), ("HHT", 2 / 3)])
+@pytest.mark.parametrize("static_first", [False, True])
+def test_transient_against_opensees(openseespy, integrator, static_first):
+    """The Path load ends at 0.2 s (free vibration after it, in both programs); HHT takes
+    OpenSees's alpha; loadConst holds the static load and restarts the clock."""
+    ours = _oscillator(fem.opensees, integrator, static_first=static_first)
+    theirs = _oscillator(openseespy, integrator, static_first=static_first)
+    np.testing.assert_allclose(ours[:, 0], theirs[:, 0], rtol=0, atol=1e-12)
+    for k in (1, 2, 3):
+        scale = np.max(np.abs(theirs[:, k]))
+        assert np.max(np.abs(ours[:, k] - theirs[:, k])) <= REL * scale, k
+
+
+def test_rayleigh_against_opensees(openseespy):
+    ours = _oscillator(fem.opensees, ("Newmark", 0.5, 0.25), damping=True)
+    theirs = _oscillator(openseespy, ("Newmark", 0.5, 0.25), damping=True)
+    assert np.max(np.abs(ours[:, 1] - theirs[:, 1])) <= REL * np.max(np.abs(theirs[:, 1]))
+
+
+def _failing(ops):
+    """A step that cannot converge in one iteration (NormDispIncr, maxIter 1)."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 2)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 100.0, 0.0)
+    ops.fix(1, 1, 1)
+    ops.fix(2, 0, 1)
+    ops.uniaxialMaterial("Elastic", 1, 300.0)
+    ops.element("truss", 1, 1, 2, 1.0, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 5.0, 0.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Plain")
+    ops.test("NormDispIncr", 1e-12, 1)
+    ops.algorithm("Newton")
+    ops.integrator("LoadControl", 1.0)
+    ops.analysis("Static")
+    return ops.analyze(1), ops.nodeDisp(2, 1), ops.getTime()
+
+
+def test_failed_step_returns_minus_three_and_reverts(openseespy):
+    assert _failing(fem.opensees) == _failing(openseespy) == (-3, 0.0, 0.0)
+
+
+def _recorded(ops, folder):
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 2)
+    for tag, x, y in ((1, 0.0, 0.0), (2, 144.0, 0.0), (3, 168.0, 0.0), (4, 72.0, 96.0)):
+        ops.node(tag, x, y)
+    for tag in (1, 2, 3):
+        ops.fix(tag, 1, 1)
+    ops.uniaxialMaterial("Elastic", 1, 3000.0)
+    for tag, i, area in ((1, 1, 10.0), (2, 2, 5.0), (3, 3, 5.0)):
+        ops.element("Truss", tag, i, 4, area, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(4, 100.0, -50.0)
+    ops.recorder("Node", "-file", str(folder / "disp.out"), "-time", "-node", 4, "-dof", 1, 2,
+                 "disp")
+    ops.recorder("Element", "-file", str(folder / "forces.out"), "-time", "-ele", 1, 2, 3,
+                 "forces")
+    ops.system("BandSPD")
+    ops.numberer("RCM")
+    ops.constraints("Plain")
+    ops.algorithm("Linear")
+    ops.integrator("LoadControl", 0.5)
+    ops.analysis("Static")
+    assert ops.analyze(2) == 0
+    ops.wipe()  # closes the files
+    return {name: (folder / name).read_text() for name in ("disp.out", "forces.out")}
+
+
+def test_text_recorders_write_what_opensees_writes(openseespy, tmp_path):
+    """The same lines, the same 6 significant digits (OpenSees's default precision)."""
+    (tmp_path / "os").mkdir()
+    (tmp_path / "fem").mkdir()
+    theirs = _recorded(openseespy, tmp_path / "os")
+    ours = _recorded(fem.opensees, tmp_path / "fem")
+    for name, text in theirs.items():
+        rows, other = [line.split() for line in ours[name].splitlines()], \
+            [line.split() for line in text.splitlines()]
+        assert [len(r) for r in rows] == [len(r) for r in other] == [len(other[0])] * 2, name
+        assert ours[name] == text, name
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda ops: ops.printModel(), "printModel: not supported"),
+    (lambda ops: ops.rigidDiaphragm(3, 1, 2), "rigidDiaphragm: not supported"),
+    (lambda ops: ops.geomTransf("PDelta", 1), "geomTransf: PDelta is not supported"),
+    (lambda ops: ops.uniaxialMaterial("Steel01", 1, 60.0, 29000.0, 0.01),
+     "uniaxialMaterial: type 'Steel01' is not supported (supported: Elastic)"),
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 1),
+     "element: type 'zeroLength' is not supported"),
+    (lambda ops: ops.test("NormDispIncr", 1e-8, 10, 0, 1), "only nType 2"),
+    (lambda ops: ops.algorithm("BFGS"), "algorithm: 'BFGS' is not supported"),
+    (lambda ops: ops.integrator("CentralDifference"), "integrator: 'CentralDifference'"),
+    (lambda ops: ops.node(3, 0.0, 1.0, "-disp", 1.0, 0.0), "node: option '-disp'"),
+])
+def test_outside_the_subset_is_one_clear_line(call, words):
+    fem.opensees.wipe()
+    fem.opensees.model("basic", "-ndm", 2, "-ndf", 3)
+    with pytest.raises(OpenSeesError) as info:
+        call(fem.opensees)
+    message = str(info.value)
+    assert words in message and "\n" not in message
+
+
+def test_model_change_after_an_analysis_is_refused():
+    fem.opensees.wipe()
+    _failing(fem.opensees)
+    with pytest.raises(OpenSeesError, match="node: the model cannot change after an analysis"):
+        fem.opensees.node(9, 1.0, 1.0)
