@@ -127,21 +127,24 @@ class _ProgressBar:
                    "word (a string). Repeat for several.")
 @click.option("--quiet", "-q", is_flag=True,
               help="No progress bar (there is none either when stderr is not a terminal).")
+@click.option("--opensees", is_flag=True,
+              help="Run SCRIPT as an openseespy script under fem.opensees (the default for a "
+                   "script that imports openseespy).")
 @clean_errors
-def run(script, out, assignments, quiet, debug):
+def run(script, out, assignments, quiet, opensees, debug):
     """Run the input script SCRIPT and write its results to an HDF5 file."""
-    result = _run_script(script, out, assignments, quiet, debug)
+    result = _run_script(script, out, assignments, quiet, debug, opensees=opensees)
     click.echo(f"{result.path}: complete, {result.rows} steps")
 
 
-def _run_script(script, out, assignments, quiet: bool, debug: bool):
+def _run_script(script, out, assignments, quiet: bool, debug: bool, opensees: bool = False):
     """Run `script` with a progress bar; return its `RunResult` when it completed, else print
     one error line (the traceback with `debug`) and exit (130 if interrupted, else 1)."""
     from fem.script import parse_assignments, run_script
 
     show = not quiet and sys.stderr.isatty()
     result = run_script(script, out, parse_assignments(assignments),
-                        progress=_ProgressBar() if show else None)
+                        progress=_ProgressBar() if show else None, opensees=opensees)
     if result.status == "complete":
         return result
     if debug and result.exception is not None:

@@ -206,8 +206,10 @@ def _line_in(exc: BaseException, path: Path) -> str:
     return f" ({path.name}, line {frames[-1].lineno})" if frames else ""
 
 
-def load_script(path) -> Script:
-    """Load (execute) the input script at `path` and check its contract."""
+def load_script(path, opensees: bool = False) -> Script:
+    """Load (execute) the input script at `path` and check its contract. An openseespy script
+    (one that imports openseespy, or any with `opensees`) is not executed here: it runs under
+    `fem.opensees` when the run starts (`fem.opensees.run`); it takes no parameters."""
     path = Path(path)
     if not path.is_file():
         raise ScriptError(f"script {path}: no such file")
@@ -215,6 +217,15 @@ def load_script(path) -> Script:
         source = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScriptError(f"script {path}: cannot read it ({exc})") from None
+    from fem.opensees.run import is_opensees_script, script_module
+
+    if opensees or is_opensees_script(source):
+        try:
+            module = script_module(path, source)
+        except SyntaxError as exc:
+            raise ScriptError(f"script {path}: syntax error at line {exc.lineno}: {exc.msg}") \
+                from None
+        return Script(path, module, {}, "", module.__doc__, source)
     stem = re.sub(r"\W", "_", path.stem)
     name = f"fem_script_{stem}_{next(_module_ids)}"
     loader = importlib.machinery.SourceFileLoader(name, str(path))
@@ -455,13 +466,14 @@ class RunResult:
 
 
 def run_script(script, out=None, params: dict | None = None, *, progress=None,
-               handle_signals: bool | None = None) -> RunResult:
+               handle_signals: bool | None = None, opensees: bool = False) -> RunResult:
     """Run the input script `script` (a path or a `Script`) with parameter overrides `params`
     (Python values), writing the results file `out` (default: the script's name with .h5, in
     the current folder). `handle_signals` (default: in the main thread) installs the SIGINT /
     SIGTERM handling of the module docstring for the duration of the run. Raises
-    `fem.results.lock.ResultsFileLocked` at once if another process writes `out`."""
-    s = script if isinstance(script, Script) else load_script(script)
+    `fem.results.lock.ResultsFileLocked` at once if another process writes `out`.
+    `opensees`: run `script` as an openseespy script (`load_script`)."""
+    s = script if isinstance(script, Script) else load_script(script, opensees)
     values = s.resolve(params or {})
     path = Path(out) if out is not None else Path.cwd() / f"{s.path.stem}.h5"
     if not path.parent.is_dir():

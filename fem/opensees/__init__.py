@@ -232,6 +232,7 @@ class _State:
 
 
 _state = _State()
+_capture = None  # a fem.opensees.run.Capture while `fem run` runs an openseespy script
 
 
 def _model() -> Model:
@@ -855,6 +856,8 @@ def _build_analysis():
         _refuse(f"integrator {kind}", str(exc))
     from fem.analysis import StaticAnalysis
     recorders = [*_state.recorders, _Printer()]
+    if _capture is not None:
+        recorders += _capture.start_analysis(m, _state.kind, list(_state.series.values()))
     if _state.kind == "Static":
         return StaticAnalysis(m, integ, _algorithm(), recorders=recorders)
     return TransientAnalysis(m, integ, _algorithm(), recorders=recorders,
@@ -894,6 +897,9 @@ def analyze(steps=1, dt=None) -> int:
             run.analyze(n)
     except AnalysisError:
         return -3
+    finally:
+        if _capture is not None:
+            _capture.progress(getTime(), 1.0)
     return 0
 
 
