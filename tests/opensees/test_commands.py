@@ -10,7 +10,7 @@ import pytest
 import fem.opensees
 from fem.opensees import OpenSeesError
 
-REL = 1e-9  # linear models: both programs solve the same equations (measured ~1e-13)
+REL = 1e-9  # linear models, the same equations in both programs (measured <= 4.8e-15)
 
 
 def _oscillator(ops, integrator, *, static_first=False, damping=False):

@@ -2,7 +2,7 @@
 and under fem.opensees with only the import changed: displacements, forces and periods agree.
 
 Elastic models, so both programs solve the same linear equations: the claim is 1e-6 relative
-(the issue's); the bound asserted is what the runs achieve, with margin (about 1e-12)."""
+(the issue's); measured <= 1.8e-14, asserted 1e-10."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 import fem.opensees
 
-REL = 1e-10  # measured: <= 3e-14 on these scripts (2 cores, numpy 2.4)
+REL = 1e-10  # measured: <= 1.8e-14 on these scripts (PortalFrame2d eigenvalues)
 
 
 def _both(run_example, openseespy, tmp_path, name):
