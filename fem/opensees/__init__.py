@@ -1068,20 +1068,48 @@ class _TextRecorder:
         self.file.close()
 
 
+class _ResultsRecorder:
+    """``recorder('hdf5', '-file', path)`` (fem's own): every committed step into fem's HDF5
+    results file (every node's displacement, velocity and acceleration), which ``fem info``,
+    ``fem plot`` and ``fem export`` read; complete when `wipe` closes it."""
+
+    def __init__(self, path, model):
+        from fem.recorders import NodeRecorder
+        from fem.results.writer import ResultsWriter
+
+        self.writer = ResultsWriter(path, model, [NodeRecorder(
+            "nodes", ("displacement", "velocity", "acceleration"))])
+
+    def record(self, domain) -> None:
+        self.writer.record(domain)
+
+    def close(self) -> None:
+        self.writer.close("complete")
+
+
 def recorder(kind: str, *args) -> int:
     """``recorder('Node', '-file', f, ['-time'], '-node', *tags | '-nodeRange', a, b, '-dof',
     *dofs, 'disp' | 'vel' | 'accel' | 'reaction')``, ``recorder('Element', '-file', f,
     ['-time'], '-ele', *tags | '-eleRange', a, b, response)`` (a response of `eleResponse`);
-    ``-precision n`` (default 6). Returns the recorder's tag."""
+    ``-precision n`` (default 6); ``recorder('hdf5', '-file', path)``: fem's results file
+    (`_ResultsRecorder`). Returns the recorder's tag."""
     m = _state.require_model("recorder")
     command = f"recorder {kind}"
+    if kind == "hdf5":
+        _, options = _split_options(command, args, {"-file": 1})
+        if "-file" not in options:
+            _refuse(command, "takes -file path")
+        _state.recorders.append(_ResultsRecorder(options["-file"][0], m))
+        _state.analysis = None
+        return len(_state.recorders)
     if kind == "Node":
         flags = {"-file": 1, "-time": 0, "-node": None, "-nodes": None, "-nodeRange": 2,
                  "-dof": None, "-precision": 1}
     elif kind == "Element":
         flags = {"-file": 1, "-time": 0, "-ele": None, "-eleRange": 2, "-precision": 1}
     else:
-        _refuse("recorder", f"type {kind!r} is not supported (supported: Node, Element)")
+        _refuse("recorder", f"type {kind!r} is not supported (supported: Node, Element, "
+                            "hdf5)")
     if not args or not isinstance(args[-1], str) or args[-1].startswith("-"):
         _refuse(command, "give the response last (disp, vel, accel, reaction; or an element "
                          "response)")

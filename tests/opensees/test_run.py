@@ -88,3 +88,18 @@ def test_cli_opensees_flag_for_a_script_without_import(tmp_path):
                                     "--out", str(out)], catch_exceptions=False)
     assert got.exit_code == 0, got.output
     assert "complete, 1 steps" in got.output
+
+
+def test_hdf5_recorder_writes_a_results_file(tmp_path):
+    import fem.opensees as ops
+
+    path = tmp_path / "osc.h5"
+    source = TRANSIENT.replace('ops.timeSeries("Linear", 1)',
+                               f'ops.recorder("hdf5", "-file", {str(path)!r})\n'
+                               'ops.timeSeries("Linear", 1)')
+    exec(compile(source.replace("openseespy.opensees", "fem.opensees"), "osc", "exec"), {})
+    ops.wipe()
+    got = CliRunner().invoke(main, ["info", str(path)])
+    assert got.exit_code == 0 and "complete" in got.output, got.output
+    with h5py.File(path) as f:
+        assert len(f["time"]) == 52
