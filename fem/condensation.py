@@ -106,7 +106,7 @@ class CondensingSolver:
         self.interior = np.setdiff1d(np.arange(n), self.interface)
         self._where = None  # per pattern: CSR positions of the interface block, of the rest
         self._cached: list[_Condensed] = []
-        self._lu = self._data = None
+        self._lu = self._data = self._part = None
         self.factorizations = 0  # new tangents factorized (either path)
         self.condensations = 0  # K_bb factorizations and W's formed
         self._misses = self._hits = 0
@@ -161,8 +161,10 @@ class CondensingSolver:
 
     def _positions(self, k: sp.csr_matrix):
         """(pattern id, interface-block positions and their (row, col) in S, the rest)."""
-        if self._where is not None and self._where[0] is k.indices:
-            return self._where
+        known = self._where
+        if known is not None and (known[0] is k.indices or (
+                len(known[0]) == len(k.indices) and np.array_equal(known[0], k.indices))):
+            return known
         n = k.shape[0]
         where = np.full(n, -1, dtype=np.int64)
         where[self.interface] = np.arange(len(self.interface))
@@ -238,8 +240,13 @@ def default_solver(domain):
     """The solver a transient analysis of `domain` uses by default: `CondensingSolver` when
     condensation applies and the model is above `fem.linsolve.DENSE_LIMIT` equations (below,
     the compiled step factorizes the whole system densely), else `LinearSolver`."""
-    if domain.nfree > DENSE_LIMIT:
-        solver = CondensingSolver(domain)
-        if solver.reason is None:
-            return solver
-    return LinearSolver(domain.label)
+    full = LinearSolver(domain.label)
+    if domain.nfree <= DENSE_LIMIT:
+        full.reason = (f"{domain.nfree} equations, up to {DENSE_LIMIT}: the whole system, "
+                       "compiled where the model allows")
+        return full
+    solver = CondensingSolver(domain, full)
+    if solver.reason is None:
+        return solver
+    full.reason = solver.reason
+    return full

@@ -187,6 +187,7 @@ class LinearSolver:
         self._umfpack = None  # `_UmfpackPattern` of the last K's pattern
         self.factorizations = 0
         self.analyses = 0  # UMFPACK symbolic analyses (one per sparsity pattern)
+        self.reason = None  # why not condensed, when `fem.condensation.default_solver` says
 
     @property
     def backend(self) -> str:
@@ -197,7 +198,7 @@ class LinearSolver:
     def settings(self) -> dict:
         """What the results file records (`fem.results.writer.describe`): the whole system is
         factorized (see `fem.condensation` for the other path)."""
-        return {"path": "full", "backend": self.backend}
+        return {"path": "full", "backend": self.backend, "reason": self.reason}
 
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if k.shape[0] == 0:

@@ -106,7 +106,7 @@ def test_which_path_ran_is_recorded_and_why_not():
     d = building.model.domain()
     solver = default_solver(d)  # 108 equations: the compiled step factorizes the whole system
     assert type(solver) is LinearSolver
-    analysis = TransientAnalysis(building.model, Newmark(), solver=CondensingSolver(d))
+    analysis = TransientAnalysis(building.model, Newmark(), solver=condensed(d))
     settings = describe(analysis)["solver"]["base"]
     assert settings["path"] == "condensed"
     assert settings["interface"] == 9 * 6 and settings["equations"] == 108
@@ -114,8 +114,10 @@ def test_which_path_ran_is_recorded_and_why_not():
     assert note.startswith("; linear solver: condensed onto 54 of 108 equations")
     tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
     assert type(default_solver(tall)) is CondensingSolver
-    flat = CondensingSolver(build_grid_building(4, 1, bearing="triple").model.domain())
-    assert flat.path == "full" and "touch 150 of 300 equations" in flat.reason
+    flat = default_solver(build_grid_building(4, 1, bearing="triple").model.domain())
+    assert type(flat) is LinearSolver and "touch 150 of 300 equations" in flat.reason
+    assert _solver_note({"solver": {"base": flat.settings()}}).startswith(
+        "; linear solver: whole system (the nonlinear elements (triple_fp) touch 150 of 300")
     # a linear model: nothing to condense
     model = Model(ndm=3)
     model.node(1, 0.0, 0.0, 0.0)
