@@ -17,6 +17,7 @@ The model lives in this module (one per process, as in openseespy); `wipe` start
 
 from __future__ import annotations
 
+import atexit
 import math
 from functools import partial
 from pathlib import Path as _FilePath
@@ -1071,7 +1072,7 @@ class _TextRecorder:
 class _ResultsRecorder:
     """``recorder('hdf5', '-file', path)`` (fem's own): every committed step into fem's HDF5
     results file (every node's displacement, velocity and acceleration), which ``fem info``,
-    ``fem plot`` and ``fem export`` read; complete when `wipe` closes it."""
+    ``fem plot`` and ``fem export`` read; complete when `wipe` closes it (or at exit)."""
 
     def __init__(self, path, model):
         from fem.recorders import NodeRecorder
@@ -1079,12 +1080,13 @@ class _ResultsRecorder:
 
         self.writer = ResultsWriter(path, model, [NodeRecorder(
             "nodes", ("displacement", "velocity", "acceleration"))])
+        atexit.register(self.close)  # a script that ends without wipe
 
     def record(self, domain) -> None:
         self.writer.record(domain)
 
     def close(self) -> None:
-        self.writer.close("complete")
+        self.writer.close("complete")  # again: nothing (the writer is closed)
 
 
 def recorder(kind: str, *args) -> int:
