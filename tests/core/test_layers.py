@@ -39,7 +39,8 @@ def modules() -> dict[str, Path]:
 
 
 def layer(module: str) -> int:
-    if module in CLI or module.startswith("fem.study"):  # studies run scripts, like `fem run`
+    # studies run scripts, like `fem run`; fem.opensees is a front end (it runs analyses)
+    if module in CLI or module.startswith(("fem.study", "fem.opensees")):
         return 4
     if module.startswith("fem.models"):
         return 3
