@@ -82,7 +82,8 @@ def test_static_then_transient_stages_and_progress(tmp_path):
     np.testing.assert_allclose(time[2:], 0.01 * np.arange(1, 51), atol=1e-12)
 
 
-def test_cli_opensees_flag_for_a_script_without_import(tmp_path):
+def test_cli_opensees_flag_for_a_script_without_import(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the script writes modes/Periods.txt
     out = tmp_path / "eig.h5"
     got = CliRunner().invoke(main, ["run", "--opensees", str(DATA / "EigenAnal_twoStoreyFrame1.py"),
                                     "--out", str(out)], catch_exceptions=False)
