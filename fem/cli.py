@@ -245,6 +245,8 @@ def plot(file, series, loops, trajectories, out, title, debug):
     with _open(file, warn=True) as res:
         if not (series or loops or trajectories):
             series, left = plotting.main_responses(res.peaks())
+            if not series and not res.rows:
+                raise plotting.PlotError(f"{res.path}: no recorded steps to plot")
             if left:
                 click.echo(f"note: plotted {len(series)} of the {len(series) + len(left)} "
                            f"responses; not plotted: {', '.join(left)} (name them: fem plot "

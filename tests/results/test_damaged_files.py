@@ -36,7 +36,10 @@ def test_a_truncated_run_file_is_reported_as_truncated_with_its_name(run_file, t
             result = fem(command[0], cut, *command[1:])
             lines = result.output.strip().splitlines()
             assert "Traceback" not in result.output and "KeyError" not in result.output
-            if result.exit_code:
+            if result.exit_code and lines[-1] == f"error: {cut}: no recorded steps to plot":
+                assert "truncated" in lines[0] and len(lines) == 2  # the warning, then why
+                refused += 1
+            elif result.exit_code:
                 assert result.exit_code == 1 and len(lines) == 1, result.output
                 assert lines[0].startswith(f"error: {cut}: truncated file ("), lines[0]
                 refused += 1
