@@ -31,7 +31,7 @@ def python_blocks(page: Path) -> list[str]:
 
 def test_every_page_with_python_is_covered():
     assert {p.name for p in PAGES if python_blocks(p)} == {
-        "README.md", "plugins.md", "results.md", "scripts.md"}
+        "README.md", "opensees.md", "plugins.md", "results.md", "scripts.md"}
 
 
 @pytest.fixture
