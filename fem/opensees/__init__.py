@@ -441,17 +441,81 @@ def _triple_fp(tag, nodes, args) -> None:
         tuple(friction), kv, rot.pop(), (L1, L2, L3), (d1, d2, d3), W, uy, k_stop))
 
 
+def _springs(command: str, tag, nodes, args, flags: dict) -> dict:
+    """The options of a zeroLength or twoNodeLink (``-mat`` tags ``-dir`` dirs, ``-orient``)
+    onto a fem `spring` (or `spring_dashpot`, when a material has eta) with the same basic
+    deformations; returns the remaining options."""
+    m = _state.model
+    flags = {"-mat": None, "-dir": None, **flags}
+    for a in args:
+        if isinstance(a, str) and a not in flags:
+            _refuse(command, f"option {a!r} is not supported (supported: {', '.join(flags)})")
+    values, options = _split_options(command, args, flags)
+    if values or "-mat" not in options or "-dir" not in options:
+        _refuse(command, "takes tag iNode jNode -mat *matTags -dir *dirs")
+    mats, dirs = options.pop("-mat"), options.pop("-dir")
+    if len(mats) != len(dirs) or not mats:
+        _refuse(command, f"{len(mats)} materials for {len(dirs)} directions")
+    k, c = np.zeros(6), np.zeros(6)
+    for mat, d in zip(mats, dirs, strict=True):
+        d = _int(command, d, "dir")
+        if not 1 <= d <= m.ndf:
+            _refuse(command, f"dir {d} out of range 1..{m.ndf} (the DOFs of a node)")
+        if k[d - 1] or c[d - 1]:
+            _refuse(command, f"dir {d} given twice")
+        k[d - 1] = _material(command, mat, elastic_only=False)
+        c[d - 1] = _state.materials[_int(command, mat, "material tag")][1]
+    params = dict(k=tuple(k))
+    if "-orient" in options:
+        v = [_number(command, x, "-orient") for x in options.pop("-orient")]
+        if len(v) != 6:
+            _refuse(command, "-orient takes x1 x2 x3 yp1 yp2 yp3")
+        params.update(x_axis=tuple(v[:3]), y_axis=tuple(v[3:]))
+    if np.any(c):
+        params["c"] = tuple(c)
+    try:
+        m.element("spring_dashpot" if np.any(c) else "spring", tag, nodes, **params)
+    except FEMError as exc:
+        _refuse(command, str(exc))
+    return options
+
+
+def _zero_length(tag, nodes, args) -> None:
+    command = "element zeroLength"
+    options = _springs(command, tag, nodes, args, {"-orient": None, "-doRayleigh": 1})
+    if "-doRayleigh" in options and _int(command, options["-doRayleigh"][0], "-doRayleigh"):
+        _refuse(command, "-doRayleigh 1 is not supported (fem's zeroLength springs take no "
+                         "Rayleigh damping)")
+
+
+def _two_node_link(tag, nodes, args) -> None:
+    command = "element twoNodeLink"
+    m = _state.model
+    for n in nodes:
+        m._require_node(n, command)
+    if not np.array_equal(m.nodes[nodes[0]], m.nodes[nodes[1]]):
+        _refuse(command, f"element {tag}: only coincident nodes are supported (a link with "
+                         "length has shear-distance and P-Delta terms fem's spring lacks)")
+    if "-orient" not in args:
+        _refuse(command, f"element {tag}: give -orient x1 x2 x3 yp1 yp2 yp3 (at zero length "
+                         "OpenSees 3.7.1 has no usable default axes: its forces are NaN)")
+    # at zero length the shear distance multiplies L = 0: -shearDist changes nothing
+    options = _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None})
+    options.pop("-shearDist", None)
+
+
 _ELEMENTS = {"elasticBeamColumn": _beam, "ElasticBeamColumn": _beam, "truss": _truss,
-             "Truss": _truss, "TripleFrictionPendulum": _triple_fp}
+             "Truss": _truss, "TripleFrictionPendulum": _triple_fp,
+             "zeroLength": _zero_length, "twoNodeLink": _two_node_link}
 
 
 def element(kind: str, tag, *args) -> None:
-    """``element(type, tag, iNode, jNode, ...)``: elasticBeamColumn, truss,
-    TripleFrictionPendulum (docs/opensees.md)."""
+    """``element(type, tag, iNode, jNode, ...)``: elasticBeamColumn, truss, zeroLength,
+    twoNodeLink, TripleFrictionPendulum (docs/opensees.md)."""
     _state.changing("element")
     if kind not in _ELEMENTS:
         _refuse("element", f"type {kind!r} is not supported (supported: elasticBeamColumn, "
-                           "truss, TripleFrictionPendulum)")
+                           "truss, zeroLength, twoNodeLink, TripleFrictionPendulum)")
     if len(args) < 2:
         _refuse(f"element {kind}", "needs two nodes")
     nodes = (_int("element", args[0], "node"), _int("element", args[1], "node"))
@@ -671,10 +735,12 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
-    if beta and "truss" in (groups or {r.type_name for r in m.elements.values()}):
-        # OpenSees's truss takes no stiffness-proportional damping (its -doRayleigh is 0)
+    undamped = {"truss", "spring", "spring_dashpot"}
+    if beta and undamped & set(groups or {r.type_name for r in m.elements.values()}):
+        # OpenSees's truss and zeroLength take no stiffness-proportional damping (their
+        # -doRayleigh is 0)
         groups = tuple(sorted(set(groups or {r.type_name for r in m.elements.values()})
-                              - {"truss"}))
+                              - undamped))
     if kind == "current":
         from fem import registry
         nonlinear = [t for t in (groups or {r.type_name for r in m.elements.values()})

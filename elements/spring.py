@@ -1,0 +1,121 @@
+"""Springs: a two-node link with an elastic (and optionally viscous) force per local DOF
+direction (OpenSees's zeroLength with Elastic materials).
+
+Each node uses all its ndf DOFs. Local axes from the orientation vectors: x = `x_axis`,
+z = x cross `y_axis`, y = z cross x (normalized; the node coordinates do not enter, so the
+nodes may coincide). In 2D the axes are those of 3D with their first two components (the
+vectors must lie in the X-Y plane) and the rotation is about Z. The basic deformations, one
+per DOF direction d = 1..ndf of a node in local axes (translations then rotations, as
+OpenSees numbers them)::
+
+    u_b[d] = (u_j - u_i) . e_d          (translations; rotations alike, with the rotations)
+
+and the basic forces q_b = k u_b (+ c v_b for `spring_dashpot`, v_b the deformation rate);
+the nodal forces are B^T q_b (node j gets +q, node i -q, in global axes).
+
+Parameters: `k` (6,) stiffness per direction (force/length, moment/rad), entries past ndf
+zero; `x_axis`, `y_axis` (3,) orientation (defaults global X and Y); `spring_dashpot` adds
+`c` (6,), the viscous coefficient per direction (force time/length; OpenSees's Elastic eta).
+Responses: ``basic_force`` and ``basic_deformation`` (ndf components).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from fem.elements import transforms
+from fem.elements.base import Param
+from fem.elements.link import TwoNodeLink
+
+
+def spring_axes(x_axis: np.ndarray, y_axis: np.ndarray, ndm: int) -> np.ndarray:
+    """Local axes (n, ndm, ndm), rows in global components, from x and the y-side vector."""
+    x = x_axis / np.linalg.norm(x_axis, axis=1)[:, None]
+    z = np.cross(x, y_axis)
+    z /= np.linalg.norm(z, axis=1)[:, None]
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=1)[:, :ndm, :ndm]
+
+
+def _check_axes(params: dict, ndm: int) -> None:
+    x, y = np.asarray(params["x_axis"], float), np.asarray(params["y_axis"], float)
+    if np.linalg.norm(np.cross(x, y)) <= 1e-9 * np.linalg.norm(x) * np.linalg.norm(y):
+        raise ValueError(f"x_axis {tuple(x.tolist())} and y_axis {tuple(y.tolist())} must "
+                         "not be parallel (or zero)")
+    if ndm == 2 and (x[2] != 0.0 or y[2] != 0.0):
+        raise ValueError("in 2D x_axis and y_axis must lie in the X-Y plane (third "
+                         "component 0)")
+
+
+class Spring(TwoNodeLink):
+    params = {
+        "k": Param(shape=(6,), doc="stiffness per local DOF direction 1..ndf"),
+        "x_axis": Param((1.0, 0.0, 0.0), shape=(3,), doc="local x"),
+        "y_axis": Param((0.0, 1.0, 0.0), shape=(3,), doc="vector on the local y side"),
+    }
+    linear = True
+
+    @classmethod
+    def check_element(cls, params, ndm, ndf):
+        _check_axes(params, ndm)
+        for name in ("k", "c"):
+            if name in params and np.any(np.asarray(params[name])[ndf:] != 0.0):
+                raise ValueError(f"parameter {name!r}: entries past the {ndf} DOFs of a "
+                                 "node must be 0")
+
+    @classmethod
+    def example(cls, ndm):
+        coords = np.zeros((2, ndm))
+        return coords, dict(k=(3.0, 2.0, 1.5, 4.0, 5.0, 6.0)[:ndm + 1] + (0.0,) * (5 - ndm),
+                            x_axis=(0.6, 0.8, 0.0), y_axis=(-0.8, 0.6, 0.0)), 0.1
+
+    def basic_matrix(self):
+        lam = spring_axes(self.p["x_axis"], self.p["y_axis"], self.ndm)
+        t = transforms.node_rotation(lam, tuple(range(self.ndf)), self.ndm)
+        return np.concatenate([-t, t], axis=2)
+
+    def _basic_diagonal(self, name: str) -> np.ndarray:
+        values = self.p[name][:, :self.ndf]
+        return values[:, :, None] * np.eye(self.ndf)
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        self.kb = self._basic_diagonal("k")
+
+    def initial_basic_stiffness(self):
+        return self.kb
+
+    def basic_update(self):
+        self.qb = self.p["k"][:, :self.ndf] * self.ub
+
+    def response_components(self):
+        names = tuple(f"d{i + 1}" for i in range(self.ndf))
+        return {"force": tuple(f"f{i}" for i in range(self.nedof)), "basic_force": names,
+                "basic_deformation": names}
+
+    def get_response(self, name):
+        if name == "basic_force":
+            return self.qb.copy()
+        if name == "basic_deformation":
+            return self.ub.copy()
+        return super().get_response(name)
+
+
+class SpringDashpot(Spring):
+    """A `Spring` with a viscous force c v_b per direction in parallel (rate dependent, so
+    the domain updates it every iteration: not a linear type)."""
+
+    params = {**Spring.params,
+              "c": Param(shape=(6,), doc="viscous coefficient per local DOF direction")}
+    linear = False
+
+    @classmethod
+    def example(cls, ndm):
+        coords, params, scale = super().example(ndm)
+        return coords, dict(params, c=tuple(0.5 * np.asarray(params["k"]))), scale
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        self.cb = self._basic_diagonal("c")
+
+    def basic_update(self):
+        self.qb = self.p["k"][:, :self.ndf] * self.ub + self.p["c"][:, :self.ndf] * self.vb

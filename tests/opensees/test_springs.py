@@ -1,0 +1,118 @@
+"""zeroLength and twoNodeLink (Elastic materials, with and without eta) under fem.opensees
+against real OpenSees: fem's `spring` / `spring_dashpot` have the same basic deformations, so
+the linear models agree to round-off."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fem.opensees
+from fem.opensees import OpenSeesError
+
+REL = 1e-10  # the same linear equations in both programs
+
+
+def _springs_3d(ops, kind="zeroLength", orient=True):
+    """Node 2 on three Elastic springs to the fixed node 1 (six directions, skewed local axes
+    with -orient) and a cantilever beam to the fixed node 3; a static load at node 2."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, 0.0)
+    ops.node(3, 0.0, 0.0, 300.0)
+    ops.fix(1, 1, 1, 1, 1, 1, 1)
+    ops.fix(3, 1, 1, 1, 1, 1, 1)
+    for tag, E in enumerate((30.0, 20.0, 45.0, 8.0e4, 6.0e4, 5.0e4), start=1):
+        ops.uniaxialMaterial("Elastic", tag, E)
+    extra = ("-orient", 1.0, 2.0, 0.5, -1.0, 1.0, 0.3) if orient else ()
+    ops.element(kind, 1, 1, 2, "-mat", 1, 2, 3, 4, 5, 6, "-dir", 1, 2, 3, 4, 5, 6, *extra)
+    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Plain")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Linear")
+    ops.integrator("LoadControl", 1.0)
+    ops.analysis("Static")
+    assert ops.analyze(1) == 0
+    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
+            np.array(ops.eleResponse(1, "basicForce")))
+
+
+@pytest.mark.parametrize("kind,orient", [("zeroLength", True), ("zeroLength", False),
+                                         ("twoNodeLink", True)])
+def test_3d_springs_static_against_opensees(openseespy, kind, orient):
+    for ours, theirs in zip(_springs_3d(fem.opensees, kind, orient),
+                            _springs_3d(openseespy, kind, orient), strict=True):
+        scale = np.max(np.abs(theirs))
+        assert np.max(np.abs(ours - theirs)) <= REL * scale
+
+
+def _oscillator_2d(ops, eta, kind="zeroLength"):
+    """A mass on a 2D zeroLength along a skewed axis (-orient), Elastic with damping eta,
+    released from a static displacement (Newmark, 200 steps of 0.01 s)."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, "-mass", 0.02, 0.02, 0.0)
+    ops.fix(1, 1, 1, 1)
+    ops.fix(2, 0, 0, 1)
+    ops.uniaxialMaterial("Elastic", 1, 4.0, eta)
+    ops.uniaxialMaterial("Elastic", 2, 1.0, 0.5 * eta)
+    ops.element(kind, 1, 1, 2, "-mat", 1, 2, "-dir", 1, 2,
+                "-orient", 0.8, 0.6, 0.0, -0.6, 0.8, 0.0)
+    ops.timeSeries("Path", 1, "-dt", 0.5, "-values", 1.0, 1.0, 0.0)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 1.0, 0.5, 0.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Plain")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Newton")
+    ops.integrator("Newmark", 0.5, 0.25)
+    ops.analysis("Transient")
+    out = []
+    for _ in range(200):
+        assert ops.analyze(1, 0.01) == 0
+        out.append(ops.nodeDisp(2)[:2] + ops.nodeVel(2)[:2] + ops.eleForce(1)[3:5])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("eta", [0.0, 0.03])
+def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
+    """eta is a viscous force eta * (deformation rate) in OpenSees's Elastic: fem's
+    spring_dashpot; the free vibration after the load decays with it."""
+    ours, theirs = _oscillator_2d(fem.opensees, eta), _oscillator_2d(openseespy, eta)
+    scale = np.max(np.abs(theirs), axis=0)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) <= REL * scale)
+    if eta:
+        undamped = _oscillator_2d(openseespy, 0.0)
+        assert np.max(np.abs(theirs[-50:, 0])) < 0.5 * np.max(np.abs(undamped[-50:, 0]))
+
+
+@pytest.mark.parametrize("call,words", [
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 1, "-doRayleigh", 1),
+     "-doRayleigh 1"),
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 4), "dir 4 out of"),
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, 1, "-dir", 1), "2 materials"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 3, "-mat", 1, "-dir", 1), "coincident"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1, "-pDelta", 0.5,
+                             0.5, "-orient", 1, 0, 0, 0, 1, 0), "-pDelta"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
+])
+def test_spring_refusals_are_one_line(call, words):
+    ops = fem.opensees
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0)
+    ops.node(3, 10.0, 0.0)
+    ops.uniaxialMaterial("Elastic", 1, 4.0)
+    with pytest.raises(OpenSeesError, match=words) as info:
+        call(ops)
+    assert "\n" not in str(info.value)
