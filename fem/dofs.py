@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from fem.constraints import EqualDOF
+from fem.constraints import EqualDOF, RigidDiaphragm
 from fem.errors import ModelError
 
 
@@ -33,6 +33,12 @@ def constraint_rows(model, node_index: dict[int, int]) -> dict[int, list[tuple[i
                 rows[s0 + k] = [(m0 + k, 1.0)]
             continue
         r = np.subtract(model.nodes[c.slave], model.nodes[c.master])
+        if isinstance(c, RigidDiaphragm):  # in-plane axes b, c with (perp, b, c) cyclic:
+            a, b, k = c.perp, (c.perp + 1) % 3, (c.perp + 2) % 3  # u_s = u_m + theta_a e_a x r
+            rows[s0 + b] = [(m0 + b, 1.0), (m0 + 3 + a, -r[k])]
+            rows[s0 + k] = [(m0 + k, 1.0), (m0 + 3 + a, r[b])]
+            rows[s0 + 3 + a] = [(m0 + 3 + a, 1.0)]
+            continue
         if ndm == 2:  # (ux, uy, rz): u_s = u_m - theta r_y, v_s = v_m + theta r_x
             rows[s0] = [(m0, 1.0), (m0 + 2, -r[1])]
             rows[s0 + 1] = [(m0 + 1, 1.0), (m0 + 2, r[0])]

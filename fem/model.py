@@ -26,7 +26,7 @@ import numpy as np
 from sortedcontainers import SortedDict
 
 from fem import registry
-from fem.constraints import EqualDOF, RigidBeam
+from fem.constraints import EqualDOF, RigidBeam, RigidDiaphragm
 from fem.domain import Domain
 from fem.errors import ModelError
 from fem.groundmotion import excitation
@@ -78,7 +78,7 @@ class Model:
         self.fixities: dict[int, set[int]] = {}
         self.masses: dict[int, np.ndarray] = {}
         self.elements: SortedDict = SortedDict()
-        self.constraints: list[EqualDOF | RigidBeam] = []
+        self.constraints: list[EqualDOF | RigidBeam | RigidDiaphragm] = []
         self._slave_dofs: dict[tuple[int, int], str] = {}
         self.patterns: dict = {}
         self.responses = ResponseSet()  # named derived responses (fem.responses)
@@ -255,6 +255,35 @@ class Model:
         self.constraints.append(RigidBeam(master, slave))
         for c in range(self.ndf):
             self._slave_dofs[(slave, c)] = what
+        self._changed()
+
+    def rigid_diaphragm(self, perp: str, master: int, *slaves: int) -> None:
+        """Tie each of `slaves` to `master` as a rigid body in the plane normal to axis `perp`
+        ("x", "y" or "z"; "z" for a floor): exact constraints on the in-plane translations and
+        the rotation about `perp`, u_s = u_m + theta_m x r in the plane (linearized, as
+        OpenSees's ``rigidDiaphragm``). 3D with 6 DOFs per node; every node in the plane."""
+        what = "rigid_diaphragm"
+        if (self.ndm, self.ndf) != (3, 6):
+            raise ModelError(f"{what} needs a 3D model with 6 DOFs per node")
+        if perp not in ("x", "y", "z"):
+            raise ModelError(f"{what}: perp must be 'x', 'y' or 'z', got {perp!r}")
+        a = "xyz".index(perp)
+        master = self._require_node(master, what)
+        if not slaves:
+            raise ModelError(f"{what} {master}: give the slave nodes")
+        comps = ((a + 1) % 3, (a + 2) % 3, 3 + a)
+        for slave in slaves:
+            slave = self._require_node(slave, what)
+            if slave == master:
+                raise ModelError(f"{what}: master and slave are the same node {master}")
+            if self.nodes[slave][a] != self.nodes[master][a]:
+                raise ModelError(f"{what} {master}: slave node {slave} is not in the plane "
+                                 f"{perp} = {self.nodes[master][a]:g} of the master")
+            here = f"{what} {master} -> {slave}"
+            self._add_slave_dofs(slave, comps, here)
+            self.constraints.append(RigidDiaphragm(master, slave, a))
+            for c in comps:
+                self._slave_dofs[(slave, c)] = here
         self._changed()
 
     # ------------------------------------------------------------------ loads

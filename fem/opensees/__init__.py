@@ -315,6 +315,20 @@ def rigidLink(kind: str, retained, constrained) -> None:
         _refuse("rigidLink", f"type {kind!r} is not supported (supported: beam, bar)")
 
 
+def rigidDiaphragm(perp, retained, *constrained) -> None:
+    """``rigidDiaphragm(perpDirn, rNode, *cNodes)``: each cNode moves with rNode as a rigid
+    body in the plane normal to perpDirn (1, 2 or 3), exactly (`Model.rigid_diaphragm`)."""
+    m = _state.changing("rigidDiaphragm")
+    k = _int("rigidDiaphragm", perp, "perpDirn")
+    if k not in (1, 2, 3):
+        _refuse("rigidDiaphragm", f"perpDirn must be 1, 2 or 3, got {k}")
+    try:
+        m.rigid_diaphragm("xyz"[k - 1], _int("rigidDiaphragm", retained, "rNode"),
+                          *[_int("rigidDiaphragm", c, "cNode") for c in constrained])
+    except FEMError as exc:
+        _refuse("rigidDiaphragm", str(exc))
+
+
 def uniaxialMaterial(kind: str, tag, *args) -> None:
     """``uniaxialMaterial('Elastic', tag, E, [eta])``: the only material (elastic elements,
     springs and the triple FP's vertical and rotational behaviour take it)."""
@@ -1222,7 +1236,8 @@ def recorder(kind: str, *args) -> int:
 
 # ---------------------------------------------------------------------- outside the subset
 SUPPORTED = (
-    "wipe", "model", "node", "mass", "fix", "equalDOF", "rigidLink", "uniaxialMaterial",
+    "wipe", "model", "node", "mass", "fix", "equalDOF", "rigidLink", "rigidDiaphragm",
+    "uniaxialMaterial",
     "frictionModel", "geomTransf", "element", "timeSeries", "pattern", "load", "sp",
     "loadConst", "setTime", "getTime", "rayleigh", "region", "constraints", "numberer",
     "system", "test", "algorithm", "integrator", "analysis", "wipeAnalysis", "analyze",
@@ -1231,7 +1246,7 @@ SUPPORTED = (
     "eleResponse", "recorder")
 # openseespy commands outside the subset: each raises one line saying so
 UNSUPPORTED = (
-    "rigidDiaphragm", "printModel", "section", "fiber", "patch", "layer", "beamIntegration",
+    "printModel", "section", "fiber", "patch", "layer", "beamIntegration",
     "nDMaterial", "eleLoad", "imposedMotion", "groundMotion", "remove", "reset", "fixX",
     "fixY", "fixZ", "block2D", "block3D", "mesh", "remesh", "parameter", "updateParameter",
     "sensitivityAlgorithm", "record", "database", "save", "restore", "modalDamping",

@@ -43,7 +43,7 @@ import h5py
 import numpy as np
 
 from fem._version import __version__
-from fem.constraints import EqualDOF, RigidBeam
+from fem.constraints import EqualDOF, RigidBeam, RigidDiaphragm
 from fem.errors import AnalysisError, FEMError, ModelError
 from fem.expressions import BulkResponses, Channel, Expression
 from fem.recorders import NodeRecorder, Recorder
@@ -778,6 +778,10 @@ def write_model(g, model) -> None:
     cons["equal_dof_dofs"] = mask
     cons["rigid_beam_nodes"] = np.array([(k.master, k.slave) for k in rigid],
                                         np.int64).reshape(-1, 2)
+    diaphragms = [k for k in model.constraints if isinstance(k, RigidDiaphragm)]
+    if diaphragms:  # written only when there are some (files without keep their layout)
+        cons["rigid_diaphragm_nodes"] = np.array([(k.master, k.slave, k.perp)
+                                                  for k in diaphragms], np.int64)
     patterns = g.create_group("patterns", track_order=True)
     for name, pattern in model.patterns.items():
         p = patterns.create_group(str(name).replace("/", "_"))

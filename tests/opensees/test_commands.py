@@ -149,12 +149,12 @@ def test_text_recorders_write_what_opensees_writes(openseespy, tmp_path):
 
 @pytest.mark.parametrize("call, words", [
     (lambda ops: ops.printModel(), "printModel: not supported"),
-    (lambda ops: ops.rigidDiaphragm(3, 1, 2), "rigidDiaphragm: not supported"),
+    (lambda ops: ops.rigidDiaphragm(3, 1, 2), "rigidDiaphragm: rigid_diaphragm needs a 3D"),
     (lambda ops: ops.geomTransf("PDelta", 1), "geomTransf: PDelta is not supported"),
     (lambda ops: ops.uniaxialMaterial("Steel01", 1, 60.0, 29000.0, 0.01),
      "uniaxialMaterial: type 'Steel01' is not supported (supported: Elastic)"),
-    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 1),
-     "element: type 'zeroLength' is not supported"),
+    (lambda ops: ops.element("flatSliderBearing", 1, 1, 2, 1, 1, 1e3, "-P", 1, "-Mz", 1),
+     "element: type 'flatSliderBearing' is not supported"),
     (lambda ops: ops.test("NormDispIncr", 1e-8, 10, 0, 1), "only nType 2"),
     (lambda ops: ops.algorithm("BFGS"), "algorithm: 'BFGS' is not supported"),
     (lambda ops: ops.integrator("CentralDifference"), "integrator: 'CentralDifference'"),

@@ -10,7 +10,7 @@ import pytest
 import fem.opensees
 from fem.opensees import OpenSeesError
 
-REL = 1e-10  # the same linear equations in both programs
+REL = 1e-10  # the same linear equations in both programs (measured <= 4.2e-15)
 
 
 def _springs_3d(ops, kind="zeroLength", orient=True):
@@ -116,3 +116,60 @@ def test_spring_refusals_are_one_line(call, words):
     with pytest.raises(OpenSeesError, match=words) as info:
         call(ops)
     assert "\n" not in str(info.value)
+
+
+def _diaphragm_frame(ops):
+    """A one-storey 3D frame: four columns, a floor of four nodes tied by rigidDiaphragm to
+    a master node off the centre (with most of the floor's mass and rotational inertia; some
+    on the floor nodes, which fem and OpenSees carry through the constraint), a static
+    lateral load with torsion, then the periods."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    corners = [(0.0, 0.0), (600.0, 0.0), (600.0, 400.0), (0.0, 400.0)]
+    for k, (x, y) in enumerate(corners, start=1):
+        ops.node(k, x, y, 0.0)
+        ops.fix(k, 1, 1, 1, 1, 1, 1)
+        ops.node(10 + k, x, y, 350.0, "-mass", 0.05, 0.05, 0.05, 0.0, 0.0, 0.0)
+    ops.node(20, 250.0, 180.0, 350.0, "-mass", 0.8, 0.8, 0.0, 0.0, 0.0, 4.0e4)
+    ops.fix(20, 0, 0, 1, 1, 1, 0)
+    ops.rigidDiaphragm(3, 20, 11, 12, 13, 14)
+    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+    for k in range(1, 5):
+        Iy, Iz = (9.0e3, 5.0e3) if k % 2 else (6.0e3, 8.0e3)
+        ops.element("elasticBeamColumn", k, k, 10 + k, 200.0, 200.0, 80.0, 4.0e3, Iy, Iz, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(20, 10.0, 4.0, 0.0, 0.0, 0.0, 500.0)
+    ops.load(13, 0.0, 0.0, -20.0, 0.0, 0.0, 0.0)
+    ops.system("BandGeneral")
+    ops.numberer("RCM")
+    ops.constraints("Transformation")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Linear")
+    ops.integrator("LoadControl", 1.0)
+    ops.analysis("Static")
+    assert ops.analyze(1) == 0
+    disp = np.array([ops.nodeDisp(n) for n in (20, 11, 12, 13, 14)])
+    periods = 2 * np.pi / np.sqrt(np.array(ops.eigen(2)))
+    return disp, periods
+
+
+def test_rigid_diaphragm_against_opensees(openseespy):
+    """fem's constraint is exact, as OpenSees's Transformation handler: the floor nodes' in-plane
+    motion follows the master's, the vertical load at node 13 stays off the diaphragm."""
+    ours, theirs = _diaphragm_frame(fem.opensees), _diaphragm_frame(openseespy)
+    assert np.max(np.abs(ours[0] - theirs[0])) <= REL * np.max(np.abs(theirs[0]))
+    np.testing.assert_allclose(ours[1], theirs[1], rtol=REL)
+    d = ours[0]  # node 11 at (0, 0) from the master at (250, 180): u = u_m - r_y theta_z
+    assert abs(d[1, 0] - (d[0, 0] + 180.0 * d[0, 5])) <= 1e-12 * abs(d[0, 0])
+    assert d[3, 2] < 0.0  # the vertical DOFs stay free
+
+
+def test_rigid_diaphragm_refuses_a_node_off_its_plane():
+    ops = fem.opensees
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 3.0)
+    ops.node(2, 1.0, 0.0, 3.5)
+    with pytest.raises(OpenSeesError, match="slave node 2 is not in the plane z = 3"):
+        ops.rigidDiaphragm(3, 1, 2)
