@@ -518,18 +518,61 @@ def _two_node_link(tag, nodes, args) -> None:
     options.pop("-shearDist", None)
 
 
+def _single_fp(tag, nodes, args) -> None:
+    """``singleFPBearing tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag
+    [-shearDist sDratio] [-mass m] [-iter maxIter tol]`` (2D) onto fem's `fp_link` with the
+    plastic (return-mapping) friction: R = Reff, k_elastic = kInit, kv = E of -P, k_rot = E
+    of -Mz, shear_location = sDratio L. The differences (docs/opensees.md): OpenSees adds
+    P-Delta moments and takes the normal force with a second-order shear term."""
+    command = "element singleFPBearing"
+    m = _state.model
+    if (m.ndm, m.ndf) != (2, 3):
+        _refuse(command, "only 2D models with 3 DOFs per node are supported (3D: the "
+                         "rotation materials and axes are not mapped yet)")
+    flags = {"-P": 1, "-Mz": 1, "-shearDist": 1, "-mass": 1, "-iter": 2}
+    for a in args:
+        if isinstance(a, str) and a not in flags:
+            _refuse(command, f"option {a!r} is not supported (supported: {', '.join(flags)})")
+    values, options = _split_options(command, args, flags)
+    if len(values) != 3 or "-P" not in options or "-Mz" not in options:
+        _refuse(command, "takes tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag")
+    frn = _int(command, values[0], "friction model tag")
+    if frn not in _state.friction:
+        _refuse(command, f"frictionModel {frn} does not exist")
+    for n in nodes:
+        m._require_node(n, command)
+    length = float(np.linalg.norm(np.subtract(m.nodes[nodes[1]], m.nodes[nodes[0]])))
+    if length == 0.0:
+        _refuse(command, f"element {tag}: coincident nodes are not supported (fem's fp_link "
+                         "takes its axis from the nodes: give jNode above iNode)")
+    ratio = _number(command, options.get("-shearDist", [0.0])[0], "-shearDist")
+    if not 0.0 <= ratio <= 1.0:
+        _refuse(command, f"-shearDist must be in [0, 1], got {ratio:g}")
+    params = dict(_state.friction[frn], R=_number(command, values[1], "Reff"),
+                  hysteresis="plastic", k_elastic=_number(command, values[2], "kInit"),
+                  kv=_material(command, options["-P"][0]),
+                  k_rot=_material(command, options["-Mz"][0]), shear_location=ratio * length,
+                  mass=_number(command, options.get("-mass", [0.0])[0], "-mass"))
+    try:
+        m.element("fp_link", tag, nodes, **params)
+    except FEMError as exc:
+        _refuse(command, str(exc))
+
+
 _ELEMENTS = {"elasticBeamColumn": _beam, "ElasticBeamColumn": _beam, "truss": _truss,
              "Truss": _truss, "TripleFrictionPendulum": _triple_fp,
-             "zeroLength": _zero_length, "twoNodeLink": _two_node_link}
+             "zeroLength": _zero_length, "twoNodeLink": _two_node_link,
+             "singleFPBearing": _single_fp}
 
 
 def element(kind: str, tag, *args) -> None:
     """``element(type, tag, iNode, jNode, ...)``: elasticBeamColumn, truss, zeroLength,
-    twoNodeLink, TripleFrictionPendulum (docs/opensees.md)."""
+    twoNodeLink, singleFPBearing, TripleFrictionPendulum (docs/opensees.md)."""
     _state.changing("element")
     if kind not in _ELEMENTS:
         _refuse("element", f"type {kind!r} is not supported (supported: elasticBeamColumn, "
-                           "truss, zeroLength, twoNodeLink, TripleFrictionPendulum)")
+                           "truss, zeroLength, twoNodeLink, singleFPBearing, "
+                           "TripleFrictionPendulum)")
     if len(args) < 2:
         _refuse(f"element {kind}", "needs two nodes")
     nodes = (_int("element", args[0], "node"), _int("element", args[1], "node"))

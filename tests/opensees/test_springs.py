@@ -1,6 +1,7 @@
-"""zeroLength and twoNodeLink (Elastic materials, with and without eta) under fem.opensees
-against real OpenSees: fem's `spring` / `spring_dashpot` have the same basic deformations, so
-the linear models agree to round-off."""
+"""zeroLength and twoNodeLink (Elastic materials, with and without eta), rigidDiaphragm and
+singleFPBearing under fem.opensees against real OpenSees: fem's `spring` / `spring_dashpot`
+have the same basic deformations and its diaphragm is exact, so those linear models agree to
+round-off; the single FP bearing differs by OpenSees's normal-force term, quantified."""
 
 from __future__ import annotations
 
@@ -104,6 +105,11 @@ def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1, "-pDelta", 0.5,
                              0.5, "-orient", 1, 0, 0, 0, 1, 0), "-pDelta"),
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
+    (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
+                  ops.element("singleFPBearing", 1, 1, 2, 1, 2000.0, 600.0, "-P", 1, "-Mz",
+                              1)), "coincident nodes"),
+    (lambda ops: ops.element("singleFPBearing", 1, 1, 3, 1, 2000.0, 600.0, "-P", 1, "-Mz",
+                             1, "-orient", 0, 1, 0, -1, 0, 0), "option '-orient'"),
 ])
 def test_spring_refusals_are_one_line(call, words):
     ops = fem.opensees
@@ -173,3 +179,61 @@ def test_rigid_diaphragm_refuses_a_node_off_its_plane():
     ops.node(2, 1.0, 0.0, 3.5)
     with pytest.raises(OpenSeesError, match="slave node 2 is not in the plane z = 3"):
         ops.rigidDiaphragm(3, 1, 2)
+
+
+W, R, MU = 1000.0, 2000.0, 0.06  # kN, mm: the single FP bearing's load, radius, friction
+
+
+def _single_fp_push(ops, amp=150.0, n=100):
+    """A 2D singleFPBearing (Coulomb friction) under a constant vertical load W, its top
+    node pushed through two cycles of +-amp (a static sp with a sine Path, 4n steps); the top
+    rotation fixed (no P-Delta moments act on the free DOFs). Rows: u, V, N, vertical disp."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 50.0)
+    ops.fix(1, 1, 1, 1)
+    ops.fix(2, 0, 0, 1)
+    ops.frictionModel("Coulomb", 1, MU)
+    ops.uniaxialMaterial("Elastic", 1, 1.0e5)
+    ops.uniaxialMaterial("Elastic", 2, 1.0e6)
+    ops.element("singleFPBearing", 1, 1, 2, 1, R, 600.0, "-P", 1, "-Mz", 2)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 0.0, -W, 0.0)
+    t = np.linspace(0.0, 4.0, 4 * n + 1)
+    ops.timeSeries("Path", 2, "-time", *t.tolist(),
+                   "-values", *(amp * np.sin(np.pi * t)).tolist())
+    ops.pattern("Plain", 2, 2)
+    ops.sp(2, 1, 1.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Transformation")
+    ops.test("NormDispIncr", 1e-10, 50)
+    ops.algorithm("Newton")
+    ops.integrator("LoadControl", 1.0 / n)
+    ops.analysis("Static")
+    out = []
+    for _ in range(4 * n):
+        assert ops.analyze(1) == 0
+        f = ops.eleForce(1)
+        out.append((ops.nodeDisp(2, 1), f[3], -f[4], ops.nodeDisp(2, 2)))
+    return np.array(out)
+
+
+def test_single_fp_bearing_cyclic_push_against_opensees(openseespy):
+    """fem's fp_link (plastic friction) follows the closed form V = W u / R + mu W sgn(du)
+    while sliding; OpenSees's singleFPBearing takes the normal force as W + V u / R (the
+    shear's component normal to the inclined surface), so its force is larger by that
+    factor: the whole difference while sliding, 1.01 % of the peak at u = 150 mm = R / 13."""
+    ours, theirs = _single_fp_push(fem.opensees), _single_fp_push(openseespy)
+    u, v = ours[:, 0], ours[:, 1]
+    peak = np.max(np.abs(theirs[:, 1]))
+    np.testing.assert_allclose(theirs[:, 0], u, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours[:, 2:], theirs[:, 2:], rtol=1e-12)  # N = W, vertical
+    sliding = np.abs(v - (W * u / R + MU * W * np.sign(np.gradient(u)))) <= 1e-12 * peak
+    assert sliding.sum() >= 0.9 * len(u)  # the rest: the short elastic turns (kInit)
+    normal = 1.0 + theirs[:, 1] * u / (R * W)  # OpenSees's N / W
+    assert np.max(np.abs(v * normal - theirs[:, 1])[sliding]) <= 1e-12 * peak
+    assert np.max(np.abs(v - theirs[:, 1])) <= 0.0105 * peak
+    assert abs(np.max(np.abs(v)) / peak - 1.0) <= 0.0105
