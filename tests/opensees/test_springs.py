@@ -14,6 +14,18 @@ from fem.opensees import OpenSeesError
 REL = 1e-10  # the same linear equations in both programs (measured <= 4.2e-15)
 
 
+def _analysis(ops, kind, integrator, *, algorithm="Newton", numberer="Plain",
+              constraints="Plain", test=("NormDispIncr", 1e-12, 10)):
+    """The analysis commands of the scripts below."""
+    ops.system("BandGeneral")
+    ops.numberer(numberer)
+    ops.constraints(constraints)
+    ops.test(*test)
+    ops.algorithm(algorithm)
+    ops.integrator(*integrator)
+    ops.analysis(kind)
+
+
 def _springs_3d(ops, kind="zeroLength", orient=True):
     """Node 2 on three Elastic springs to the fixed node 1 (six directions, skewed local axes
     with -orient) and a cantilever beam to the fixed node 3; a static load at node 2."""
@@ -33,13 +45,7 @@ def _springs_3d(ops, kind="zeroLength", orient=True):
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
-    ops.system("BandGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.test("NormDispIncr", 1e-12, 10)
-    ops.algorithm("Linear")
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
     assert ops.analyze(1) == 0
     return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
             np.array(ops.eleResponse(1, "basicForce")))
@@ -70,13 +76,7 @@ def _oscillator_2d(ops, eta, kind="zeroLength"):
     ops.timeSeries("Path", 1, "-dt", 0.5, "-values", 1.0, 1.0, 0.0)
     ops.pattern("Plain", 1, 1)
     ops.load(2, 1.0, 0.5, 0.0)
-    ops.system("BandGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.test("NormDispIncr", 1e-12, 10)
-    ops.algorithm("Newton")
-    ops.integrator("Newmark", 0.5, 0.25)
-    ops.analysis("Transient")
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
     out = []
     for _ in range(200):
         assert ops.analyze(1, 0.01) == 0
@@ -147,13 +147,8 @@ def _diaphragm_frame(ops):
     ops.pattern("Plain", 1, 1)
     ops.load(20, 10.0, 4.0, 0.0, 0.0, 0.0, 500.0)
     ops.load(13, 0.0, 0.0, -20.0, 0.0, 0.0, 0.0)
-    ops.system("BandGeneral")
-    ops.numberer("RCM")
-    ops.constraints("Transformation")
-    ops.test("NormDispIncr", 1e-12, 10)
-    ops.algorithm("Linear")
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear", numberer="RCM",
+              constraints="Transformation")
     assert ops.analyze(1) == 0
     disp = np.array([ops.nodeDisp(n) for n in (20, 11, 12, 13, 14)])
     periods = 2 * np.pi / np.sqrt(np.array(ops.eigen(2)))
@@ -206,13 +201,8 @@ def _single_fp_push(ops, amp=150.0, n=100):
                    "-values", *(amp * np.sin(np.pi * t)).tolist())
     ops.pattern("Plain", 2, 2)
     ops.sp(2, 1, 1.0)
-    ops.system("BandGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Transformation")
-    ops.test("NormDispIncr", 1e-10, 50)
-    ops.algorithm("Newton")
-    ops.integrator("LoadControl", 1.0 / n)
-    ops.analysis("Static")
+    _analysis(ops, "Static", ("LoadControl", 1.0 / n), constraints="Transformation",
+              test=("NormDispIncr", 1e-10, 50))
     out = []
     for _ in range(4 * n):
         assert ops.analyze(1) == 0
