@@ -792,10 +792,10 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
-    undamped = {"truss", "spring", "spring_dashpot"}
+    undamped = {"truss", "spring", "spring_dashpot", "fp_link"}
     if beta and undamped & set(groups or {r.type_name for r in m.elements.values()}):
-        # OpenSees's truss and zeroLength take no stiffness-proportional damping (their
-        # -doRayleigh is 0)
+        # OpenSees's truss, zeroLength, twoNodeLink and singleFPBearing take no
+        # stiffness-proportional damping (their -doRayleigh is off by default)
         groups = tuple(sorted(set(groups or {r.type_name for r in m.elements.values()})
                               - undamped))
     if kind == "current":
