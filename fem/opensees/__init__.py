@@ -315,6 +315,20 @@ def rigidLink(kind: str, retained, constrained) -> None:
         _refuse("rigidLink", f"type {kind!r} is not supported (supported: beam, bar)")
 
 
+def rigidDiaphragm(perp, retained, *constrained) -> None:
+    """``rigidDiaphragm(perpDirn, rNode, *cNodes)``: each cNode moves with rNode as a rigid
+    body in the plane normal to perpDirn (1, 2 or 3), exactly (`Model.rigid_diaphragm`)."""
+    m = _state.changing("rigidDiaphragm")
+    k = _int("rigidDiaphragm", perp, "perpDirn")
+    if k not in (1, 2, 3):
+        _refuse("rigidDiaphragm", f"perpDirn must be 1, 2 or 3, got {k}")
+    try:
+        m.rigid_diaphragm("xyz"[k - 1], _int("rigidDiaphragm", retained, "rNode"),
+                          *[_int("rigidDiaphragm", c, "cNode") for c in constrained])
+    except FEMError as exc:
+        _refuse("rigidDiaphragm", str(exc))
+
+
 def uniaxialMaterial(kind: str, tag, *args) -> None:
     """``uniaxialMaterial('Elastic', tag, E, [eta])``: the only material (elastic elements,
     springs and the triple FP's vertical and rotational behaviour take it)."""
@@ -441,17 +455,124 @@ def _triple_fp(tag, nodes, args) -> None:
         tuple(friction), kv, rot.pop(), (L1, L2, L3), (d1, d2, d3), W, uy, k_stop))
 
 
+def _springs(command: str, tag, nodes, args, flags: dict) -> dict:
+    """The options of a zeroLength or twoNodeLink (``-mat`` tags ``-dir`` dirs, ``-orient``)
+    onto a fem `spring` (or `spring_dashpot`, when a material has eta) with the same basic
+    deformations; returns the remaining options."""
+    m = _state.model
+    flags = {"-mat": None, "-dir": None, **flags}
+    for a in args:
+        if isinstance(a, str) and a not in flags:
+            _refuse(command, f"option {a!r} is not supported (supported: {', '.join(flags)})")
+    values, options = _split_options(command, args, flags)
+    if values or "-mat" not in options or "-dir" not in options:
+        _refuse(command, "takes tag iNode jNode -mat *matTags -dir *dirs")
+    mats, dirs = options.pop("-mat"), options.pop("-dir")
+    if len(mats) != len(dirs) or not mats:
+        _refuse(command, f"{len(mats)} materials for {len(dirs)} directions")
+    k, c = np.zeros(6), np.zeros(6)
+    for mat, d in zip(mats, dirs, strict=True):
+        d = _int(command, d, "dir")
+        if not 1 <= d <= m.ndf:
+            _refuse(command, f"dir {d} out of range 1..{m.ndf} (the DOFs of a node)")
+        if k[d - 1] or c[d - 1]:
+            _refuse(command, f"dir {d} given twice")
+        k[d - 1] = _material(command, mat, elastic_only=False)
+        c[d - 1] = _state.materials[_int(command, mat, "material tag")][1]
+    params = dict(k=tuple(k))
+    if "-orient" in options:
+        v = [_number(command, x, "-orient") for x in options.pop("-orient")]
+        if len(v) != 6:
+            _refuse(command, "-orient takes x1 x2 x3 yp1 yp2 yp3")
+        params.update(x_axis=tuple(v[:3]), y_axis=tuple(v[3:]))
+    if np.any(c):
+        params["c"] = tuple(c)
+    try:
+        m.element("spring_dashpot" if np.any(c) else "spring", tag, nodes, **params)
+    except FEMError as exc:
+        _refuse(command, str(exc))
+    return options
+
+
+def _zero_length(tag, nodes, args) -> None:
+    command = "element zeroLength"
+    options = _springs(command, tag, nodes, args, {"-orient": None, "-doRayleigh": 1})
+    if "-doRayleigh" in options and _int(command, options["-doRayleigh"][0], "-doRayleigh"):
+        _refuse(command, "-doRayleigh 1 is not supported (fem's zeroLength springs take no "
+                         "Rayleigh damping)")
+
+
+def _two_node_link(tag, nodes, args) -> None:
+    command = "element twoNodeLink"
+    m = _state.model
+    for n in nodes:
+        m._require_node(n, command)
+    if not np.array_equal(m.nodes[nodes[0]], m.nodes[nodes[1]]):
+        _refuse(command, f"element {tag}: only coincident nodes are supported (a link with "
+                         "length has shear-distance and P-Delta terms fem's spring lacks)")
+    if "-orient" not in args:
+        _refuse(command, f"element {tag}: give -orient x1 x2 x3 yp1 yp2 yp3 (at zero length "
+                         "OpenSees 3.7.1 has no usable default axes: its forces are NaN)")
+    # at zero length the shear distance multiplies L = 0: -shearDist changes nothing
+    options = _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None})
+    options.pop("-shearDist", None)
+
+
+def _single_fp(tag, nodes, args) -> None:
+    """``singleFPBearing tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag
+    [-shearDist sDratio] [-mass m] [-iter maxIter tol]`` (2D) onto fem's `fp_link` with the
+    plastic (return-mapping) friction: R = Reff, k_elastic = kInit, kv = E of -P, k_rot = E
+    of -Mz, shear_location = sDratio L. The differences (docs/opensees.md): OpenSees adds
+    P-Delta moments and takes the normal force with a second-order shear term."""
+    command = "element singleFPBearing"
+    m = _state.model
+    if (m.ndm, m.ndf) != (2, 3):
+        _refuse(command, "only 2D models with 3 DOFs per node are supported (3D: the "
+                         "rotation materials and axes are not mapped yet)")
+    flags = {"-P": 1, "-Mz": 1, "-shearDist": 1, "-mass": 1, "-iter": 2}
+    for a in args:
+        if isinstance(a, str) and a not in flags:
+            _refuse(command, f"option {a!r} is not supported (supported: {', '.join(flags)})")
+    values, options = _split_options(command, args, flags)
+    if len(values) != 3 or "-P" not in options or "-Mz" not in options:
+        _refuse(command, "takes tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag")
+    frn = _int(command, values[0], "friction model tag")
+    if frn not in _state.friction:
+        _refuse(command, f"frictionModel {frn} does not exist")
+    for n in nodes:
+        m._require_node(n, command)
+    length = float(np.linalg.norm(np.subtract(m.nodes[nodes[1]], m.nodes[nodes[0]])))
+    if length == 0.0:
+        _refuse(command, f"element {tag}: coincident nodes are not supported (fem's fp_link "
+                         "takes its axis from the nodes: give jNode above iNode)")
+    ratio = _number(command, options.get("-shearDist", [0.0])[0], "-shearDist")
+    if not 0.0 <= ratio <= 1.0:
+        _refuse(command, f"-shearDist must be in [0, 1], got {ratio:g}")
+    params = dict(_state.friction[frn], R=_number(command, values[1], "Reff"),
+                  hysteresis="plastic", k_elastic=_number(command, values[2], "kInit"),
+                  kv=_material(command, options["-P"][0]),
+                  k_rot=_material(command, options["-Mz"][0]), shear_location=ratio * length,
+                  mass=_number(command, options.get("-mass", [0.0])[0], "-mass"))
+    try:
+        m.element("fp_link", tag, nodes, **params)
+    except FEMError as exc:
+        _refuse(command, str(exc))
+
+
 _ELEMENTS = {"elasticBeamColumn": _beam, "ElasticBeamColumn": _beam, "truss": _truss,
-             "Truss": _truss, "TripleFrictionPendulum": _triple_fp}
+             "Truss": _truss, "TripleFrictionPendulum": _triple_fp,
+             "zeroLength": _zero_length, "twoNodeLink": _two_node_link,
+             "singleFPBearing": _single_fp}
 
 
 def element(kind: str, tag, *args) -> None:
-    """``element(type, tag, iNode, jNode, ...)``: elasticBeamColumn, truss,
-    TripleFrictionPendulum (docs/opensees.md)."""
+    """``element(type, tag, iNode, jNode, ...)``: elasticBeamColumn, truss, zeroLength,
+    twoNodeLink, singleFPBearing, TripleFrictionPendulum (docs/opensees.md)."""
     _state.changing("element")
     if kind not in _ELEMENTS:
         _refuse("element", f"type {kind!r} is not supported (supported: elasticBeamColumn, "
-                           "truss, TripleFrictionPendulum)")
+                           "truss, zeroLength, twoNodeLink, singleFPBearing, "
+                           "TripleFrictionPendulum)")
     if len(args) < 2:
         _refuse(f"element {kind}", "needs two nodes")
     nodes = (_int("element", args[0], "node"), _int("element", args[1], "node"))
@@ -671,10 +792,12 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
-    if beta and "truss" in (groups or {r.type_name for r in m.elements.values()}):
-        # OpenSees's truss takes no stiffness-proportional damping (its -doRayleigh is 0)
+    undamped = {"truss", "spring", "spring_dashpot", "fp_link"}
+    if beta and undamped & set(groups or {r.type_name for r in m.elements.values()}):
+        # OpenSees's truss, zeroLength, twoNodeLink and singleFPBearing take no
+        # stiffness-proportional damping (their -doRayleigh is off by default)
         groups = tuple(sorted(set(groups or {r.type_name for r in m.elements.values()})
-                              - {"truss"}))
+                              - undamped))
     if kind == "current":
         from fem import registry
         nonlinear = [t for t in (groups or {r.type_name for r in m.elements.values()})
@@ -1156,7 +1279,8 @@ def recorder(kind: str, *args) -> int:
 
 # ---------------------------------------------------------------------- outside the subset
 SUPPORTED = (
-    "wipe", "model", "node", "mass", "fix", "equalDOF", "rigidLink", "uniaxialMaterial",
+    "wipe", "model", "node", "mass", "fix", "equalDOF", "rigidLink", "rigidDiaphragm",
+    "uniaxialMaterial",
     "frictionModel", "geomTransf", "element", "timeSeries", "pattern", "load", "sp",
     "loadConst", "setTime", "getTime", "rayleigh", "region", "constraints", "numberer",
     "system", "test", "algorithm", "integrator", "analysis", "wipeAnalysis", "analyze",
@@ -1165,7 +1289,7 @@ SUPPORTED = (
     "eleResponse", "recorder")
 # openseespy commands outside the subset: each raises one line saying so
 UNSUPPORTED = (
-    "rigidDiaphragm", "printModel", "section", "fiber", "patch", "layer", "beamIntegration",
+    "printModel", "section", "fiber", "patch", "layer", "beamIntegration",
     "nDMaterial", "eleLoad", "imposedMotion", "groundMotion", "remove", "reset", "fixX",
     "fixY", "fixZ", "block2D", "block3D", "mesh", "remesh", "parameter", "updateParameter",
     "sensitivityAlgorithm", "record", "database", "save", "restore", "modalDamping",

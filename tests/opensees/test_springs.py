@@ -1,0 +1,229 @@
+"""zeroLength and twoNodeLink (Elastic materials, with and without eta), rigidDiaphragm and
+singleFPBearing under fem.opensees against real OpenSees: fem's `spring` / `spring_dashpot`
+have the same basic deformations and its diaphragm is exact, so those linear models agree to
+round-off; the single FP bearing differs by OpenSees's normal-force term, quantified."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fem.opensees
+from fem.opensees import OpenSeesError
+
+REL = 1e-10  # the same linear equations in both programs (measured <= 4.2e-15)
+
+
+def _analysis(ops, kind, integrator, *, algorithm="Newton", numberer="Plain",
+              constraints="Plain", test=("NormDispIncr", 1e-12, 10)):
+    """The analysis commands of the scripts below."""
+    ops.system("BandGeneral")
+    ops.numberer(numberer)
+    ops.constraints(constraints)
+    ops.test(*test)
+    ops.algorithm(algorithm)
+    ops.integrator(*integrator)
+    ops.analysis(kind)
+
+
+def _springs_3d(ops, kind="zeroLength", orient=True):
+    """Node 2 on three Elastic springs to the fixed node 1 (six directions, skewed local axes
+    with -orient) and a cantilever beam to the fixed node 3; a static load at node 2."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, 0.0)
+    ops.node(3, 0.0, 0.0, 300.0)
+    ops.fix(1, 1, 1, 1, 1, 1, 1)
+    ops.fix(3, 1, 1, 1, 1, 1, 1)
+    for tag, E in enumerate((30.0, 20.0, 45.0, 8.0e4, 6.0e4, 5.0e4), start=1):
+        ops.uniaxialMaterial("Elastic", tag, E)
+    extra = ("-orient", 1.0, 2.0, 0.5, -1.0, 1.0, 0.3) if orient else ()
+    ops.element(kind, 1, 1, 2, "-mat", 1, 2, 3, 4, 5, 6, "-dir", 1, 2, 3, 4, 5, 6, *extra)
+    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
+    assert ops.analyze(1) == 0
+    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
+            np.array(ops.eleResponse(1, "basicForce")))
+
+
+@pytest.mark.parametrize("kind,orient", [("zeroLength", True), ("zeroLength", False),
+                                         ("twoNodeLink", True)])
+def test_3d_springs_static_against_opensees(openseespy, kind, orient):
+    for ours, theirs in zip(_springs_3d(fem.opensees, kind, orient),
+                            _springs_3d(openseespy, kind, orient), strict=True):
+        scale = np.max(np.abs(theirs))
+        assert np.max(np.abs(ours - theirs)) <= REL * scale
+
+
+def _oscillator_2d(ops, eta, kind="zeroLength"):
+    """A mass on a 2D zeroLength along a skewed axis (-orient), Elastic with damping eta,
+    released from a static displacement (Newmark, 200 steps of 0.01 s)."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, "-mass", 0.02, 0.02, 0.0)
+    ops.fix(1, 1, 1, 1)
+    ops.fix(2, 0, 0, 1)
+    ops.uniaxialMaterial("Elastic", 1, 4.0, eta)
+    ops.uniaxialMaterial("Elastic", 2, 1.0, 0.5 * eta)
+    ops.element(kind, 1, 1, 2, "-mat", 1, 2, "-dir", 1, 2,
+                "-orient", 0.8, 0.6, 0.0, -0.6, 0.8, 0.0)
+    ops.timeSeries("Path", 1, "-dt", 0.5, "-values", 1.0, 1.0, 0.0)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 1.0, 0.5, 0.0)
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
+    out = []
+    for _ in range(200):
+        assert ops.analyze(1, 0.01) == 0
+        out.append(ops.nodeDisp(2)[:2] + ops.nodeVel(2)[:2] + ops.eleForce(1)[3:5])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("eta", [0.0, 0.03])
+def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
+    """eta is a viscous force eta * (deformation rate) in OpenSees's Elastic: fem's
+    spring_dashpot; the free vibration after the load decays with it."""
+    ours, theirs = _oscillator_2d(fem.opensees, eta), _oscillator_2d(openseespy, eta)
+    scale = np.max(np.abs(theirs), axis=0)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) <= REL * scale)
+    if eta:
+        undamped = _oscillator_2d(openseespy, 0.0)
+        assert np.max(np.abs(theirs[-50:, 0])) < 0.5 * np.max(np.abs(undamped[-50:, 0]))
+
+
+@pytest.mark.parametrize("call,words", [
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 1, "-doRayleigh", 1),
+     "-doRayleigh 1"),
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 4), "dir 4 out of"),
+    (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, 1, "-dir", 1), "2 materials"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 3, "-mat", 1, "-dir", 1), "coincident"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1, "-pDelta", 0.5,
+                             0.5, "-orient", 1, 0, 0, 0, 1, 0), "-pDelta"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
+    (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
+                  ops.element("singleFPBearing", 1, 1, 2, 1, 2000.0, 600.0, "-P", 1, "-Mz",
+                              1)), "coincident nodes"),
+    (lambda ops: ops.element("singleFPBearing", 1, 1, 3, 1, 2000.0, 600.0, "-P", 1, "-Mz",
+                             1, "-orient", 0, 1, 0, -1, 0, 0), "option '-orient'"),
+])
+def test_spring_refusals_are_one_line(call, words):
+    ops = fem.opensees
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0)
+    ops.node(3, 10.0, 0.0)
+    ops.uniaxialMaterial("Elastic", 1, 4.0)
+    with pytest.raises(OpenSeesError, match=words) as info:
+        call(ops)
+    assert "\n" not in str(info.value)
+
+
+def _diaphragm_frame(ops):
+    """A one-storey 3D frame: four columns, a floor of four nodes tied by rigidDiaphragm to
+    a master node off the centre (with most of the floor's mass and rotational inertia; some
+    on the floor nodes, which fem and OpenSees carry through the constraint), a static
+    lateral load with torsion, then the periods."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    corners = [(0.0, 0.0), (600.0, 0.0), (600.0, 400.0), (0.0, 400.0)]
+    for k, (x, y) in enumerate(corners, start=1):
+        ops.node(k, x, y, 0.0)
+        ops.fix(k, 1, 1, 1, 1, 1, 1)
+        ops.node(10 + k, x, y, 350.0, "-mass", 0.05, 0.05, 0.05, 0.0, 0.0, 0.0)
+    ops.node(20, 250.0, 180.0, 350.0, "-mass", 0.8, 0.8, 0.0, 0.0, 0.0, 4.0e4)
+    ops.fix(20, 0, 0, 1, 1, 1, 0)
+    ops.rigidDiaphragm(3, 20, 11, 12, 13, 14)
+    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+    for k in range(1, 5):
+        Iy, Iz = (9.0e3, 5.0e3) if k % 2 else (6.0e3, 8.0e3)
+        ops.element("elasticBeamColumn", k, k, 10 + k, 200.0, 200.0, 80.0, 4.0e3, Iy, Iz, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(20, 10.0, 4.0, 0.0, 0.0, 0.0, 500.0)
+    ops.load(13, 0.0, 0.0, -20.0, 0.0, 0.0, 0.0)
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear", numberer="RCM",
+              constraints="Transformation")
+    assert ops.analyze(1) == 0
+    disp = np.array([ops.nodeDisp(n) for n in (20, 11, 12, 13, 14)])
+    periods = 2 * np.pi / np.sqrt(np.array(ops.eigen(2)))
+    return disp, periods
+
+
+def test_rigid_diaphragm_against_opensees(openseespy):
+    """fem's constraint is exact, as OpenSees's Transformation handler: the floor nodes' in-plane
+    motion follows the master's, the vertical load at node 13 stays off the diaphragm."""
+    ours, theirs = _diaphragm_frame(fem.opensees), _diaphragm_frame(openseespy)
+    assert np.max(np.abs(ours[0] - theirs[0])) <= REL * np.max(np.abs(theirs[0]))
+    np.testing.assert_allclose(ours[1], theirs[1], rtol=REL)
+    d = ours[0]  # node 11 at (0, 0) from the master at (250, 180): u = u_m - r_y theta_z
+    assert abs(d[1, 0] - (d[0, 0] + 180.0 * d[0, 5])) <= 1e-12 * abs(d[0, 0])
+    assert d[3, 2] < 0.0  # the vertical DOFs stay free
+
+
+def test_rigid_diaphragm_refuses_a_node_off_its_plane():
+    ops = fem.opensees
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 3.0)
+    ops.node(2, 1.0, 0.0, 3.5)
+    with pytest.raises(OpenSeesError, match="slave node 2 is not in the plane z = 3"):
+        ops.rigidDiaphragm(3, 1, 2)
+
+
+W, R, MU = 1000.0, 2000.0, 0.06  # kN, mm: the single FP bearing's load, radius, friction
+
+
+def _single_fp_push(ops, amp=150.0, n=100):
+    """A 2D singleFPBearing (Coulomb friction) under a constant vertical load W, its top
+    node pushed through two cycles of +-amp (a static sp with a sine Path, 4n steps); the top
+    rotation fixed (no P-Delta moments act on the free DOFs). Rows: u, V, N, vertical disp."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 50.0)
+    ops.fix(1, 1, 1, 1)
+    ops.fix(2, 0, 0, 1)
+    ops.frictionModel("Coulomb", 1, MU)
+    ops.uniaxialMaterial("Elastic", 1, 1.0e5)
+    ops.uniaxialMaterial("Elastic", 2, 1.0e6)
+    ops.element("singleFPBearing", 1, 1, 2, 1, R, 600.0, "-P", 1, "-Mz", 2)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 0.0, -W, 0.0)
+    t = np.linspace(0.0, 4.0, 4 * n + 1)
+    ops.timeSeries("Path", 2, "-time", *t.tolist(),
+                   "-values", *(amp * np.sin(np.pi * t)).tolist())
+    ops.pattern("Plain", 2, 2)
+    ops.sp(2, 1, 1.0)
+    _analysis(ops, "Static", ("LoadControl", 1.0 / n), constraints="Transformation",
+              test=("NormDispIncr", 1e-10, 50))
+    out = []
+    for _ in range(4 * n):
+        assert ops.analyze(1) == 0
+        f = ops.eleForce(1)
+        out.append((ops.nodeDisp(2, 1), f[3], -f[4], ops.nodeDisp(2, 2)))
+    return np.array(out)
+
+
+def test_single_fp_bearing_cyclic_push_against_opensees(openseespy):
+    """fem's fp_link (plastic friction) follows the closed form V = W u / R + mu W sgn(du)
+    while sliding; OpenSees's singleFPBearing takes the normal force as W + V u / R (the
+    shear's component normal to the inclined surface), so its force is larger by that
+    factor: the whole difference while sliding, 1.01 % of the peak at u = 150 mm = R / 13."""
+    ours, theirs = _single_fp_push(fem.opensees), _single_fp_push(openseespy)
+    u, v = ours[:, 0], ours[:, 1]
+    peak = np.max(np.abs(theirs[:, 1]))
+    np.testing.assert_allclose(theirs[:, 0], u, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours[:, 2:], theirs[:, 2:], rtol=1e-12)  # N = W, vertical
+    sliding = np.abs(v - (W * u / R + MU * W * np.sign(np.gradient(u)))) <= 1e-12 * peak
+    assert sliding.sum() >= 0.9 * len(u)  # the rest: the short elastic turns (kInit)
+    normal = 1.0 + theirs[:, 1] * u / (R * W)  # OpenSees's N / W
+    assert np.max(np.abs(v * normal - theirs[:, 1])[sliding]) <= 1e-12 * peak
+    assert np.max(np.abs(v - theirs[:, 1])) <= 0.0105 * peak
+    assert abs(np.max(np.abs(v)) / peak - 1.0) <= 0.0105
