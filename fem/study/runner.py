@@ -1,11 +1,12 @@
 """Run a study: every variant as one analysis in its own process, on a local process pool or a
 Dask distributed cluster, all stored in one study file (`fem.results.study`).
 
-Ctrl-C (SIGINT, or SIGTERM) stops a study: no new variant starts, the running ones are asked
-to stop after their current step (a second Ctrl-C kills them), and the study file keeps every
-finished variant; the study's status is then ``interrupted``. On a Dask cluster the variants
-not finished are cancelled. With ``resume`` the variants already complete in the file (same
-name, same parameters, same script) are not run again.
+Ctrl-C (SIGINT, or SIGTERM, SIGHUP, SIGQUIT: `fem.script.STOP_SIGNALS`) stops a study: no new
+variant starts, the running ones are asked to stop after their current step (a second Ctrl-C
+kills them), and the study file keeps every finished variant; the study's status is then
+``interrupted``. On a Dask cluster the variants not finished are cancelled. With ``resume`` the
+variants already complete in the file (same name, same parameters, same script) are not run
+again.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from fem.errors import FEMError
 from fem.results.reader import Results
 from fem.results.study import Row, StudyWriteError, StudyWriter
 from fem.results.writer import to_json
-from fem.script import ScriptError, load_script
+from fem.script import STOP_SIGNALS, ScriptError, load_script
 from fem.study.variants import Variant
 from fem.study.worker import init_worker, run_variant
 
@@ -222,15 +223,16 @@ def _failed(task: dict, exc: BaseException) -> dict:
 
 @contextlib.contextmanager
 def _stop_signals_as_interrupt():
-    """SIGINT and SIGTERM stop a study as Ctrl-C does (in the main thread only), also in a
-    process started with SIGINT ignored (a background job of a script, which Python leaves
-    ignoring it), as `fem.script.run_script` does for a single run."""
+    """SIGINT, SIGTERM, SIGHUP (the terminal closed) and SIGQUIT (Ctrl-\\) stop a study as
+    Ctrl-C does (in the main thread only), also in a process started with SIGINT ignored (a
+    background job of a script, which Python leaves ignoring it), as `fem.script.run_script`
+    does for a single run."""
     def handle(signum, frame):
         raise KeyboardInterrupt(signal.Signals(signum).name)
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = {sig: signal.signal(sig, handle) for sig in (signal.SIGINT, signal.SIGTERM)}
+    old = {sig: signal.signal(sig, handle) for sig in STOP_SIGNALS}
     try:
         yield
     finally:

@@ -24,13 +24,16 @@ from pathlib import Path
 
 import fem.results
 from fem.cli_errors import one_line
-from fem.script import run_script
+from fem.script import STOP_SIGNALS, run_script
 
 
-def ignore_sigint() -> None:
-    """Pool-process initializer: an idle worker ignores Ctrl-C (the client decides); a running
-    variant still stops cleanly, since `run_script` handles SIGINT while it runs."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def ignore_terminal_signals() -> None:
+    """Pool-process initializer: an idle worker ignores Ctrl-C, and the terminal's SIGHUP and
+    SIGQUIT (sent to the whole process group; the client decides); a running variant still
+    stops cleanly, since `run_script` handles them while it runs."""
+    for sig in STOP_SIGNALS:
+        if sig != signal.SIGTERM:
+            signal.signal(sig, signal.SIG_IGN)
 
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -38,9 +41,10 @@ PARENT_POLL_S = 1.0
 
 
 def init_worker(parent: int) -> None:
-    """Pool-process initializer: ignore Ctrl-C when idle (`ignore_sigint`) and die when the
-    client process `parent` dies, however it dies (kill -9 included)."""
-    ignore_sigint()
+    """Pool-process initializer: ignore the terminal's signals when idle
+    (`ignore_terminal_signals`) and die when the client process `parent` dies, however it dies
+    (kill -9 included)."""
+    ignore_terminal_signals()
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL))

@@ -171,12 +171,16 @@ def _visit(group):
     return names
 
 
-@pytest.mark.parametrize("inherited", [signal.SIG_DFL, signal.SIG_IGN], ids=["default", "ignored"])
-def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path, inherited):
+@pytest.mark.parametrize(("stop", "inherited"),
+                         [(signal.SIGINT, signal.SIG_DFL), (signal.SIGINT, signal.SIG_IGN),
+                          (signal.SIGHUP, signal.SIG_DFL), (signal.SIGQUIT, signal.SIG_DFL)],
+                         ids=["default", "ignored", "sighup", "sigquit"])
+def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path, stop, inherited):
     """SIGINT to the client alone: it passes it on to the running variant, which stops after
     its current step; the finished variants stay complete, the rest is not run. Also when the
     client starts with SIGINT ignored, as a background job of a script does (Python then
-    leaves it ignored unless the program installs a handler)."""
+    leaves it ignored unless the program installs a handler), and for SIGHUP (the terminal
+    closed) and SIGQUIT (Ctrl-\\), which stop a study as they stop a run."""
     out = tmp_path / "s.h5"
     fem_cli = [sys.executable, "-c", "from fem.cli import main; main()"]
     proc = subprocess.Popen(
@@ -191,10 +195,11 @@ def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path, inheri
         if "complete" in line:
             seen.append(line)
     time.sleep(0.5)
-    os.kill(proc.pid, signal.SIGINT)
+    os.kill(proc.pid, stop)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "study interrupted (interrupted: 2 of 4 variants complete)" in err
+    assert not (tmp_path / "s.h5.lock").exists()
     with fem.results.open(out) as res:
         assert res.status == "interrupted"
         assert [r.status for r in res.rows] == ["complete", "complete", "interrupted",
