@@ -309,10 +309,13 @@ def _write_summary(f, rows: list[Row]) -> _Layout:
 
 # ---------------------------------------------------------------------- reading
 def read_rows(f) -> list[Row]:
-    """The summary rows of the open study file `f` (h5py)."""
-    if "summary" not in f:
-        return []
+    """The summary rows of the open study file `f` (h5py), which has a ``/summary``; raises
+    ValueError (or KeyError, IndexError, TypeError) when it is not a table of variants."""
     d = f["summary"]
+    missing = {"variant", "parameters", "status", "runtime_s", "message"} - set(
+        d.dtype.names or ())
+    if missing:
+        raise ValueError(f"no column {', '.join(sorted(missing))}")
     values = json.loads(_text(d.attrs.get("value_columns", "[]")))
     table = d[()]
 
@@ -336,7 +339,14 @@ class StudyResults:
             with h5py.File(self.path, "r") as f:
                 self.attrs = {k: (_text(v) if isinstance(v, (bytes, str)) else v)
                               for k, v in f.attrs.items()}
-                self.rows = read_rows(f)
+                if not isinstance(f.get("summary"), h5py.Dataset):
+                    raise ResultsFileError(f"{self.path}: damaged study file (no /summary)")
+                try:
+                    self.rows = read_rows(f)
+                except (KeyError, IndexError, ValueError, TypeError) as exc:
+                    raise ResultsFileError(
+                        f"{self.path}: damaged study file (its /summary cannot be read: "
+                        f"{type(exc).__name__}: {exc})") from None
                 stored = set(f["variants"]) if "variants" in f else set()
                 self.names = [r.variant for r in self.rows if r.variant in stored]
         except OSError as exc:

@@ -80,3 +80,29 @@ def test_a_truncated_study_file_is_called_truncated(tmp_path):
         else:
             assert result.output.strip() == (f"error: {cut}: truncated study file ({cut_at} "
                                              f"bytes of {len(data)}): cannot be read")
+
+
+def test_a_study_file_without_its_summary_is_called_damaged(tmp_path):
+    """Without ``/summary`` (or with one that is not a table of variants) a study file is
+    damaged, not a study of "0 variants"."""
+    study = tmp_path / "st.h5"
+    result = fem("study", "run", SPRING, "--vary", "steps=5,6", "--out", study, "-q", "-j", "1")
+    assert result.exit_code == 0, result.output
+    data = study.read_bytes()
+    crafted = tmp_path / "nosummary.h5"
+    for replace in (None, [1, 2, 3]):
+        crafted.write_bytes(data)
+        with h5py.File(crafted, "r+") as f:
+            del f["summary"]
+            if replace is not None:
+                f["summary"] = replace
+        for command in (["info"], ["peaks"], ["study", "summary"]):
+            result = fem(*command, crafted)
+            assert result.exit_code == 1, result.output
+            if replace is None:
+                assert result.output.strip() == (f"error: {crafted}: damaged study file "
+                                                 "(no /summary)")
+            else:
+                assert result.output.startswith(f"error: {crafted}: damaged study file (its "
+                                                "/summary cannot be read: ")
+                assert len(result.output.strip().splitlines()) == 1
