@@ -286,3 +286,10 @@ class ElementGroup:
         if name == "force":
             return self.resisting_force()
         raise KeyError(f"element type {self.type_name!r} has no response {name!r}")
+
+
+def listed(tags, limit: int) -> str:
+    """`tags` as "1, 2, 3" (the first `limit`, then "and N more")."""
+    tags = [int(t) for t in tags]
+    text = ", ".join(map(str, tags[:limit]))
+    return text + (f" and {len(tags) - limit} more" if len(tags) > limit else "")

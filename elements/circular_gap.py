@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements.base import Param, non_negative, positive
+from fem.elements.gap import overrun_text
 from fem.elements.link import TwoNodeLink, basic_values, global_force, global_matrix
 
 from fem.jit import kernel
@@ -118,6 +119,14 @@ class CircularGap(TwoNodeLink):
     def state_flags(self) -> np.ndarray:
         """Discrete state of the trial (n, 1): in contact (failure diagnosis)."""
         return self.closed[:, None]
+
+    def physical_limits(self, limit: int = 5) -> list[str]:
+        """As `Gap.physical_limits`: the ring pressed outwards by more than its gap."""
+        gap, k = self.p["gap"], self.p["k"]
+        penetration = np.where(self.closed, self.radial / np.where(k > 0.0, k, np.inf), 0.0)
+        over = np.flatnonzero(self.closed & (gap > 0.0) & (penetration > gap))
+        return [overrun_text(self.type_name, self.tags, over, penetration, gap, limit)
+                ] if len(over) else []
 
     def initial_basic_stiffness(self):
         m = self.dofs_per_node

@@ -78,7 +78,7 @@ compression, positive).
 from __future__ import annotations
 
 import numpy as np
-from fem.elements.base import Param, coefficient, non_negative, positive
+from fem.elements.base import Param, coefficient, listed, non_negative, positive
 from fem.elements.link import (
     BEARING_LINK_PARAMS,
     BOUC_WEN_PARAMS,
@@ -394,6 +394,16 @@ class FPLink(TwoNodeLink):
         flags = np.empty((self.n, 2), bool)
         flags[:, 0], flags[:, 1] = self.sliding, self.N <= 0.0
         return flags
+
+    def physical_limits(self, limit: int = 5) -> list[str]:
+        """The links of the trial state lifted off (uplift: axial deformation in tension, so
+        the axial force N = 0 and the link carries no shear), in words (failure diagnosis,
+        `fem.algorithms`)."""
+        lifted = np.flatnonzero(self.ub[:, 0] > 0.0)
+        if not len(lifted):
+            return []
+        return [f"{self.type_name} {listed(self.tags[lifted], limit)} lifted off (uplift: axial "
+                "force N <= 0, the slider carries no shear)"]
 
     def commit_state(self):
         self.bouc_wen.commit_state()

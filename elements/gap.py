@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements import transforms
-from fem.elements.base import Param, non_negative, positive
+from fem.elements.base import Param, listed, non_negative, positive
 from fem.elements.link import (
     TwoNodeLink,
     axial_basic_matrix,
@@ -105,6 +105,15 @@ class Gap(TwoNodeLink):
         """Discrete state of the trial (n, 1): closed (failure diagnosis, `fem.algorithms`)."""
         return self.closed[:, None]
 
+    def physical_limits(self, limit: int = 5) -> list[str]:
+        """The gaps of the trial state pressed into their stop by more than their gap (a
+        restrainer overrun: across a bearing's Figure 4 assembly, twice the displacement
+        capacity of its surface), in words (failure diagnosis, `fem.algorithms`)."""
+        gap = self.p["gap"]
+        over = np.flatnonzero(self.closed & (gap > 0.0) & (self._penetration > gap))
+        return [overrun_text(self.type_name, self.tags, over, self._penetration, gap, limit)
+                ] if len(over) else []
+
     def initial_basic_stiffness(self):
         return np.where(self.p["gap"] == 0.0, self.p["k"], 0.0)[:, None, None]
 
@@ -120,6 +129,15 @@ class Gap(TwoNodeLink):
         if name == "closed":
             return self.closed[:, None].astype(float)
         return super().get_response(name)
+
+
+def overrun_text(type_name, tags, over, penetration, gap, limit: int) -> str:
+    """The words of `Gap.physical_limits` for the elements `over` (indices)."""
+    worst = over[int(np.argmax(penetration[over] / gap[over]))]
+    return (f"{type_name} {listed(tags[over], limit)} pressed into the restrainer by more than "
+            f"the gap (the restrainer was overrun: the bearing passed its displacement "
+            f"capacity; {type_name} {int(tags[worst])}: {penetration[worst]:.4g} past a gap of "
+            f"{gap[worst]:.4g})")
 
 
 @kernel

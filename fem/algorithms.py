@@ -9,7 +9,9 @@ tangent, factorized once), and Newton with a line search along each increment.
 A failed solve says where (`Switches`, read from the integrator's domain): the DOF with the
 largest unbalance after the last iteration, and the elements whose discrete state (the
 optional ``state_flags()`` hook of element groups: stick/slip, gap open/closed, uplift) kept
-switching over the iterations, e.g. ``gap 17 switched open/closed 6 times``.
+switching over the iterations, e.g. ``gap 17 switched open/closed 6 times``. A failed analysis
+also says what physically happened (`past_physical_limits`, the optional ``physical_limits()``
+hook of element groups: a restrainer overrun, an uplift).
 """
 
 from __future__ import annotations
@@ -119,6 +121,31 @@ def where_it_failed(domain, r: np.ndarray, switches: Switches) -> tuple[str, str
         parts.append(", ".join(f"{t} {tag} switched {flag} {n} times"
                                for t, tag, flag, n in worst))
     return ("; " + "; ".join(parts)) if parts else "", dof, worst
+
+
+def physical_text(domain) -> str:
+    """`past_physical_limits` as a clause of a failed analysis's message ('' when none)."""
+    found = past_physical_limits(domain)
+    return (f", after the model passed a physical limit: {found}; the response from there on "
+            "is not physical") if found else ""
+
+
+def past_physical_limits(domain, limit: int = 5) -> str:
+    """What the elements of `domain` report past a physical limit in its last converged state
+    (the optional ``physical_limits() -> list[str]`` hook of element groups, e.g. a gap pressed
+    into its restrainer by more than its gap, an fp_link lifted off), joined by "; "; '' when
+    nothing is, or when that state cannot be evaluated. Re-evaluates the elements at the trial
+    state, so call it after the failed step was reverted."""
+    groups = [g for g in getattr(domain, "groups", ())
+              if callable(getattr(g, "physical_limits", None))]
+    if not groups:
+        return ""
+    try:
+        domain.resisting_force()  # the elements' state arrays at the (reverted) trial state
+        found = [text for g in groups for text in g.physical_limits(limit)]
+    except Exception:  # a diagnosis must not hide the failure it explains
+        return ""
+    return "; ".join(found)
 
 
 class Newton:

@@ -9,7 +9,7 @@ with the fraction of the analysis done after every step.
 
 from __future__ import annotations
 
-from fem.algorithms import Newton
+from fem.algorithms import Newton, physical_text
 from fem.errors import AnalysisError, ConvergenceError, ElementError, SingularMatrixError
 from fem.integrators.load_control import LoadControl
 from fem.linsolve import LinearSolver
@@ -40,7 +40,8 @@ class StaticAnalysis:
             except (ConvergenceError, ElementError, SingularMatrixError) as exc:
                 t = self.domain.trial.time
                 self.integrator.revert()
-                raise AnalysisError(f"static step {step} (pseudo-time {t:g}) failed: {exc}",
+                raise AnalysisError(f"static step {step} (pseudo-time {t:g}) failed"
+                                    f"{physical_text(self.domain)}: {exc}",
                                     time=t, step=step) from exc
             self.integrator.commit()
             self.iterations.append(its)

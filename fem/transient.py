@@ -26,7 +26,7 @@ from __future__ import annotations
 import logging
 import math
 
-from fem.algorithms import Newton
+from fem.algorithms import Newton, physical_text
 from fem.analysis import StaticAnalysis
 from fem.condensation import default_solver
 from fem.convergence import with_max_iter
@@ -243,8 +243,8 @@ class TransientAnalysis:
         last = ", ".join(f"{x:.3e}" for x in fail.norms[-3:]) or "none"
         msg = (f"transient analysis failed at t = {c.time:.6g} s: could not advance to "
                f"t = {c.time + h:.6g} s (step {self.step + 1}, dt = {dt:g} s, smallest sub-step "
-               f"{h:.3g} s after {self.max_bisections} bisections); last norms [{last}]; "
-               f"{fail.cause}")
+               f"{h:.3g} s after {self.max_bisections} bisections){physical_text(self.domain)}; "
+               f"last norms [{last}]; {fail.cause}")
         raise AnalysisError(msg, time=c.time, step=self.step + 1) from fail.cause
 
 

@@ -95,3 +95,33 @@ def test_circular_gap_flags_contact():
     np.testing.assert_array_equal(group.state_flags(), [[False], [True]])
     assert group.state_flag_names == ("open/closed",)
     assert registry.get("circular_gap") is type(group)
+
+
+def test_physical_limits_name_restrainer_overruns_and_uplift_only():
+    """The ``physical_limits`` hook: a gap pressed into its stop by more than its gap (a
+    restrainer overrun, twice a surface's capacity across the Figure 4 assembly) and an fp_link
+    in tension (lifted off); a gap closed by less, and a link not yet loaded (N = 0 at zero
+    axial deformation, the start of a gravity stage), are not named."""
+    gaps = build_group("gap", np.array([[[0.0, 0.0], [1.0, 0.0]]] * 3),
+                       dict(gap=2.0, k=10.0), 2, tags=[7, 8, 9])
+    u = np.zeros((3, 4))
+    u[:, 2] = [-1.0, -3.5, -4.5]  # open; 1.5 into the stop; 2.5 into it, past the gap
+    gaps.update(u, np.zeros_like(u))
+    assert gaps.physical_limits() == [
+        "gap 9 pressed into the restrainer by more than the gap (the restrainer was overrun: "
+        "the bearing passed its displacement capacity; gap 9: 2.5 past a gap of 2)"]
+    ring = build_group("circular_gap", np.zeros((2, 2, 3)), dict(gap=1.0, k=10.0), 3,
+                       tags=[3, 4])
+    u = np.zeros((2, 4))
+    u[0, 2], u[1, 3] = 1.5, 2.25  # 0.5 and 1.25 beyond the circle
+    ring.update(u, np.zeros_like(u))
+    assert ring.physical_limits() == [
+        "circular_gap 4 pressed into the restrainer by more than the gap (the restrainer was "
+        "overrun: the bearing passed its displacement capacity; circular_gap 4: 1.25 past a "
+        "gap of 1)"]
+    link = build_group("fp_link", vertical(3), FP2, 3, tags=[105])
+    link.update(top_motion(3, 0.0), top_motion(3, 0.0, 0, 0))  # unloaded, not lifted
+    assert link.physical_limits() == []
+    link.update(top_motion(3, 11.0, 0.0, axial=+0.2), top_motion(3, 50.0, 0, 0))
+    assert link.physical_limits() == [
+        "fp_link 105 lifted off (uplift: axial force N <= 0, the slider carries no shear)"]

@@ -73,3 +73,20 @@ def test_the_cyclic_test_loop_names_the_model_that_ran(tmp_path, bearing, label)
                              "amplitude": 10.0, "plot": str(tmp_path / "loop.png")})
     assert result.status == "complete", result.message
     assert drawn == [["closed form", label]]
+
+
+def test_the_series_model_pushed_past_its_capacity_says_what_physically_happened(tmp_path):
+    """The shear building on the Figure 4 assembly at 8 times El Centro: the bearings lift off
+    and their restrainers are overrun (displacements of 10^8 mm) before Newton fails; the
+    failure names that (uplift, capacity) before the local solve's numbers (Bouc-Wen)."""
+    out = tmp_path / "past.h5"
+    result = run_script(ROOT / "models" / "scripts" / "shear_building.py", out,
+                        {"scale": 8.0, "duration": 8.0})
+    assert result.status == "failed"
+    text = result.message
+    physical = text.index("after the model passed a physical limit: fp_link ")
+    assert "lifted off (uplift: axial force N <= 0, the slider carries no shear)" in text
+    assert ("pressed into the restrainer by more than the gap (the restrainer was overrun: "
+            "the bearing passed its displacement capacity; gap ") in text
+    assert physical < text.index("last norms") < text.index("Bouc-Wen")
+    assert result.rows > 700  # the steps before it stay in the file
