@@ -85,5 +85,6 @@ def test_bearing_friction_must_be_numbers():
         TripleFPBearing(("435", 53, 53, 435), (SurfaceFriction.single(0.02),) * 4,
                         (64, 19, 19, 64), 700.0)
     with pytest.warns(ImplausibleGeometryWarning, match="d4 = 500 mm > Reff4 = 435 mm"):
-        TripleFPBearing((435, 53, 53, 435), (SurfaceFriction.single(0.02),) * 4,
+        TripleFPBearing((435, 53, 53, 435),  # the paper's fully adaptive friction: one warning
+                        tuple(SurfaceFriction.single(m) for m in (0.02, 0.01, 0.01, 0.06)),
                         (64, 19, 19, 500), 700.0)
