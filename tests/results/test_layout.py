@@ -53,7 +53,8 @@ def test_every_object_in_the_file_is_documented_and_every_documented_path_exists
     assert undocumented == []
     missing = [d for d, p in zip(paths, patterns, strict=True)
                if not any(p.match(o) for o in objects)]
-    assert missing == []
+    # written only for a model that has one (the portal has none): the next test's
+    assert missing == ["/model/constraints/rigid_diaphragm_nodes"]
 
 
 def test_root_attributes_are_the_documented_ones(portal):
@@ -101,3 +102,19 @@ def test_the_plain_h5py_example_of_the_documentation_runs_without_this_package(p
         ux = res.node(3, "displacement", "ux")
         np.testing.assert_array_equal(data[2], ux.values)
         np.testing.assert_array_equal(data[3], ux.time)
+
+
+def test_a_rigid_diaphragm_is_written_as_documented(tmp_path):
+    """The one conditional row of the table: `/model/constraints/rigid_diaphragm_nodes`,
+    written only for a model with a rigid diaphragm (master, slave, perpendicular axis)."""
+    from fem import Model
+    from fem.results.writer import write_model
+
+    m = Model(ndm=3)
+    for tag, x, y in ((1, 0.0, 0.0), (2, 1000.0, 0.0), (3, 0.0, 1000.0)):
+        m.node(tag, x, y, 0.0)
+    m.rigid_diaphragm("z", 1, 2, 3)
+    with h5py.File(tmp_path / "d.h5", "w") as f:
+        write_model(f.create_group("model"), m)
+        assert f["model/constraints/rigid_diaphragm_nodes"][:].tolist() == [[1, 2, 2], [1, 3, 2]]
+    assert "`/model/constraints/rigid_diaphragm_nodes`" in section("Datasets and groups")
