@@ -20,6 +20,7 @@ import fem.results
 from fem.results.lock import lock_path
 from fem.results.writer import temporary_path
 from fem.script import ScriptError, run_script
+from tests.cli.test_safe_writes import wait_for_rows
 
 SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
 FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
@@ -107,26 +108,11 @@ def start(out, *sets):
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def wait_for_rows(out, proc, rows=40, timeout=60.0) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        assert proc.poll() is None, proc.communicate()
-        try:
-            with fem.results.open(temporary_path(out)) as res:
-                if res.rows >= rows:
-                    return
-        except (fem.results.ResultsFileError, OSError, KeyError):
-            pass
-        time.sleep(0.05)
-    proc.kill()
-    pytest.fail(f"the run did not reach {rows} steps")
-
-
 @pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGQUIT], ids=["SIGHUP", "SIGQUIT"])
 def test_sighup_and_sigquit_stop_a_run_as_sigterm_does(tmp_path, sig):
     out = tmp_path / "run.h5"
     proc = start(out)
-    wait_for_rows(out, proc)
+    wait_for_rows(out, proc, rows=40)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -142,7 +128,7 @@ def test_sighup_and_sigquit_stop_a_run_as_sigterm_does(tmp_path, sig):
 def test_the_part_file_of_a_killed_run_is_kept_aside_not_overwritten(tmp_path):
     out = tmp_path / "run.h5"
     proc = start(out)
-    wait_for_rows(out, proc)
+    wait_for_rows(out, proc, rows=40)
     proc.kill()
     proc.communicate(timeout=60)
     part = temporary_path(out)
@@ -152,7 +138,7 @@ def test_the_part_file_of_a_killed_run_is_kept_aside_not_overwritten(tmp_path):
     for n in (1, 2):  # a second killed run's .part goes to .2.part
         if n == 2:
             proc = start(out)
-            wait_for_rows(out, proc)
+            wait_for_rows(out, proc, rows=40)
             proc.kill()
             proc.communicate(timeout=60)
             before = part.read_bytes()

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from fem import linsolve
 from fem.errors import SingularMatrixError
 from fem.linsolve import DENSE_LIMIT, LinearSolver
 
@@ -63,8 +64,6 @@ def frame_tangent(seed: int = 0) -> sp.csr_matrix:
 
 
 def test_sparse_solve_matches_dense_and_analyses_the_pattern_once():
-    from fem import linsolve
-
     solver = LinearSolver()
     first = frame_tangent(0)
     b = np.random.default_rng(3).standard_normal((first.shape[0], 2))
@@ -83,12 +82,11 @@ def test_sparse_solve_matches_dense_and_analyses_the_pattern_once():
     assert solver.analyses == (2 if linsolve._umfpack is not None else 0)
 
 
-@pytest.mark.parametrize("backend", ["UMFPACK", "SuperLU"])
+@pytest.mark.parametrize("backend", [
+    pytest.param("UMFPACK", marks=pytest.mark.skipif(
+        linsolve._umfpack is None, reason="kvxopt (fem[sparse]) not installed")),
+    "SuperLU"])
 def test_each_sparse_backend_tells_a_mechanism(backend, monkeypatch):
-    from fem import linsolve
-
-    if backend == "UMFPACK" and linsolve._umfpack is None:
-        pytest.skip("kvxopt (fem[sparse]) not installed")
     if backend == "SuperLU":
         monkeypatch.setattr(linsolve, "_umfpack", None)
     n = 600
