@@ -136,6 +136,8 @@ class ElementGroup:
     nodes_per_element: int = 2
     requires_length: bool = False
     linear: bool = False  # True: the tangent is constant (assembled once) and F = K u
+    rotation_invariant: bool = True  # False: geometric (P-Delta) terms; fem.testing then
+    # checks rigid-body translations only
     params: dict[str, Param] = {}
 
     # ----------------------------------------------------------------- class-level description

@@ -19,7 +19,8 @@ displacement scale) in every dimension the type supports, and checks, raising
 * rigid-body motion: a random small rigid-body motion (and rigid velocity field) of the
   element's nodes, alone or added to the deformed and near-kink states, changes no resisting
   force (skip with ``rigid_body=False`` for types that are
-  not invariant, e.g. a spring to the ground).
+  not invariant, e.g. a spring to the ground; translations only for a type with
+  ``rotation_invariant = False``, one with P-Delta terms).
 
 Every update happens inside a `StepContext` handed to ``begin_step``, as in an analysis.
 """
@@ -283,7 +284,7 @@ def check_rigid_body(element_type, ndm: int, ndf: int, trials: int = 5, tol: flo
         kin = []
         for _ in range(2):  # displacement, velocity fields
             t = scale * rng.uniform(-1, 1, ndm)
-            r = scale / size * rng.uniform(-1, 1, nrot)
+            r = scale / size * rng.uniform(-1, 1, nrot) * cls.rotation_invariant
             kin.append(rigid_body_field(coords, ndm, t, r)[:, comps].reshape(1, -1))
         assert_rigid_invariant(group, states, *kin, ref, tol)
 

@@ -519,42 +519,60 @@ def _two_node_link(tag, nodes, args) -> None:
 
 
 def _single_fp(tag, nodes, args) -> None:
-    """``singleFPBearing tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag
-    [-shearDist sDratio] [-mass m] [-iter maxIter tol]`` (2D) onto fem's `fp_link` with the
-    plastic (return-mapping) friction: R = Reff, k_elastic = kInit, kv = E of -P, k_rot = E
-    of -Mz, shear_location = sDratio L. The differences (docs/opensees.md): OpenSees adds
-    P-Delta moments and takes the normal force with a second-order shear term."""
+    """``singleFPBearing tag iNode jNode frnMdlTag Reff kInit -P matTag [-T matTag -My matTag]
+    -Mz matTag [-orient [x1 x2 x3] y1 y2 y3] [-shearDist sDratio] [-mass m] [-iter maxIter
+    tol]`` (-T and -My in 3D) onto fem's `single_fp`, OpenSees's equations (SingleFPSimple2d/3d):
+    R = Reff, k_init = kInit, kv and eta of the -P material, k_rot and eta of -T, -My, -Mz,
+    shear_dist = sDratio, x_axis and y_axis of -orient."""
     command = "element singleFPBearing"
     m = _state.model
-    if (m.ndm, m.ndf) != (2, 3):
-        _refuse(command, "only 2D models with 3 DOFs per node are supported (3D: the "
-                         "rotation materials and axes are not mapped yet)")
-    flags = {"-P": 1, "-Mz": 1, "-shearDist": 1, "-mass": 1, "-iter": 2}
+    if (m.ndm, m.ndf) not in ((2, 3), (3, 6)):
+        _refuse(command, "needs a 2D model with 3 DOFs per node or a 3D model with 6")
+    three = m.ndm == 3
+    mats = ("-P", "-T", "-My", "-Mz") if three else ("-P", "-Mz")
+    flags = {**dict.fromkeys(mats, 1), "-orient": None, "-shearDist": 1, "-mass": 1,
+             "-iter": 2}
     for a in args:
         if isinstance(a, str) and a not in flags:
-            _refuse(command, f"option {a!r} is not supported (supported: {', '.join(flags)})")
+            why = {"-doRayleigh": " (fem's singleFPBearing takes no Rayleigh damping, as "
+                                  "OpenSees's default)",
+                   "-inclVertDisp": " (the vertical displacement of the sliding surface is not "
+                                    "modelled)",
+                   "-kFactUplift": " (fem's tangent in uplift is the consistent one, zero)"}
+            _refuse(command, f"option {a!r} is not supported{why.get(a, '')} (supported: "
+                             f"{', '.join(flags)})")
     values, options = _split_options(command, args, flags)
-    if len(values) != 3 or "-P" not in options or "-Mz" not in options:
-        _refuse(command, "takes tag iNode jNode frnMdlTag Reff kInit -P matTag -Mz matTag")
+    if len(values) != 3 or any(k not in options for k in mats):
+        _refuse(command, "takes tag iNode jNode frnMdlTag Reff kInit " +
+                " ".join(f"{k} matTag" for k in mats))
     frn = _int(command, values[0], "friction model tag")
     if frn not in _state.friction:
         _refuse(command, f"frictionModel {frn} does not exist")
     for n in nodes:
         m._require_node(n, command)
-    length = float(np.linalg.norm(np.subtract(m.nodes[nodes[1]], m.nodes[nodes[0]])))
-    if length == 0.0:
-        _refuse(command, f"element {tag}: coincident nodes are not supported (fem's fp_link "
-                         "takes its axis from the nodes: give jNode above iNode)")
-    ratio = _number(command, options.get("-shearDist", [0.0])[0], "-shearDist")
-    if not 0.0 <= ratio <= 1.0:
-        _refuse(command, f"-shearDist must be in [0, 1], got {ratio:g}")
+    (kv, eta_v), *rot = [_state.materials[t] if t in _state.materials
+                         else _refuse(command, f"uniaxialMaterial {t} does not exist")
+                         for t in (_int(command, options[k][0], "material tag") for k in mats)]
+    if not three:
+        rot = [(0.0, 0.0), (0.0, 0.0), *rot]
     params = dict(_state.friction[frn], R=_number(command, values[1], "Reff"),
-                  hysteresis="plastic", k_elastic=_number(command, values[2], "kInit"),
-                  kv=_material(command, options["-P"][0]),
-                  k_rot=_material(command, options["-Mz"][0]), shear_location=ratio * length,
+                  k_init=_number(command, values[2], "kInit"), kv=kv,
+                  k_rot=tuple(r[0] for r in rot), eta=(eta_v, *(r[1] for r in rot)),
+                  shear_dist=_number(command, options.get("-shearDist", [0.0])[0],
+                                     "-shearDist"),
                   mass=_number(command, options.get("-mass", [0.0])[0], "-mass"))
+    if "-orient" in options:
+        v = [_number(command, x, "-orient") for x in options["-orient"]]
+        if len(v) not in (3, 6):
+            _refuse(command, "-orient takes [x1 x2 x3] y1 y2 y3")
+        if len(v) == 6:
+            params["x_axis"] = tuple(v[:3])
+        params["y_axis"] = tuple(v[-3:])
+    if "-iter" in options:  # fem solves N to round-off; a smaller maxIter is not emulated
+        _int(command, options["-iter"][0], "maxIter")
+        _number(command, options["-iter"][1], "tol")
     try:
-        m.element("fp_link", tag, nodes, **params)
+        m.element("single_fp", tag, nodes, **params)
     except FEMError as exc:
         _refuse(command, str(exc))
 
@@ -792,7 +810,7 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
-    undamped = {"truss", "spring", "spring_dashpot", "fp_link"}
+    undamped = {"truss", "spring", "spring_dashpot", "fp_link", "single_fp"}
     if beta and undamped & set(groups or {r.type_name for r in m.elements.values()}):
         # OpenSees's truss, zeroLength, twoNodeLink and singleFPBearing take no
         # stiffness-proportional damping (their -doRayleigh is off by default)

@@ -1,7 +1,7 @@
 """zeroLength and twoNodeLink (Elastic materials, with and without eta), rigidDiaphragm and
 singleFPBearing under fem.opensees against real OpenSees: fem's `spring` / `spring_dashpot`
-have the same basic deformations and its diaphragm is exact, so those linear models agree to
-round-off; the single FP bearing differs by OpenSees's normal-force term, quantified."""
+have the same basic deformations, its diaphragm is exact and its `single_fp` has OpenSees's
+equations, so these models agree to round-off."""
 
 from __future__ import annotations
 
@@ -107,9 +107,13 @@ def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
     (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
                   ops.element("singleFPBearing", 1, 1, 2, 1, 2000.0, 600.0, "-P", 1, "-Mz",
-                              1)), "coincident nodes"),
-    (lambda ops: ops.element("singleFPBearing", 1, 1, 3, 1, 2000.0, 600.0, "-P", 1, "-Mz",
-                             1, "-orient", 0, 1, 0, -1, 0, 0), "option '-orient'"),
+                              1)), "coincident nodes need x_axis"),
+    (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
+                  ops.element("singleFPBearing", 1, 1, 3, 1, 2000.0, 600.0, "-P", 1, "-Mz",
+                              1, "-inclVertDisp")), "option '-inclVertDisp'"),
+    (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
+                  ops.element("singleFPBearing", 1, 1, 3, 1, 2000.0, 600.0, "-P", 1, "-T",
+                              1)), "option '-T' is not supported"),
 ])
 def test_spring_refusals_are_one_line(call, words):
     ops = fem.opensees
@@ -212,18 +216,77 @@ def _single_fp_push(ops, amp=150.0, n=100):
 
 
 def test_single_fp_bearing_cyclic_push_against_opensees(openseespy):
-    """fem's fp_link (plastic friction) follows the closed form V = W u / R + mu W sgn(du)
-    while sliding; OpenSees's singleFPBearing takes the normal force as W + V u / R (the
-    shear's component normal to the inclined surface), so its force is larger by that
-    factor: the whole difference while sliding, 1.01 % of the peak at u = 150 mm = R / 13."""
+    """fem's single_fp has OpenSees's equations: the same forces to round-off (measured
+    2e-16 relative), and while sliding both follow the closed form of OpenSees's normal force
+    N = W + V u / R: V = N (u / R + mu sgn du), so V = W (u/R + mu s) / (1 - (u/R)(u/R + mu s))
+    (1.01 % above fp_link's W u / R + mu W at u = 150 mm = R / 13)."""
     ours, theirs = _single_fp_push(fem.opensees), _single_fp_push(openseespy)
-    u, v = ours[:, 0], ours[:, 1]
     peak = np.max(np.abs(theirs[:, 1]))
-    np.testing.assert_allclose(theirs[:, 0], u, rtol=0, atol=1e-12)
+    assert np.max(np.abs(ours[:, :2] - theirs[:, :2]), axis=0) @ [1 / 150.0, 1 / peak] <= REL
     np.testing.assert_allclose(ours[:, 2:], theirs[:, 2:], rtol=1e-12)  # N = W, vertical
-    sliding = np.abs(v - (W * u / R + MU * W * np.sign(np.gradient(u)))) <= 1e-12 * peak
+    u, v = ours[:, 0], ours[:, 1]
+    g = u / R + MU * np.sign(np.gradient(u))
+    closed = W * g / (1.0 - u / R * g)
+    sliding = np.abs(v - closed) <= 1e-12 * peak
     assert sliding.sum() >= 0.9 * len(u)  # the rest: the short elastic turns (kInit)
-    normal = 1.0 + theirs[:, 1] * u / (R * W)  # OpenSees's N / W
-    assert np.max(np.abs(v * normal - theirs[:, 1])[sliding]) <= 1e-12 * peak
-    assert np.max(np.abs(v - theirs[:, 1])) <= 0.0105 * peak
-    assert abs(np.max(np.abs(v)) / peak - 1.0) <= 0.0105
+    assert abs(peak / (W * (150.0 / R + MU)) - 1.0) >= 0.0095  # the 1 % above fp_link's
+
+
+def _single_fp_3d(ops, orient, n=120, dt=0.01):
+    """A 3D singleFPBearing (VelDependent friction, -shearDist 0.3, the -My material with
+    eta, length 60) under a column with two masses, free rotations at its top (so the P-Delta
+    moments act): gravity in 10 static steps, then bidirectional decaying sine ground
+    accelerations (Newmark, n steps). Rows: node 2's six DOFs, node 3's u_x, u_y, the
+    bearing's forces at node j and its basic forces."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, 60.0, "-mass", 0.5, 0.5, 0.5, 0.0, 0.0, 0.0)
+    ops.node(3, 0.0, 0.0, 360.0, "-mass", 1.5, 1.5, 1.5, 0.0, 0.0, 0.0)
+    ops.fix(1, 1, 1, 1, 1, 1, 1)
+    ops.frictionModel("VelDependent", 1, 0.04, 0.08, 0.05)
+    for tag, E, eta in ((1, 2.0e4, 0.0), (2, 5.0e6, 0.0), (3, 3.0e6, 2.0e3), (4, 4.0e6, 0.0)):
+        ops.uniaxialMaterial("Elastic", tag, E, eta)
+    extra = ("-orient", 0.0, 0.0, 1.0, 0.6, 0.8, 0.0) if orient else ()
+    ops.element("singleFPBearing", 1, 1, 2, 1, 1500.0, 300.0, "-P", 1, "-T", 2, "-My", 3,
+                "-Mz", 4, "-shearDist", 0.3, *extra)
+    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+    ops.element("elasticBeamColumn", 2, 2, 3, 1.0e4, 200.0, 80.0, 5.0e6, 3.0e6, 2.0e6, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(3, 0.0, 0.0, -2000.0, 0.0, 0.0, 0.0)
+    ops.load(2, 0.0, 0.0, -500.0, 0.0, 0.0, 0.0)
+    _analysis(ops, "Static", ("LoadControl", 0.1))
+    assert ops.analyze(10) == 0
+    ops.loadConst("-time", 0.0)
+    t = np.arange(n + 1) * dt
+    for tag, amp, period, phase, decay in ((2, 3000.0, 1.2, 0.0, 1.0), (3, 2000.0, 0.8, 0.5, 0.5)):
+        ops.timeSeries("Path", tag, "-dt", dt, "-values",
+                       *(amp * np.sin(2 * np.pi * t / period + phase) * np.exp(-decay * t)))
+        ops.pattern("UniformExcitation", tag, tag - 1, "-accel", tag)
+    ops.wipeAnalysis()
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
+    out = []
+    for _ in range(n):
+        assert ops.analyze(1, dt) == 0
+        out.append(ops.nodeDisp(2) + ops.nodeDisp(3)[:2] + ops.eleForce(1)[6:]
+                   + ops.eleResponse(1, "basicForce"))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("orient", [True, False])
+def test_single_fp_bearing_3d_against_opensees(openseespy, orient):
+    """3D, with P-Delta moments, V-Delta torsion, the normal force's shear and rotation terms,
+    bidirectional friction with velocity dependence, -orient and without: the histories agree
+    with OpenSees 3.7.1 to 1e-10 of each quantity's peak (measured 3.4e-13 for displacements,
+    2.3e-14 for forces), the bearing slides far past its elastic range and the P-Delta
+    moment is there."""
+    ours, theirs = _single_fp_3d(fem.opensees, orient), _single_fp_3d(openseespy, orient)
+    disp = np.max(np.abs(theirs[:, :8]), axis=0)
+    force = np.max(np.abs(theirs[:, 8:]))
+    assert np.all(np.max(np.abs(ours[:, :8] - theirs[:, :8]), axis=0) <= REL * disp)
+    assert np.max(np.abs(ours[:, 8:] - theirs[:, 8:])) <= REL * force
+    N = -theirs[:, 14]
+    assert np.max(np.hypot(ours[:, 0], ours[:, 1])) > 100 * 0.08 * np.max(N) / 300.0
+    moment_j = np.hypot(ours[:, 12], ours[:, 13])  # node j's bending moments
+    assert np.max(moment_j) > 0.1 * np.max(N * np.hypot(ours[:, 0], ours[:, 1]))
