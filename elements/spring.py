@@ -13,6 +13,15 @@ OpenSees numbers them)::
 and the basic forces q_b = k u_b (+ c v_b for `spring_dashpot`, v_b the deformation rate);
 the nodal forces are B^T q_b (node j gets +q, node i -q, in global axes).
 
+With `shear_dist` (s_y, s_z), ratios of the length L between the nodes (OpenSees's
+twoNodeLink -shearDist; 2D: s_y only), the shear deformations are taken at s L from node i,
+so that a link with length deforms not under a rigid-body rotation (nodes with rotations)::
+
+    u_b[y] = ... - s_y L rz_i - (1 - s_y) L rz_j,  u_b[z] = ... + s_z L ry_i + (1 - s_z) L ry_j
+
+Without it the basic deformations are the relative displacements alone (OpenSees's
+zeroLength, whatever the distance between the nodes).
+
 Parameters: `k` (6,) stiffness per direction (force/length, moment/rad), entries past ndf
 zero; `x_axis`, `y_axis` (3,) orientation (defaults global X and Y); `spring_dashpot` adds
 `c` (6,), the viscous coefficient per direction (force time/length; OpenSees's Elastic eta).
@@ -46,11 +55,18 @@ def _check_axes(params: dict, ndm: int) -> None:
                          "component 0)")
 
 
+def _ratios(x) -> str | None:
+    x = np.asarray(x, float)
+    return None if np.all((x >= 0.0) & (x <= 1.0)) else "must be in [0, 1]"
+
+
 class Spring(TwoNodeLink):
     params = {
         "k": Param(shape=(6,), doc="stiffness per local DOF direction 1..ndf"),
         "x_axis": Param((1.0, 0.0, 0.0), shape=(3,), doc="local x"),
         "y_axis": Param((0.0, 1.0, 0.0), shape=(3,), doc="vector on the local y side"),
+        "shear_dist": Param(None, shape=(2,), check=_ratios,
+                            doc="shear distances from node i / length (local y, z)"),
     }
     linear = True
 
@@ -64,14 +80,31 @@ class Spring(TwoNodeLink):
 
     @classmethod
     def example(cls, ndm):
-        coords = np.zeros((2, ndm))
+        """A link of length 10 along its x axis, with shear distances (the rotation terms)."""
+        coords = np.array([[0.0] * ndm, [6.0, 8.0, 0.0][:ndm]])
         return coords, dict(k=(3.0, 2.0, 1.5, 4.0, 5.0, 6.0)[:ndm + 1] + (0.0,) * (5 - ndm),
-                            x_axis=(0.6, 0.8, 0.0), y_axis=(-0.8, 0.6, 0.0)), 0.1
+                            x_axis=(0.6, 0.8, 0.0), y_axis=(-0.8, 0.6, 0.0),
+                            shear_dist=(0.3, 0.6)), 0.1
 
     def basic_matrix(self):
         lam = spring_axes(self.p["x_axis"], self.p["y_axis"], self.ndm)
         t = transforms.node_rotation(lam, tuple(range(self.ndf)), self.ndm)
-        return np.concatenate([-t, t], axis=2)
+        b = np.concatenate([-t, t], axis=2)
+        given = [i for i, v in enumerate(self.p["shear_dist"]) if v is not None]
+        if given and self.ndf == (6 if self.ndm == 3 else 3):  # the shears' rotation terms
+            s = np.array([self.p["shear_dist"][i] for i in given], float)
+            length = np.linalg.norm(self.coords[given, 1] - self.coords[given, 0], axis=1)
+            local = np.zeros((len(given), self.ndf, 2 * self.ndf))
+            f = self.ndf
+            if self.ndm == 3:
+                local[:, 1, 5], local[:, 1, f + 5] = -s[:, 0] * length, -(1 - s[:, 0]) * length
+                local[:, 2, 4], local[:, 2, f + 4] = s[:, 1] * length, (1 - s[:, 1]) * length
+            else:
+                local[:, 1, 2], local[:, 1, f + 2] = -s[:, 0] * length, -(1 - s[:, 0]) * length
+            node = t[given]
+            b[given, :, :f] += np.einsum("nbk,nkj->nbj", local[:, :, :f], node)
+            b[given, :, f:] += np.einsum("nbk,nkj->nbj", local[:, :, f:], node)
+        return b
 
     def _basic_diagonal(self, name: str) -> np.ndarray:
         values = self.p[name][:, :self.ndf]

@@ -455,10 +455,11 @@ def _triple_fp(tag, nodes, args) -> None:
         tuple(friction), kv, rot.pop(), (L1, L2, L3), (d1, d2, d3), W, uy, k_stop))
 
 
-def _springs(command: str, tag, nodes, args, flags: dict) -> dict:
-    """The options of a zeroLength or twoNodeLink (``-mat`` tags ``-dir`` dirs, ``-orient``)
-    onto a fem `spring` (or `spring_dashpot`, when a material has eta) with the same basic
-    deformations; returns the remaining options."""
+def _springs(command: str, tag, nodes, args, flags: dict, axes) -> dict:
+    """The options of a zeroLength or twoNodeLink (``-mat`` tags ``-dir`` dirs, the rest by
+    `flags`) onto a fem `spring` (or `spring_dashpot`, when a material has eta) with the same
+    basic deformations; `axes(options)` gives the orientation parameters (x_axis, y_axis,
+    shear_dist), popping the options it reads; returns the remaining options."""
     m = _state.model
     flags = {"-mat": None, "-dir": None, **flags}
     for a in args:
@@ -479,12 +480,7 @@ def _springs(command: str, tag, nodes, args, flags: dict) -> dict:
             _refuse(command, f"dir {d} given twice")
         k[d - 1] = _material(command, mat, elastic_only=False)
         c[d - 1] = _state.materials[_int(command, mat, "material tag")][1]
-    params = dict(k=tuple(k))
-    if "-orient" in options:
-        v = [_number(command, x, "-orient") for x in options.pop("-orient")]
-        if len(v) != 6:
-            _refuse(command, "-orient takes x1 x2 x3 yp1 yp2 yp3")
-        params.update(x_axis=tuple(v[:3]), y_axis=tuple(v[3:]))
+    params = dict(k=tuple(k), **axes(options))
     if np.any(c):
         params["c"] = tuple(c)
     try:
@@ -494,28 +490,66 @@ def _springs(command: str, tag, nodes, args, flags: dict) -> dict:
     return options
 
 
+def _orient(command: str, options: dict, counts=(6,)) -> list[float] | None:
+    """The values of ``-orient`` (popped), checked to number one of `counts`."""
+    if "-orient" not in options:
+        return None
+    v = [_number(command, x, "-orient") for x in options.pop("-orient")]
+    if len(v) not in counts:
+        _refuse(command, "-orient takes " + ("[x1 x2 x3] " if 3 in counts else "x1 x2 x3 ")
+                + "yp1 yp2 yp3")
+    return v
+
+
 def _zero_length(tag, nodes, args) -> None:
     command = "element zeroLength"
-    options = _springs(command, tag, nodes, args, {"-orient": None, "-doRayleigh": 1})
+
+    def axes(options):
+        v = _orient(command, options)
+        return {} if v is None else dict(x_axis=tuple(v[:3]), y_axis=tuple(v[3:]))
+
+    options = _springs(command, tag, nodes, args, {"-orient": None, "-doRayleigh": 1}, axes)
     if "-doRayleigh" in options and _int(command, options["-doRayleigh"][0], "-doRayleigh"):
         _refuse(command, "-doRayleigh 1 is not supported (fem's zeroLength springs take no "
                          "Rayleigh damping)")
 
 
 def _two_node_link(tag, nodes, args) -> None:
+    """``twoNodeLink tag iNode jNode -mat *mats -dir *dirs [-orient [x1 x2 x3] yp1 yp2 yp3]
+    [-shearDist sy [sz]]`` onto `spring` with OpenSees's axes: x from node i to node j (or
+    -orient's), y_p global Y (global -X for a link along +Y, +X along -Y; in 2D always x turned
+    +90 degrees), and the shear deformations at the shear distances (default 0.5 L)."""
     command = "element twoNodeLink"
     m = _state.model
     for n in nodes:
         m._require_node(n, command)
-    if not np.array_equal(m.nodes[nodes[0]], m.nodes[nodes[1]]):
-        _refuse(command, f"element {tag}: only coincident nodes are supported (a link with "
-                         "length has shear-distance and P-Delta terms fem's spring lacks)")
-    if "-orient" not in args:
-        _refuse(command, f"element {tag}: give -orient x1 x2 x3 yp1 yp2 yp3 (at zero length "
-                         "OpenSees 3.7.1 has no usable default axes: its forces are NaN)")
-    # at zero length the shear distance multiplies L = 0: -shearDist changes nothing
-    options = _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None})
-    options.pop("-shearDist", None)
+    d = np.zeros(3)
+    d[:m.ndm] = np.subtract(m.nodes[nodes[1]], m.nodes[nodes[0]])
+    rotations = m.ndf == (6 if m.ndm == 3 else 3)
+
+    def axes(options):
+        v = _orient(command, options, (3, 6))
+        x = tuple(v[:3]) if v is not None and len(v) == 6 else tuple(d)
+        if not any(x):
+            _refuse(command, f"element {tag}: give -orient x1 x2 x3 yp1 yp2 yp3 (at zero length "
+                             "OpenSees 3.7.1 has no usable default axes: its forces are NaN)")
+        if m.ndm == 2:
+            y = (-x[1], x[0], 0.0)
+        elif v is not None:
+            y = tuple(v[-3:])
+        else:
+            along_y = x[0] == 0.0 and x[2] == 0.0
+            y = (-math.copysign(1.0, x[1]), 0.0, 0.0) if along_y else (0.0, 1.0, 0.0)
+        out = dict(x_axis=x, y_axis=y)
+        ratios = [_number(command, r, "-shearDist") for r in options.pop("-shearDist",
+                                                                         [0.5, 0.5])]
+        if len(ratios) != (2 if m.ndm == 3 else 1) and "-shearDist" in args:
+            _refuse(command, f"-shearDist takes {'sDratioY sDratioZ' if m.ndm == 3 else 'sDratio'}")
+        if rotations and any(d):
+            out["shear_dist"] = tuple((ratios + [0.5])[:2])
+        return out
+
+    _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None}, axes)
 
 
 def _single_fp(tag, nodes, args) -> None:

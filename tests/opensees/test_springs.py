@@ -60,6 +60,76 @@ def test_3d_springs_static_against_opensees(openseespy, kind, orient):
         assert np.max(np.abs(ours - theirs)) <= REL * scale
 
 
+def _link_with_length_3d(ops, top, extra):
+    """A twoNodeLink with length from the fixed node 1 to node 2 at `top` (six Elastic
+    materials, options `extra`), node 2 also on a cantilever beam to the fixed node 3; a static
+    load with moments at node 2."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    ops.node(1, 0.0, 0.0, 0.0)
+    ops.node(2, *top)
+    ops.node(3, top[0] + 200.0, top[1], top[2])
+    ops.fix(1, 1, 1, 1, 1, 1, 1)
+    ops.fix(3, 1, 1, 1, 1, 1, 1)
+    for tag, E in enumerate((300.0, 20.0, 45.0, 8.0e4, 6.0e4, 5.0e4), start=1):
+        ops.uniaxialMaterial("Elastic", tag, E)
+    ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, 2, 3, 4, 5, 6, "-dir", 1, 2, 3, 4, 5, 6,
+                *extra)
+    ops.geomTransf("Linear", 1, 0.0, 0.0, 1.0)
+    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
+    assert ops.analyze(1) == 0
+    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
+            np.array(ops.eleResponse(1, "basicForce")))
+
+
+@pytest.mark.parametrize("top,extra", [
+    ((0.0, 0.0, 50.0), ()),  # vertical, default axes and shear distance 0.5
+    ((0.0, 50.0, 0.0), ("-shearDist", 0.2, 0.7)),  # along +Y: OpenSees's y_p is -X
+    ((30.0, -40.0, 120.0), ("-orient", 0.0, 1.0, 0.0)),  # skewed, y_p only
+    ((30.0, -40.0, 120.0), ("-orient", 0.3, -0.4, 1.2, 1.0, 1.0, 0.0, "-shearDist", 1.0, 0.0)),
+])
+def test_two_node_link_with_length_against_opensees(openseespy, top, extra):
+    """A twoNodeLink with length: OpenSees's axes and its shear distances (the rotation terms
+    of the shear deformations) on fem's spring; the same linear equations, so round-off."""
+    for ours, theirs in zip(_link_with_length_3d(fem.opensees, top, extra),
+                            _link_with_length_3d(openseespy, top, extra), strict=True):
+        assert np.max(np.abs(ours - theirs)) <= REL * np.max(np.abs(theirs))
+
+
+def _link_with_length_2d(ops, extra):
+    """A 2D cantilever of one twoNodeLink with length (axial, shear, moment; -shearDist) under
+    a transient tip load (Newmark), its eta-damped shear."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 40.0, 30.0, "-mass", 0.02, 0.02, 1.0)
+    ops.fix(1, 1, 1, 1)
+    ops.uniaxialMaterial("Elastic", 1, 40.0)
+    ops.uniaxialMaterial("Elastic", 2, 3.0, 0.05)
+    ops.uniaxialMaterial("Elastic", 3, 2.0e4)
+    ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, 2, 3, "-dir", 1, 2, 3, *extra)
+    ops.timeSeries("Path", 1, "-dt", 0.5, "-values", 1.0, 1.0, 0.0)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 1.0, 0.5, 5.0)
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
+    out = []
+    for _ in range(150):
+        assert ops.analyze(1, 0.01) == 0
+        out.append(ops.nodeDisp(2) + ops.eleForce(1) + ops.eleResponse(1, "basicForce"))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("extra", [(), ("-shearDist", 0.25)])
+def test_2d_two_node_link_with_length_against_opensees(openseespy, extra):
+    ours, theirs = _link_with_length_2d(fem.opensees, extra), _link_with_length_2d(openseespy,
+                                                                                   extra)
+    assert np.max(np.abs(ours - theirs)) <= REL * np.max(np.abs(theirs))
+
+
 def _oscillator_2d(ops, eta, kind="zeroLength"):
     """A mass on a 2D zeroLength along a skewed axis (-orient), Elastic with damping eta,
     released from a static displacement (Newmark, 200 steps of 0.01 s)."""
@@ -101,7 +171,6 @@ def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
      "-doRayleigh 1"),
     (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 4), "dir 4 out of"),
     (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, 1, "-dir", 1), "2 materials"),
-    (lambda ops: ops.element("twoNodeLink", 1, 1, 3, "-mat", 1, "-dir", 1), "coincident"),
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1, "-pDelta", 0.5,
                              0.5, "-orient", 1, 0, 0, 0, 1, 0), "-pDelta"),
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
