@@ -1,7 +1,8 @@
 """Linear elastic truss (axial bar) in 2D or 3D, small displacements.
 
 Uses the translational DOFs of its two nodes. Axial force N = E A / L (u_j - u_i) . x_local,
-positive in tension. ``mass_per_length`` is lumped half at each node.
+positive in tension. ``mass_per_length`` is lumped half at each node. `truss_dashpot` adds a
+viscous stress eta times the strain rate (OpenSees's Elastic material with eta).
 """
 
 from __future__ import annotations
@@ -61,3 +62,36 @@ class Truss(ElementGroup):
         if name == "axial_force":
             return self.axial_force()[:, None]
         return super().get_response(name)
+
+
+class TrussDashpot(Truss):
+    """A `Truss` whose axial stress has a viscous part eta times the strain rate (OpenSees's
+    truss on an Elastic material with eta): N = A (E e + eta e'), e = elongation / L; rate
+    dependent, so not a linear type."""
+
+    params = {**Truss.params,
+              "eta": Param(check=non_negative, doc="viscous coefficient (stress time)")}
+    linear = False
+
+    @classmethod
+    def example(cls, ndm):
+        coords, params, scale = super().example(ndm)
+        return coords, dict(params, eta=30.0), scale
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        self.c_axial = self.p["eta"] * self.p["A"] / self.length
+        self.c_global = self.c_axial[:, None, None] * self.b[:, :, None] * self.b[:, None, :]
+        self.v = np.zeros((self.n, self.nedof))
+
+    def update(self, u, v):
+        self.u, self.v = u, v
+
+    def axial_force(self) -> np.ndarray:
+        return super().axial_force() + self.c_axial * np.einsum("ni,ni->n", self.b, self.v)
+
+    def initial_stiffness(self):
+        return self.k_global
+
+    def damping(self):
+        return self.c_global

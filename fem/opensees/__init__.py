@@ -422,8 +422,11 @@ def _truss(tag, nodes, args) -> None:
                                          "-doRayleigh"):
         _refuse("element truss", "-doRayleigh 1 is not supported (use region -rayleigh)")
     rho = _number("element truss", options["-rho"][0], "-rho") if "-rho" in options else 0.0
-    _state.model.element("truss", tag, nodes, A=_number("element truss", values[0], "A"),
-                         E=_material("element truss", values[1]), mass_per_length=rho)
+    E = _material("element truss", values[1], elastic_only=False)
+    eta = _state.materials[_int("element truss", values[1], "material tag")][1]
+    _state.model.element("truss_dashpot" if eta else "truss", tag, nodes,
+                         A=_number("element truss", values[0], "A"), E=E, mass_per_length=rho,
+                         **({"eta": eta} if eta else {}))
 
 
 def _triple_fp(tag, nodes, args) -> None:
@@ -844,7 +847,7 @@ def _damping(m: Model):
         _refuse(where, "one stiffness-proportional factor (betaK, betaK0 or betaKc) is "
                        "supported")
     beta, kind = stiffness[0] if stiffness else (0.0, "initial")
-    undamped = {"truss", "spring", "spring_dashpot", "fp_link", "single_fp"}
+    undamped = {"truss", "truss_dashpot", "spring", "spring_dashpot", "fp_link", "single_fp"}
     if beta and undamped & set(groups or {r.type_name for r in m.elements.values()}):
         # OpenSees's truss, zeroLength, twoNodeLink and singleFPBearing take no
         # stiffness-proportional damping (their -doRayleigh is off by default)
@@ -1205,7 +1208,7 @@ def _element_response(command: str, tag, name: str) -> np.ndarray:
         _refuse(command, f"element {tag} does not exist")
     fem_name = _RESPONSES[name]
     view = _view(m)
-    if fem_name == "basic_force" and m.elements[tag].type_name == "truss":
+    if fem_name == "basic_force" and m.elements[tag].type_name in ("truss", "truss_dashpot"):
         fem_name = "axial_force"
     try:
         return np.asarray(view.element(tag, fem_name), float)

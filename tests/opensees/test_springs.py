@@ -166,6 +166,52 @@ def test_2d_zero_length_transient_with_eta_against_opensees(openseespy, eta):
         assert np.max(np.abs(theirs[-50:, 0])) < 0.5 * np.max(np.abs(undamped[-50:, 0]))
 
 
+def _truss_oscillator(ops, eta, ndm=2):
+    """A mass held by two trusses of one Elastic material with damping eta (and a third of
+    another, eta-free), released from a static load (Newmark, 200 steps of 0.01 s)."""
+    ops.wipe()
+    ops.model("basic", "-ndm", ndm, "-ndf", ndm)
+    z = (0.0,) * (ndm - 2)
+    ops.node(1, 0.0, 0.0, *z)
+    ops.node(2, 400.0, 0.0, *z)
+    ops.node(3, 150.0, 300.0, *z, "-mass", *(0.05,) * ndm)
+    ops.fix(1, *(1,) * ndm)
+    ops.fix(2, *(1,) * ndm)
+    if ndm == 3:
+        ops.node(4, 150.0, 0.0, 200.0)
+        ops.fix(4, 1, 1, 1)
+        ops.fix(3, 0, 0, 1)
+    ops.uniaxialMaterial("Elastic", 1, 200.0, eta)
+    ops.uniaxialMaterial("Elastic", 2, 150.0)
+    ops.element("truss", 1, 1, 3, 10.0, 1)
+    ops.element("truss", 2, 2, 3, 8.0, 1, "-rho", 1e-4)
+    if ndm == 3:
+        ops.element("truss", 3, 4, 3, 5.0, 2)
+    ops.timeSeries("Path", 1, "-dt", 0.5, "-values", 1.0, 1.0, 0.0)
+    ops.pattern("Plain", 1, 1)
+    ops.load(3, 2.0, -1.0, *z)
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
+    out = []
+    for _ in range(200):
+        assert ops.analyze(1, 0.01) == 0
+        out.append(ops.nodeDisp(3)[:2] + ops.nodeVel(3)[:2] + ops.eleForce(1)
+                   + ops.eleResponse(2, "basicForce"))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("eta,ndm", [(0.0, 2), (6.0, 2), (6.0, 3)])
+def test_truss_with_elastic_eta_against_opensees(openseespy, eta, ndm):
+    """OpenSees's truss takes its Elastic material's viscous stress eta times the strain
+    rate: fem's truss_dashpot; the same equations, so round-off; the motion decays with eta."""
+    ours, theirs = _truss_oscillator(fem.opensees, eta, ndm), _truss_oscillator(openseespy,
+                                                                                 eta, ndm)
+    scale = np.max(np.abs(theirs), axis=0)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) <= REL * scale)
+    if eta:
+        undamped = _truss_oscillator(openseespy, 0.0, ndm)
+        assert np.max(np.abs(theirs[-50:, 0])) < 0.5 * np.max(np.abs(undamped[-50:, 0]))
+
+
 @pytest.mark.parametrize("call,words", [
     (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 1, "-doRayleigh", 1),
      "-doRayleigh 1"),
