@@ -221,7 +221,8 @@ def _line_in(exc: BaseException, path: Path) -> str:
 def load_script(path, opensees: bool = False) -> Script:
     """Load (execute) the input script at `path` and check its contract. An openseespy script
     (one that imports openseespy, or any with `opensees`) is not executed here: it runs under
-    `fem.opensees` when the run starts (`fem.opensees.run`); it takes no parameters."""
+    `fem.opensees` when the run starts (`fem.opensees.run`); its parameters are those of its
+    top-level ``PARAMETERS`` dict literal."""
     path = Path(path)
     if not path.is_file():
         raise ScriptError(f"script {path}: no such file")
@@ -237,7 +238,7 @@ def load_script(path, opensees: bool = False) -> Script:
         except SyntaxError as exc:
             raise ScriptError(f"script {path}: syntax error at line {exc.lineno}: {exc.msg}") \
                 from None
-        return Script(path, module, {}, "", module.__doc__, source)
+        return Script(path, module, module.PARAMETERS, "", module.__doc__, source)
     stem = re.sub(r"\W", "_", path.stem)
     name = f"fem_script_{stem}_{next(_module_ids)}"
     loader = importlib.machinery.SourceFileLoader(name, str(path))

@@ -7,10 +7,17 @@ A script is taken for an openseespy script when it imports ``openseespy`` (or wi
 ``transient 2`` ...; the file's recorder ``nodes`` holds every node's displacement, velocity and
 acceleration at every step. The progress bar follows the analysis time against the end of the
 longest ``Path`` series (a transient analysis) or the steps of each ``analyze`` call (static).
+
+Parameters (``fem run --set name=value``): as a native input script, an openseespy script
+declares them in a top-level dict literal ``PARAMETERS = {"name": default, ...}`` and reads
+``PARAMETERS["name"]``; under real openseespy it runs with the defaults. Under ``fem run`` the
+values given with ``--set`` (checked against the defaults' types) are put into that dict right
+after the assignment, before the script's next statement.
 """
 
 from __future__ import annotations
 
+import ast
 import re
 import types
 from pathlib import Path
@@ -67,20 +74,51 @@ class Capture:
         self.session._signals.check()
 
 
+_OVERRIDES = "__fem_parameters__"  # the name the --set values have in the script's globals
+
+
+def _with_parameters(tree: ast.Module, path: Path) -> dict:
+    """The defaults of the script's top-level ``PARAMETERS = {...}`` (none: {}); `tree` gets
+    ``PARAMETERS.update(overrides)`` right after that assignment."""
+    for i, node in enumerate(tree.body):
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1
+                and isinstance(node.targets[0], ast.Name) and node.targets[0].id == "PARAMETERS"):
+            try:
+                defaults = ast.literal_eval(node.value)
+            except ValueError:
+                defaults = None
+            if not isinstance(defaults, dict) or not all(
+                    isinstance(k, str) and k.isidentifier() for k in defaults):
+                from fem.script import ScriptError
+
+                raise ScriptError(f"script {path}: PARAMETERS (line {node.lineno}) must be a "
+                                  "dict literal of parameter names (identifiers) to default "
+                                  "values")
+            update = ast.parse(f"PARAMETERS.update({_OVERRIDES})").body[0]
+            tree.body.insert(i + 1, ast.copy_location(update, node))
+            ast.fix_missing_locations(tree)
+            return defaults
+    return {}
+
+
 def script_module(path: Path, source: str) -> types.ModuleType:
-    """A module whose ``run(session)`` runs the openseespy script at `path` under fem."""
+    """A module whose ``run(session, **parameters)`` runs the openseespy script at `path`
+    under fem; ``module.PARAMETERS``: the defaults of the script's ``PARAMETERS``."""
     import fem.opensees as ops
 
     stem = re.sub(r"\W", "_", path.stem)
     module = types.ModuleType(f"fem_opensees_script_{stem}")
     module.__doc__ = f"openseespy script {path.name}, run under fem.opensees"
-    code = compile(translated(source), str(path), "exec")
+    tree = ast.parse(translated(source), str(path))
+    module.PARAMETERS = _with_parameters(tree, path)
+    code = compile(tree, str(path), "exec")
 
-    def run(session):
+    def run(session, **parameters):
         ops.wipe()
         capture = ops._capture = Capture(session)
         try:
-            exec(code, {"__name__": "__main__", "__file__": str(path)})
+            exec(code, {"__name__": "__main__", "__file__": str(path),
+                        _OVERRIDES: parameters})
             if session.writer is not None and capture.stages:
                 session.writer.end_stage()
         finally:

@@ -104,3 +104,74 @@ def test_hdf5_recorder_writes_a_results_file(tmp_path):
     assert got.exit_code == 0 and "complete" in got.output, got.output
     with h5py.File(path) as f:
         assert len(f["time"]) == 52
+
+
+PARAMETRIZED = '''import openseespy.opensees as ops
+PARAMETERS = {"load": 5.0, "steps": 20, "label": "base"}
+ops.wipe()
+ops.model("basic", "-ndm", 2, "-ndf", 2)
+ops.node(1, 0.0, 0.0)
+ops.node(2, 100.0, 0.0, "-mass", 0.01, 0.01)
+ops.fix(1, 1, 1)
+ops.fix(2, 0, 1)
+ops.uniaxialMaterial("Elastic", 1, 300.0)
+ops.element("truss", 1, 1, 2, 1.0, 1)
+ops.timeSeries("Constant", 1)
+ops.pattern("Plain", 1, 1)
+ops.load(2, PARAMETERS["load"], 0.0)
+ops.test("NormDispIncr", 1e-12, 10)
+ops.algorithm("Newton")
+ops.integrator("Newmark", 0.5, 0.25)
+ops.analysis("Transient")
+for _ in range(PARAMETERS["steps"]):
+    ops.analyze(1, 0.01)
+final = ops.nodeDisp(2, 1)
+'''
+
+
+def _final_displacement(path):
+    with h5py.File(path) as f:
+        disp = f["recorders/nodes/displacement"][:]
+        tags = list(f["recorders/nodes/displacement"].attrs["tags"])
+    return disp[:, tags.index(2), 0]
+
+
+def test_cli_set_reaches_an_opensees_script(tmp_path, openseespy):
+    """--set name=value fills the script's PARAMETERS dict (checked against the defaults'
+    types); the defaults are what the unchanged script computes under real OpenSees."""
+    script = tmp_path / "step.py"
+    script.write_text(PARAMETRIZED)
+    base, pushed = tmp_path / "base.h5", tmp_path / "pushed.h5"
+    for out, sets in ((base, []), (pushed, ["--set", "load=10.0", "--set", "steps=30"])):
+        got = CliRunner().invoke(main, ["run", str(script), "--out", str(out), *sets],
+                                 catch_exceptions=False)
+        assert got.exit_code == 0, got.output
+    info = CliRunner().invoke(main, ["info", str(pushed)]).output
+    assert 'parameters: {"load": 10.0, "steps": 30, "label": "base"}' in info
+    u0, u1 = _final_displacement(base), _final_displacement(pushed)
+    assert (len(u0), len(u1)) == (20, 30)
+    np.testing.assert_allclose(u1[:20], 2.0 * u0, rtol=1e-12)  # a linear model: twice the load
+    namespace = {}
+    exec(compile(PARAMETRIZED, "step", "exec"), namespace)  # real openseespy, the defaults
+    assert u0[-1] == pytest.approx(namespace["final"], rel=1e-10)
+
+
+@pytest.mark.parametrize("sets,words", [
+    (["--set", "load=heavy"], "--set load: expected a number (default 5.0), got 'heavy'"),
+    (["--set", "steep=3"], "unknown parameter 'steep' for script step.py (valid: load, steps, "
+                           "label)"),
+])
+def test_cli_set_on_an_opensees_script_refuses_bad_values(tmp_path, sets, words):
+    script = tmp_path / "step.py"
+    script.write_text(PARAMETRIZED)
+    got = CliRunner().invoke(main, ["run", str(script), "--out", str(tmp_path / "x.h5"), *sets])
+    assert got.exit_code != 0
+    assert words in got.output and len(got.output.strip().splitlines()) == 1, got.output
+
+
+def test_opensees_script_parameters_must_be_a_literal(tmp_path):
+    script = tmp_path / "bad.py"
+    script.write_text(PARAMETRIZED.replace('PARAMETERS = {"load": 5.0, "steps": 20, '
+                                           '"label": "base"}', "PARAMETERS = dict(load=5.0)"))
+    got = CliRunner().invoke(main, ["run", str(script), "--set", "load=1.0"])
+    assert got.exit_code != 0 and "PARAMETERS (line 2) must be a dict literal" in got.output
