@@ -23,7 +23,8 @@ Without it the basic deformations are the relative displacements alone (OpenSees
 zeroLength, whatever the distance between the nodes).
 
 Parameters: `k` (6,) stiffness per direction (force/length, moment/rad), entries past ndf
-zero; `x_axis`, `y_axis` (3,) orientation (defaults global X and Y); `spring_dashpot` adds
+zero; `x_axis`, `y_axis` (3,) orientation (defaults global X and Y); `mass` lumped half on
+the translations of each node (OpenSees's twoNodeLink -mass); `spring_dashpot` adds
 `c` (6,), the viscous coefficient per direction (force time/length; OpenSees's Elastic eta).
 Responses: ``basic_force`` and ``basic_deformation`` (ndf components).
 """
@@ -32,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 from fem.elements import transforms
-from fem.elements.base import Param
+from fem.elements.base import Param, non_negative
 from fem.elements.link import TwoNodeLink
 
 
@@ -67,6 +68,8 @@ class Spring(TwoNodeLink):
         "y_axis": Param((0.0, 1.0, 0.0), shape=(3,), doc="vector on the local y side"),
         "shear_dist": Param(None, shape=(2,), check=_ratios,
                             doc="shear distances from node i / length (local y, z)"),
+        "mass": Param(0.0, check=non_negative, doc="total mass, half on each node's "
+                                                   "translations"),
     }
     linear = True
 

@@ -552,7 +552,14 @@ def _two_node_link(tag, nodes, args) -> None:
             out["shear_dist"] = tuple((ratios + [0.5])[:2])
         return out
 
-    _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None}, axes)
+    def axes_and_mass(options):
+        out = axes(options)
+        if "-mass" in options:
+            out["mass"] = _number(command, options.pop("-mass")[0], "-mass")
+        return out
+
+    _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None, "-mass": 1},
+             axes_and_mass)
 
 
 def _single_fp(tag, nodes, args) -> None:
@@ -1088,9 +1095,11 @@ def testIter() -> int:
 
 
 def testNorm() -> list[float]:
-    """The norms of the last solve's iterations."""
+    """The norms of the last solve's iterations, padded with zeros to the test's maxIter
+    values, as OpenSees returns them."""
     test = getattr(_state.last_algorithm, "test", None)
-    return list(test.norms) if test is not None else []
+    norms = list(test.norms) if test is not None else []
+    return norms + [0.0] * max(0, _state.test_args[2] - len(norms))
 
 
 def systemSize() -> int:
@@ -1198,6 +1207,9 @@ _RESPONSES = {"force": "force", "forces": "force", "globalForce": "force",
               "deformation": "basic_deformation", "deformations": "basic_deformation"}
 
 
+_BEAM_BASIC = {"elastic_beam_2d": [3, 2, 5], "elastic_beam_3d": [6, 5, 11, 4, 10, 9]}
+
+
 def _element_response(command: str, tag, name: str) -> np.ndarray:
     m = _state.require_model(command)
     if name not in _RESPONSES:
@@ -1208,8 +1220,13 @@ def _element_response(command: str, tag, name: str) -> np.ndarray:
         _refuse(command, f"element {tag} does not exist")
     fem_name = _RESPONSES[name]
     view = _view(m)
-    if fem_name == "basic_force" and m.elements[tag].type_name in ("truss", "truss_dashpot"):
+    kind = m.elements[tag].type_name
+    if fem_name == "basic_force" and kind in ("truss", "truss_dashpot"):
         fem_name = "axial_force"
+    if fem_name == "basic_force" and kind in _BEAM_BASIC:
+        # OpenSees's basic forces of an elastic beam, from the local end forces: 2D N, M_i,
+        # M_j; 3D N, Mz_i, Mz_j, My_i, My_j, T
+        return np.asarray(view.element(tag, "local_force"), float)[_BEAM_BASIC[kind]]
     try:
         return np.asarray(view.element(tag, fem_name), float)
     except FEMError as exc:

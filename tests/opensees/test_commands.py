@@ -60,6 +60,72 @@ def _oscillator(ops, integrator, *, static_first=False, damping=False):
     return np.array(out)
 
 
+def _queries(ops, ndm):
+    """A portal frame (2D) or a leaning 3D column: eigen and a two-step static push, then what
+    the query commands return."""
+    ops.wipe()
+    if ndm == 2:
+        ops.model("basic", "-ndm", 2)  # OpenSees's default ndf for ndm 2: 3
+        for tag, xy in enumerate(((0.0, 0.0), (0.0, 300.0), (400.0, 300.0), (400.0, 0.0)), 1):
+            ops.node(tag, *xy)
+        ops.fix(1, 1, 1, 1)
+        ops.fix(4, 1, 1, 1)
+        ops.mass(2, 1.0, 1.0, 0.0)
+        ops.mass(3, 1.0, 1.0, 0.0)
+        ops.geomTransf("Linear", 1)
+        for tag, (i, j, iz) in enumerate(((1, 2, 1e4), (2, 3, 2e4), (4, 3, 1e4)), 1):
+            ops.element("elasticBeamColumn", tag, i, j, 100.0, 200.0, iz, 1)
+        top, load = 3, (10.0, -4.0, 50.0)
+    else:
+        ops.model("basic", "-ndm", 3)  # default ndf 6
+        ops.node(1, 0.0, 0.0, 0.0)
+        ops.node(2, 100.0, 50.0, 300.0, "-mass", 1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
+        ops.fix(1, 1, 1, 1, 1, 1, 1)
+        ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
+        ops.element("elasticBeamColumn", 1, 1, 2, 100.0, 200.0, 80.0, 5e3, 9e3, 7e3, 1)
+        top, load = 2, (3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
+    out = {"eigen": ops.eigen(2)}
+    out["mode 1"] = ops.nodeEigenvector(top, 1)
+    out["mode 2"] = [ops.nodeEigenvector(top, 2, 1), ops.nodeEigenvector(top, 2, 2)]
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(top, *load)
+    ops.system("BandGeneral")
+    ops.numberer("RCM")
+    ops.constraints("Plain")
+    ops.test("NormDispIncr", 1e-10, 8)
+    ops.algorithm("Newton")
+    ops.integrator("LoadControl", 0.5)
+    ops.analysis("Static")
+    out["code"] = [ops.analyze(2)]
+    out["iter"], out["size"], out["time"] = [ops.testIter()], [ops.systemSize()], [ops.getTime()]
+    norms = ops.testNorm()
+    out["norms"] = [len(norms), norms[0]] + norms[2:]  # the second: round-off in both
+    ops.reactions()
+    out["reaction"] = ops.nodeReaction(1)
+    out["basic"] = ops.eleResponse(1, "basicForce")
+    out["local"] = ops.eleResponse(1, "localForce")
+    ops.loadConst("-time", 0.0)
+    out["time0"] = [ops.getTime()]
+    return out
+
+
+@pytest.mark.parametrize("ndm", [2, 3])
+def test_query_commands_against_opensees(openseespy, ndm):
+    """model's default ndf, eigen, nodeEigenvector (mass-normalized in both; the sign of a mode
+    is arbitrary in either program), analyze's code, testIter, testNorm (maxIter values,
+    zero-padded), systemSize, getTime, nodeReaction, eleResponse basicForce / localForce of
+    elastic beams: as OpenSees, to REL."""
+    ours, theirs = _queries(fem.opensees, ndm), _queries(openseespy, ndm)
+    assert ours.keys() == theirs.keys()
+    for key in ours:
+        a, b = np.array(ours[key], float), np.array(theirs[key], float)
+        if key.startswith("mode"):
+            a, b = (x * np.sign(x[np.argmax(np.abs(x))]) for x in (a, b))
+        assert a.shape == b.shape, key
+        assert np.max(np.abs(a - b), initial=0.0) <= REL * max(np.max(np.abs(b)), 1e-300), key
+
+
 @pytest.mark.parametrize("integrator", [("Newmark", 0.5, 0.25), ("HHT", 0.9), ("HHT", 2 / 3)])
 @pytest.mark.parametrize("static_first", [False, True])
 def test_transient_against_opensees(openseespy, integrator, static_first):

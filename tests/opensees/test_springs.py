@@ -123,7 +123,7 @@ def _link_with_length_2d(ops, extra):
     return np.array(out)
 
 
-@pytest.mark.parametrize("extra", [(), ("-shearDist", 0.25)])
+@pytest.mark.parametrize("extra", [(), ("-shearDist", 0.25, "-mass", 0.03)])
 def test_2d_two_node_link_with_length_against_opensees(openseespy, extra):
     ours, theirs = _link_with_length_2d(fem.opensees, extra), _link_with_length_2d(openseespy,
                                                                                    extra)
