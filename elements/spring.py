@@ -155,3 +155,98 @@ class SpringDashpot(Spring):
 
     def basic_update(self):
         self.qb = self.p["k"][:, :self.ndf] * self.ub + self.p["c"][:, :self.ndf] * self.vb
+
+
+def _moment_ratios(x) -> str | None:
+    x = np.asarray(x, float)
+    if np.any(x < 0.0) or x[0] + x[1] > 1.0 or x[2] + x[3] > 1.0:
+        return "must be non-negative with r_My,i + r_My,j <= 1 and r_Mz,i + r_Mz,j <= 1"
+    return None
+
+
+class SpringPDelta(SpringDashpot):
+    """A `SpringDashpot` with the P-Delta terms of OpenSees's twoNodeLink -pDelta: the axial
+    force N = q_b[axial] times the transverse relative displacements Delta_y = v_j - v_i,
+    Delta_z = w_j - w_i (local axes), as end shears N Delta / L (the part 1 - r_i - r_j) and
+    end moments r_i N Delta, r_j N Delta (the moment ratios `p_delta` = (r_My,i, r_My,j,
+    r_Mz,i, r_Mz,j)), each only for the link's own directions (`directions`, 1 for a
+    direction the link has; OpenSees's -dir). In local forces, with f = ndf::
+
+        shear y (dir 2):  p_y,i -= N Dy / L (1 - r_Mz,i - r_Mz,j),  p_y,j += the same
+        shear z (dir 3):  p_z,i -= N Dz / L (1 - r_My,i - r_My,j),  p_z,j += the same
+        moment y (dir 5): m_y,i -= r_My,i N Dz,  m_y,j -= r_My,j N Dz
+        moment z (dir 6; 2D: dir 3): m_z,i += r_Mz,i N Dy,  m_z,j += r_Mz,j N Dy
+
+    The forces are quadratic in the displacements (N depends on them), so the type is
+    nonlinear; the tangent is consistent (OpenSees's leaves out the dN/du part), and not
+    invariant under a rigid-body rotation (`rotation_invariant = False`). Needs length > 0.
+    """
+
+    params = {**Spring.params,
+              "c": Param((0.0,) * 6, shape=(6,), doc="viscous coefficient per direction"),
+              "p_delta": Param(shape=(4,), check=_moment_ratios,
+                               doc="P-Delta moment ratios r_My,i r_My,j r_Mz,i r_Mz,j"),
+              "directions": Param((1.0,) * 6, shape=(6,),
+                                  doc="1 for each local direction the link has")}
+    rotation_invariant = False
+
+    @classmethod
+    def check_geometry(cls, coords, params):
+        super().check_geometry(coords, params)
+        if np.linalg.norm(coords[1] - coords[0]) == 0.0:
+            raise ValueError("P-Delta terms need a link with length (the end shears divide "
+                             "by it)")
+
+    @classmethod
+    def example(cls, ndm):
+        coords, params, scale = super().example(ndm)
+        return coords, dict(params, p_delta=(0.2, 0.3, 0.4, 0.1)), scale
+
+    def set_domain(self, coords):
+        super().set_domain(coords)
+        n, f = self.n, self.ndf
+        length = np.linalg.norm(self.coords[:, 1] - self.coords[:, 0], axis=1)
+        r, has = self.p["p_delta"], (self.p["directions"] != 0.0).astype(float)
+        g = np.zeros((n, 2 * f, 2 * f))  # local P-Delta forces = N g ul
+        dy = np.zeros((n, 2 * f))
+        dy[:, 1], dy[:, f + 1] = -1.0, 1.0
+        dz = np.zeros((n, 2 * f))
+        if self.ndm == 3:
+            dz[:, 2], dz[:, f + 2] = -1.0, 1.0
+
+        def add(row, factor, delta):
+            g[:, row] += factor[:, None] * delta
+
+        shear_y = has[:, 1] * (1.0 - r[:, 2] - r[:, 3]) / length
+        add(1, -shear_y, dy)
+        add(f + 1, shear_y, dy)
+        if self.ndm == 3:
+            shear_z = has[:, 2] * (1.0 - r[:, 0] - r[:, 1]) / length
+            add(2, -shear_z, dz)
+            add(f + 2, shear_z, dz)
+        if f == 6:
+            add(4, -has[:, 4] * r[:, 0], dz)
+            add(f + 4, -has[:, 4] * r[:, 1], dz)
+            add(5, has[:, 5] * r[:, 2], dy)
+            add(f + 5, has[:, 5] * r[:, 3], dy)
+        elif f == 3 and self.ndm == 2:
+            add(2, has[:, 2] * r[:, 2], dy)
+            add(f + 2, has[:, 2] * r[:, 3], dy)
+        lam = spring_axes(self.p["x_axis"], self.p["y_axis"], self.ndm)
+        t = transforms.node_rotation(lam, tuple(range(f)), self.ndm)
+        big = np.zeros((n, 2 * f, 2 * f))
+        big[:, :f, :f] = big[:, f:, f:] = t
+        self.g = np.einsum("nki,nkl,nlj->nij", big, g, big)  # in global axes
+        self.axial_row = has[:, 0, None] * self.b[:, 0]  # dN/du per unit k (global)
+
+    def update(self, u, v):
+        super().update(u, v)
+        axial = self.p["directions"][:, 0] != 0.0
+        N = np.where(axial, self.qb[:, 0], 0.0)
+        gu = np.einsum("nij,nj->ni", self.g, u)
+        self.force = self.force + N[:, None] * gu
+        k0, c0 = self.p["k"][:, 0], self.p["c"][:, 0]
+        self.stiffness = self.stiffness + N[:, None, None] * self.g + gu[:, :, None] * (
+            k0[:, None] * self.axial_row)[:, None, :]
+        self.damping_matrix = self.damping_matrix + gu[:, :, None] * (
+            c0[:, None] * self.axial_row)[:, None, :]

@@ -486,8 +486,13 @@ def _springs(command: str, tag, nodes, args, flags: dict, axes) -> dict:
     params = dict(k=tuple(k), **axes(options))
     if np.any(c):
         params["c"] = tuple(c)
+    kind = "spring_dashpot" if np.any(c) else "spring"
+    if "p_delta" in params:
+        kind = "spring_p_delta"
+        given = {_int(command, d, "dir") for d in dirs}
+        params["directions"] = tuple(float(i + 1 in given) for i in range(6))
     try:
-        m.element("spring_dashpot" if np.any(c) else "spring", tag, nodes, **params)
+        m.element(kind, tag, nodes, **params)
     except FEMError as exc:
         _refuse(command, str(exc))
     return options
@@ -519,7 +524,8 @@ def _zero_length(tag, nodes, args) -> None:
 
 def _two_node_link(tag, nodes, args) -> None:
     """``twoNodeLink tag iNode jNode -mat *mats -dir *dirs [-orient [x1 x2 x3] yp1 yp2 yp3]
-    [-shearDist sy [sz]]`` onto `spring` with OpenSees's axes: x from node i to node j (or
+    [-shearDist sy [sz]] [-pDelta *ratios] [-mass m]`` onto `spring` (`spring_p_delta` with
+    -pDelta) with OpenSees's axes: x from node i to node j (or
     -orient's), y_p global Y (global -X for a link along +Y, +X along -Y; in 2D always x turned
     +90 degrees), and the shear deformations at the shear distances (default 0.5 L)."""
     command = "element twoNodeLink"
@@ -552,14 +558,20 @@ def _two_node_link(tag, nodes, args) -> None:
             out["shear_dist"] = tuple((ratios + [0.5])[:2])
         return out
 
-    def axes_and_mass(options):
+    def axes_and_more(options):
         out = axes(options)
         if "-mass" in options:
             out["mass"] = _number(command, options.pop("-mass")[0], "-mass")
+        if "-pDelta" in options:
+            ratios = [_number(command, r, "-pDelta") for r in options.pop("-pDelta")]
+            if len(ratios) != (4 if m.ndm == 3 else 2):
+                _refuse(command, "-pDelta takes " + ("rMyI rMyJ rMzI rMzJ" if m.ndm == 3
+                                                     else "rMzI rMzJ"))
+            out["p_delta"] = tuple(ratios) if m.ndm == 3 else (0.0, 0.0, *ratios)
         return out
 
-    _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None, "-mass": 1},
-             axes_and_mass)
+    _springs(command, tag, nodes, args, {"-orient": None, "-shearDist": None, "-mass": 1,
+                                         "-pDelta": None}, axes_and_more)
 
 
 def _single_fp(tag, nodes, args) -> None:

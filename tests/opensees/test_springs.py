@@ -100,6 +100,59 @@ def test_two_node_link_with_length_against_opensees(openseespy, top, extra):
         assert np.max(np.abs(ours - theirs)) <= REL * np.max(np.abs(theirs))
 
 
+def _p_delta_column(ops, ndm, ratios, dirs):
+    """A twoNodeLink column with -pDelta (directions `dirs` of six Elastic materials, the
+    axial one with eta) from the fixed node 1 to node 2, a compression and a lateral load
+    ramped up over 0.3 s, the lateral one released at 0.5 s (Newmark, 80 steps of 0.01 s;
+    the P-Delta forces make it nonlinear). Rows: node 2's displacements, the link's forces."""
+    ops.wipe()
+    ops.model("basic", "-ndm", ndm, "-ndf", 6 if ndm == 3 else 3)
+    ops.node(1, *(0.0,) * ndm)
+    top = (20.0, 30.0, 200.0) if ndm == 3 else (20.0, 200.0)
+    ops.node(2, *top, "-mass", *(0.05,) * ndm, *(50.0,) * (3 if ndm == 3 else 1))
+    ops.fix(1, *(1,) * (6 if ndm == 3 else 3))
+    for tag, (E, eta) in enumerate(((500.0, 0.5), (30.0, 0.0), (20.0, 0.0), (9.0e4, 0.0),
+                                    (6.0e4, 0.0), (5.0e4, 0.0)), 1):
+        ops.uniaxialMaterial("Elastic", tag, E, eta)
+    mats = dirs if ndm == 3 else [d for d in dirs if d <= 3]
+    ops.element("twoNodeLink", 1, 1, 2, "-mat", *mats, "-dir", *mats, "-pDelta", *ratios,
+                "-shearDist", *(0.3, 0.6)[:ndm - 1])
+    ndf = 6 if ndm == 3 else 3
+    vertical, lateral = [0.0] * ndf, [0.0] * ndf
+    vertical[ndm - 1] = -600.0
+    lateral[:ndm - 1] = (2.0, -1.5)[:ndm - 1]
+    for tag, (times, values, load) in enumerate((((0.0, 0.3, 10.0), (0.0, 1.0, 1.0), vertical),
+                                                 ((0.0, 0.3, 0.5, 0.51, 10.0),
+                                                  (0.0, 1.0, 1.0, 0.0, 0.0), lateral)), 1):
+        ops.timeSeries("Path", tag, "-time", *times, "-values", *values)
+        ops.pattern("Plain", tag, tag)
+        ops.load(2, *load)
+    _analysis(ops, "Transient", ("Newmark", 0.5, 0.25))
+    out = []
+    for _ in range(80):
+        assert ops.analyze(1, 0.01) == 0
+        out.append(ops.nodeDisp(2) + ops.eleForce(1))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("ndm,ratios,dirs", [
+    (3, (0.2, 0.3, 0.4, 0.1), (1, 2, 3, 4, 5, 6)),
+    (3, (0.5, 0.5, 0.0, 0.25), (1, 2, 3, 5)),  # no torsion; no moment z: no Mz terms
+    (2, (0.4, 0.1), (1, 2, 3)),
+])
+def test_two_node_link_p_delta_against_opensees(openseespy, ndm, ratios, dirs):
+    """twoNodeLink -pDelta: OpenSees's end shears and moments of the axial force on the
+    transverse relative displacements (fem's spring_p_delta, consistent tangent): the same
+    converged states to 1e-10 of the peaks, under the loads and in the free vibration after
+    the lateral one is released."""
+    ours = _p_delta_column(fem.opensees, ndm, ratios, dirs)
+    theirs = _p_delta_column(openseespy, ndm, ratios, dirs)
+    scale = np.max(np.abs(theirs), axis=0)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) <= REL * np.maximum(scale, 1e-300))
+    plain = _p_delta_column(openseespy, ndm, (0.0,) * len(ratios), dirs)
+    assert np.max(np.abs(plain - theirs)) > 1e-3 * np.max(np.abs(theirs))  # the terms matter
+
+
 def _link_with_length_2d(ops, extra):
     """A 2D cantilever of one twoNodeLink with length (axial, shear, moment; -shearDist) under
     a transient tip load (Newmark), its eta-damped shear."""
@@ -218,7 +271,10 @@ def test_truss_with_elastic_eta_against_opensees(openseespy, eta, ndm):
     (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, "-dir", 4), "dir 4 out of"),
     (lambda ops: ops.element("zeroLength", 1, 1, 2, "-mat", 1, 1, "-dir", 1), "2 materials"),
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1, "-pDelta", 0.5,
-                             0.5, "-orient", 1, 0, 0, 0, 1, 0), "-pDelta"),
+                             0.5, "-orient", 1, 0, 0, 0, 1, 0), "P-Delta terms need a link "
+                                                                "with length"),
+    (lambda ops: ops.element("twoNodeLink", 1, 1, 3, "-mat", 1, "-dir", 1, "-pDelta", 0.5),
+     "-pDelta takes rMzI rMzJ"),
     (lambda ops: ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, "-dir", 1), "-orient"),
     (lambda ops: (ops.frictionModel("Coulomb", 1, 0.05),
                   ops.element("singleFPBearing", 1, 1, 2, 1, 2000.0, 600.0, "-P", 1, "-Mz",
