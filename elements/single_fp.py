@@ -136,14 +136,18 @@ class SingleFP(TwoNodeLink):
 
     @classmethod
     def check_geometry(cls, coords, params):
-        length = float(np.linalg.norm(coords[1] - coords[0]))
-        x = params["x_axis"]
-        if length == 0.0 and x is None:
+        along = np.zeros(3)
+        along[:len(coords[0])] = coords[1] - coords[0]
+        x = along if params["x_axis"] is None else np.asarray(params["x_axis"], float)
+        if not np.any(x):
             raise ValueError("coincident nodes need x_axis (the local x, OpenSees's -orient)")
-        if x is not None and params["y_axis"] is not None and np.linalg.norm(
-                np.cross(x, params["y_axis"])) <= 1e-9 * np.linalg.norm(x) * np.linalg.norm(
-                params["y_axis"]):
-            raise ValueError("x_axis and y_axis must not be parallel (or zero)")
+        y = params["y_axis"]
+        if y is None:
+            y = (0.0, 1.0, 0.0) if len(coords[0]) == 3 else (-x[1], x[0], 0.0)
+        if np.linalg.norm(np.cross(x, y)) <= 1e-9 * np.linalg.norm(x) * np.linalg.norm(y):
+            raise ValueError(f"the local x {tuple(x.tolist())} and the y_axis "
+                             f"{tuple(np.asarray(y, float).tolist())} must not be parallel "
+                             "(a link along global Y needs y_axis: OpenSees's -orient)")
 
     @classmethod
     def example(cls, ndm):

@@ -15,7 +15,7 @@ the nodal forces are B^T q_b (node j gets +q, node i -q, in global axes).
 
 With `shear_dist` (s_y, s_z), ratios of the length L between the nodes (OpenSees's
 twoNodeLink -shearDist; 2D: s_y only), the shear deformations are taken at s L from node i,
-so that a link with length deforms not under a rigid-body rotation (nodes with rotations)::
+so that a rigid-body rotation does not deform a link with length (nodes with rotations)::
 
     u_b[y] = ... - s_y L rz_i - (1 - s_y) L rz_j,  u_b[z] = ... + s_z L ry_i + (1 - s_z) L ry_j
 

@@ -369,12 +369,19 @@ def geomTransf(kind: str, tag, *args) -> None:
     _state.transforms[_int("geomTransf", tag, "tag")] = vec
 
 
-def _material(command: str, tag, elastic_only: bool = True) -> float:
+def _viscous_material(command: str, tag) -> tuple[float, float]:
+    """(E, eta) of the Elastic material `tag`."""
     tag = _int(command, tag, "material tag")
     if tag not in _state.materials:
         _refuse(command, f"uniaxialMaterial {tag} does not exist")
-    E, eta = _state.materials[tag]
-    if elastic_only and eta != 0.0:
+    return _state.materials[tag]
+
+
+def _material(command: str, tag) -> float:
+    """E of the Elastic material `tag`, which must have no eta (an element without a viscous
+    term)."""
+    E, eta = _viscous_material(command, tag)
+    if eta != 0.0:
         _refuse(command, f"uniaxialMaterial {tag}: damping eta is not supported here")
     return E
 
@@ -422,8 +429,7 @@ def _truss(tag, nodes, args) -> None:
                                          "-doRayleigh"):
         _refuse("element truss", "-doRayleigh 1 is not supported (use region -rayleigh)")
     rho = _number("element truss", options["-rho"][0], "-rho") if "-rho" in options else 0.0
-    E = _material("element truss", values[1], elastic_only=False)
-    eta = _state.materials[_int("element truss", values[1], "material tag")][1]
+    E, eta = _viscous_material("element truss", values[1])
     _state.model.element("truss_dashpot" if eta else "truss", tag, nodes,
                          A=_number("element truss", values[0], "A"), E=E, mass_per_length=rho,
                          **({"eta": eta} if eta else {}))
@@ -481,8 +487,7 @@ def _springs(command: str, tag, nodes, args, flags: dict, axes) -> dict:
             _refuse(command, f"dir {d} out of range 1..{m.ndf} (the DOFs of a node)")
         if k[d - 1] or c[d - 1]:
             _refuse(command, f"dir {d} given twice")
-        k[d - 1] = _material(command, mat, elastic_only=False)
-        c[d - 1] = _state.materials[_int(command, mat, "material tag")][1]
+        k[d - 1], c[d - 1] = _viscous_material(command, mat)
     params = dict(k=tuple(k), **axes(options))
     if np.any(c):
         params["c"] = tuple(c)
@@ -525,9 +530,9 @@ def _zero_length(tag, nodes, args) -> None:
 def _two_node_link(tag, nodes, args) -> None:
     """``twoNodeLink tag iNode jNode -mat *mats -dir *dirs [-orient [x1 x2 x3] yp1 yp2 yp3]
     [-shearDist sy [sz]] [-pDelta *ratios] [-mass m]`` onto `spring` (`spring_p_delta` with
-    -pDelta) with OpenSees's axes: x from node i to node j (or
-    -orient's), y_p global Y (global -X for a link along +Y, +X along -Y; in 2D always x turned
-    +90 degrees), and the shear deformations at the shear distances (default 0.5 L)."""
+    -pDelta) with OpenSees's axes: x from node i to node j (or -orient's), y_p global Y
+    (global -X for a link along +Y, +X along -Y; in 2D always x turned +90 degrees), and the
+    shear deformations at the shear distances (default 0.5 L)."""
     command = "element twoNodeLink"
     m = _state.model
     for n in nodes:
@@ -550,11 +555,13 @@ def _two_node_link(tag, nodes, args) -> None:
             along_y = x[0] == 0.0 and x[2] == 0.0
             y = (-math.copysign(1.0, x[1]), 0.0, 0.0) if along_y else (0.0, 1.0, 0.0)
         out = dict(x_axis=x, y_axis=y)
-        ratios = [_number(command, r, "-shearDist") for r in options.pop("-shearDist",
-                                                                         [0.5, 0.5])]
-        if len(ratios) != (2 if m.ndm == 3 else 1) and "-shearDist" in args:
-            _refuse(command, f"-shearDist takes {'sDratioY sDratioZ' if m.ndm == 3 else 'sDratio'}")
-        if rotations and any(d):
+        ratios = [0.5, 0.5]
+        if "-shearDist" in options:
+            ratios = [_number(command, r, "-shearDist") for r in options.pop("-shearDist")]
+            if len(ratios) != m.ndm - 1:
+                _refuse(command, "-shearDist takes " + ("sDratioY sDratioZ" if m.ndm == 3
+                                                        else "sDratio"))
+        if rotations and any(d):  # the shear deformations' rotation terms (length > 0)
             out["shear_dist"] = tuple((ratios + [0.5])[:2])
         return out
 
@@ -606,9 +613,7 @@ def _single_fp(tag, nodes, args) -> None:
         _refuse(command, f"frictionModel {frn} does not exist")
     for n in nodes:
         m._require_node(n, command)
-    (kv, eta_v), *rot = [_state.materials[t] if t in _state.materials
-                         else _refuse(command, f"uniaxialMaterial {t} does not exist")
-                         for t in (_int(command, options[k][0], "material tag") for k in mats)]
+    (kv, eta_v), *rot = [_viscous_material(command, options[k][0]) for k in mats]
     if not three:
         rot = [(0.0, 0.0), (0.0, 0.0), *rot]
     params = dict(_state.friction[frn], R=_number(command, values[1], "Reff"),
@@ -617,10 +622,8 @@ def _single_fp(tag, nodes, args) -> None:
                   shear_dist=_number(command, options.get("-shearDist", [0.0])[0],
                                      "-shearDist"),
                   mass=_number(command, options.get("-mass", [0.0])[0], "-mass"))
-    if "-orient" in options:
-        v = [_number(command, x, "-orient") for x in options["-orient"]]
-        if len(v) not in (3, 6):
-            _refuse(command, "-orient takes [x1 x2 x3] y1 y2 y3")
+    v = _orient(command, options, (3, 6))
+    if v is not None:
         if len(v) == 6:
             params["x_axis"] = tuple(v[:3])
         params["y_axis"] = tuple(v[-3:])
