@@ -176,6 +176,10 @@ class Domain:
                                  "connects to")
             self.load_vectors.append((pattern, t_f.T @ f, f))
 
+    def rebuild_loads(self) -> None:
+        """The load vectors again from the model's patterns (`Model.keep_domain`)."""
+        self._build_loads()
+
     @property
     def nfree(self) -> int:
         return self.dofmap.nfree

@@ -132,7 +132,7 @@ class LoadPattern:
         vec = self.loads.setdefault(node, np.zeros(self._model.ndf))
         for comp, value in values.items():
             vec[comp] += value
-        self._model._changed()
+        self._model._changed(loads_only=True)
         return self
 
     def impose(self, node: int, **components: float) -> LoadPattern:

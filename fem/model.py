@@ -84,12 +84,16 @@ class Model:
         self.responses = ResponseSet()  # named derived responses (fem.responses)
         self.excitations: list = []
         self._version = 0
+        self._structure_version = 0  # changes other than nodal loads and load patterns
         self._domain = None
         self._domain_version = -1
+        self._domain_structure = -1
 
     # ------------------------------------------------------------------ helpers
-    def _changed(self) -> None:
+    def _changed(self, loads_only: bool = False) -> None:
         self._version += 1
+        if not loads_only:
+            self._structure_version += 1
 
     def _require_node(self, tag, what: str) -> int:
         tag = _tag(tag, "node")
@@ -296,7 +300,7 @@ class Model:
                              f"{type(series).__name__}")
         pattern = LoadPattern(name, series, self)
         self.patterns[name] = pattern
-        self._changed()
+        self._changed(loads_only=True)
         return pattern
 
     def uniform_excitation(self, direction, motion, *, g: float | None = None,
@@ -332,7 +336,21 @@ class Model:
         if self._domain is None or self._domain_version != self._version:
             self._domain = Domain(self)
             self._domain_version = self._version
+            self._domain_structure = self._structure_version
         return self._domain
+
+    def keep_domain(self, domain) -> None:
+        """Make `domain`, this model's last domain, current again after only load patterns
+        and nodal loads were added since it was built: its load vectors are rebuilt, its
+        elements' state and its trial and committed states kept (as OpenSees adds a pattern
+        to an analysed domain: a lateral load after gravity). Any other change (nodes,
+        elements, masses, constraints, imposed displacements) raises `ModelError`: it needs a
+        new domain."""
+        if domain is not self._domain or self._domain_structure != self._structure_version:
+            raise ModelError("the model changed in more than its loads since this domain was "
+                             "built: it needs a new domain (Model.domain())")
+        domain.rebuild_loads()
+        self._domain_version = self._version
 
     def domain_is_current(self, domain) -> bool:
         """Whether `domain` is this model's domain and the model has not changed since."""

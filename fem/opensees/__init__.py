@@ -192,8 +192,8 @@ class _State:
         if self.analyzed:
             _refuse(command, "the model cannot change after an analysis has run in fem "
                              "(its domain would be rebuilt from rest); define every node, "
-                             "element and constraint first (patterns and loads may follow "
-                             "on linear models)")
+                             "element and constraint first (load patterns and loads may "
+                             "follow; an sp only on linear models)")
         self.analysis = None
         return model
 
@@ -205,10 +205,16 @@ class _State:
         return model.domain() if self.analyzed else None
 
     def carry_state(self, command: str, old) -> None:
-        """After loads were added to an analysed model: fem rebuilds its domain, so the
-        committed state moves onto the new one. Possible when the equations are the same
-        (no new imposed DOF) and every element is linear (elements keep no history)."""
+        """After loads were added to an analysed model. Nodal loads (a Plain pattern, load):
+        the analysed domain stays, its load vectors rebuilt (`Model.keep_domain`), elements'
+        state and all. An sp changes the equations: fem rebuilds its domain and the committed
+        state moves onto the new one, possible when the free DOFs stay the same and every
+        element is linear (elements keep no history)."""
         if old is None:
+            return
+        if command != "sp":
+            self.model.keep_domain(old)
+            self.view = None
             return
         new = self.model.domain()
         if new is old:

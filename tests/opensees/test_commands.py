@@ -145,6 +145,110 @@ def test_rayleigh_against_opensees(openseespy):
     assert np.max(np.abs(ours[:, 1] - theirs[:, 1])) <= REL * np.max(np.abs(theirs[:, 1]))
 
 
+def _fp_push(ops, algorithm, test):
+    """A 2D singleFPBearing (VelDependent friction has no effect in a static push: Coulomb)
+    under W, its top pushed by DisplacementControl through +40 mm, -40 mm and back (static,
+    nonlinear), with the given algorithm and test. Rows: u, V, N, iterations > 0."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 50.0)
+    ops.fix(1, 1, 1, 1)
+    ops.fix(2, 0, 0, 1)
+    ops.frictionModel("Coulomb", 1, 0.06)
+    ops.uniaxialMaterial("Elastic", 1, 1.0e5)
+    ops.uniaxialMaterial("Elastic", 2, 1.0e6)
+    ops.element("singleFPBearing", 1, 1, 2, 1, 1000.0, 600.0, "-P", 1, "-Mz", 2)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 0.0, -1000.0, 0.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Plain")
+    ops.test(*test)
+    ops.algorithm(*algorithm)
+    ops.integrator("LoadControl", 1.0)
+    ops.analysis("Static")
+    assert ops.analyze(1) == 0
+    ops.loadConst("-time", 0.0)
+    ops.timeSeries("Linear", 2)
+    ops.pattern("Plain", 2, 2)
+    ops.load(2, 1.0, 0.0, 0.0)
+    out = []
+    for du, n in ((2.0, 20), (-2.0, 40), (2.0, 20)):
+        ops.integrator("DisplacementControl", 2, 1, du)
+        for _ in range(n):
+            assert ops.analyze(1) == 0
+            f = ops.eleForce(1)
+            out.append((ops.nodeDisp(2, 1), f[3], -f[4], float(ops.testIter() > 0)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("algorithm,test", [
+    (("Newton",), ("NormDispIncr", 1e-12, 50)),
+    (("Newton", "-initial"), ("NormUnbalance", 1e-9, 500)),
+    (("ModifiedNewton",), ("EnergyIncr", 1e-20, 200)),
+    (("NewtonLineSearch", "-type", "Bisection"), ("NormDispIncr", 1e-12, 50)),
+    (("KrylovNewton",), ("NormUnbalance", 1e-9, 50)),
+])
+def test_displacement_control_algorithms_and_tests_against_opensees(openseespy, algorithm,
+                                                                    test):
+    """DisplacementControl on a friction bearing (loads of a held gravity pattern plus a
+    reference load scaled to the imposed displacement), with each algorithm and test: fem's
+    algorithms differ from OpenSees's in their iterations (KrylovNewton runs as Newton), not
+    in the converged states, which agree to 1e-8 of the peaks (the tests' tolerances)."""
+    ours, theirs = _fp_push(fem.opensees, algorithm, test), _fp_push(openseespy, algorithm,
+                                                                      test)
+    scale = np.max(np.abs(theirs), axis=0)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) <= 1e-8 * scale)
+    assert np.ptp(theirs[:, 1]) > 2 * 0.06 * 1000.0  # it slid both ways
+
+
+def _series(ops, folder):
+    """A damped oscillator (mass on a zeroLength with eta) under a Trig load, a Path load read
+    from a file with -factor and -useLast, and setTime in the middle of the run."""
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 2)
+    ops.node(1, 0.0, 0.0)
+    ops.node(2, 0.0, 0.0, "-mass", 0.02, 0.02)
+    ops.fix(1, 1, 1)
+    ops.uniaxialMaterial("Elastic", 1, 4.0, 0.02)
+    ops.element("zeroLength", 1, 1, 2, "-mat", 1, 1, "-dir", 1, 2)
+    (folder / "values.txt").write_text("0.0 1.0\n0.5 -0.25\n")
+    ops.timeSeries("Trig", 1, 0.1, 0.6, 0.25, "-factor", 2.0, "-shift", 0.3)
+    ops.timeSeries("Path", 2, "-dt", 0.1, "-filePath", str(folder / "values.txt"),
+                   "-factor", 1.5, "-useLast")
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 1.0, 0.0)
+    ops.pattern("Plain", 2, 2, "-fact", 0.5)
+    ops.load(2, 0.0, 1.0)
+    ops.system("BandGeneral")
+    ops.numberer("Plain")
+    ops.constraints("Plain")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Newton")
+    ops.integrator("Newmark", 0.5, 0.25)
+    ops.analysis("Transient")
+    out = []
+    for step in range(100):
+        if step == 60:
+            ops.setTime(0.2)
+        assert ops.analyze(1, 0.01) == 0
+        out.append([ops.getTime(), *ops.nodeDisp(2), *ops.nodeVel(2)])
+    return np.array(out)
+
+
+def test_time_series_and_set_time_against_opensees(openseespy, tmp_path):
+    """Trig (-factor, -shift, its start and end), Path from -filePath with -factor and
+    -useLast (held after its last value), a pattern's -fact, setTime: as OpenSees, to REL."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    ours, theirs = _series(fem.opensees, tmp_path / "a"), _series(openseespy, tmp_path / "b")
+    np.testing.assert_allclose(ours[:, 0], theirs[:, 0], rtol=0, atol=1e-12)
+    scale = np.max(np.abs(theirs[:, 1:]), axis=0)
+    assert np.all(np.max(np.abs(ours[:, 1:] - theirs[:, 1:]), axis=0) <= REL * scale)
+
+
 def _failing(ops):
     """A step that cannot converge in one iteration (NormDispIncr, maxIter 1)."""
     ops.wipe()
