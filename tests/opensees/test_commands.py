@@ -60,6 +60,17 @@ def _oscillator(ops, integrator, *, static_first=False, damping=False):
     return np.array(out)
 
 
+def _settings(ops, test, algorithm, integrator, kind, numberer="Plain"):
+    """The analysis commands of the scripts below."""
+    ops.system("BandGeneral")
+    ops.numberer(numberer)
+    ops.constraints("Plain")
+    ops.test(*test)
+    ops.algorithm(*algorithm)
+    ops.integrator(*integrator)
+    ops.analysis(kind)
+
+
 def _queries(ops, ndm):
     """A portal frame (2D) or a leaning 3D column: eigen and a two-step static push, then what
     the query commands return."""
@@ -90,13 +101,8 @@ def _queries(ops, ndm):
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(top, *load)
-    ops.system("BandGeneral")
-    ops.numberer("RCM")
-    ops.constraints("Plain")
-    ops.test("NormDispIncr", 1e-10, 8)
-    ops.algorithm("Newton")
-    ops.integrator("LoadControl", 0.5)
-    ops.analysis("Static")
+    _settings(ops, ("NormDispIncr", 1e-10, 8), ("Newton",), ("LoadControl", 0.5), "Static",
+              numberer="RCM")
     out["code"] = [ops.analyze(2)]
     out["iter"], out["size"], out["time"] = [ops.testIter()], [ops.systemSize()], [ops.getTime()]
     norms = ops.testNorm()
@@ -162,13 +168,7 @@ def _fp_push(ops, algorithm, test):
     ops.timeSeries("Constant", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(2, 0.0, -1000.0, 0.0)
-    ops.system("BandGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.test(*test)
-    ops.algorithm(*algorithm)
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
+    _settings(ops, test, algorithm, ("LoadControl", 1.0), "Static")
     assert ops.analyze(1) == 0
     ops.loadConst("-time", 0.0)
     ops.timeSeries("Linear", 2)
@@ -222,13 +222,8 @@ def _series(ops, folder):
     ops.load(2, 1.0, 0.0)
     ops.pattern("Plain", 2, 2, "-fact", 0.5)
     ops.load(2, 0.0, 1.0)
-    ops.system("BandGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.test("NormDispIncr", 1e-12, 10)
-    ops.algorithm("Newton")
-    ops.integrator("Newmark", 0.5, 0.25)
-    ops.analysis("Transient")
+    _settings(ops, ("NormDispIncr", 1e-12, 10), ("Newton",), ("Newmark", 0.5, 0.25),
+              "Transient")
     out = []
     for step in range(100):
         if step == 60:

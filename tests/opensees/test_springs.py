@@ -26,6 +26,21 @@ def _analysis(ops, kind, integrator, *, algorithm="Newton", numberer="Plain",
     ops.analysis(kind)
 
 
+def _beam_to_node_3_and_load(ops, vecxz):
+    """Element 2, a beam from node 2 to the fixed node 3, and a static load with moments at
+    node 2 (Linear algorithm); node 2's displacements and element 1's global and basic
+    forces."""
+    ops.geomTransf("Linear", 1, *vecxz)
+    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
+    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
+    assert ops.analyze(1) == 0
+    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
+            np.array(ops.eleResponse(1, "basicForce")))
+
+
 def _springs_3d(ops, kind="zeroLength", orient=True):
     """Node 2 on three Elastic springs to the fixed node 1 (six directions, skewed local axes
     with -orient) and a cantilever beam to the fixed node 3; a static load at node 2."""
@@ -40,15 +55,7 @@ def _springs_3d(ops, kind="zeroLength", orient=True):
         ops.uniaxialMaterial("Elastic", tag, E)
     extra = ("-orient", 1.0, 2.0, 0.5, -1.0, 1.0, 0.3) if orient else ()
     ops.element(kind, 1, 1, 2, "-mat", 1, 2, 3, 4, 5, 6, "-dir", 1, 2, 3, 4, 5, 6, *extra)
-    ops.geomTransf("Linear", 1, 1.0, 0.0, 0.0)
-    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
-    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
-    assert ops.analyze(1) == 0
-    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
-            np.array(ops.eleResponse(1, "basicForce")))
+    return _beam_to_node_3_and_load(ops, (1.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("kind,orient", [("zeroLength", True), ("zeroLength", False),
@@ -75,15 +82,7 @@ def _link_with_length_3d(ops, top, extra):
         ops.uniaxialMaterial("Elastic", tag, E)
     ops.element("twoNodeLink", 1, 1, 2, "-mat", 1, 2, 3, 4, 5, 6, "-dir", 1, 2, 3, 4, 5, 6,
                 *extra)
-    ops.geomTransf("Linear", 1, 0.0, 0.0, 1.0)
-    ops.element("elasticBeamColumn", 2, 2, 3, 100.0, 200.0, 80.0, 50.0, 900.0, 700.0, 1)
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    ops.load(2, 3.0, -2.0, 1.5, 40.0, -70.0, 25.0)
-    _analysis(ops, "Static", ("LoadControl", 1.0), algorithm="Linear")
-    assert ops.analyze(1) == 0
-    return (np.array(ops.nodeDisp(2)), np.array(ops.eleForce(1)),
-            np.array(ops.eleResponse(1, "basicForce")))
+    return _beam_to_node_3_and_load(ops, (0.0, 0.0, 1.0))
 
 
 @pytest.mark.parametrize("top,extra", [
