@@ -238,6 +238,8 @@ def load_script(path, opensees: bool = False) -> Script:
         except SyntaxError as exc:
             raise ScriptError(f"script {path}: syntax error at line {exc.lineno}: {exc.msg}") \
                 from None
+        except ValueError as exc:  # its PARAMETERS
+            raise ScriptError(str(exc)) from None
         return Script(path, module, module.PARAMETERS, "", module.__doc__, source)
     stem = re.sub(r"\W", "_", path.stem)
     name = f"fem_script_{stem}_{next(_module_ids)}"

@@ -79,7 +79,8 @@ _OVERRIDES = "__fem_parameters__"  # the name the --set values have in the scrip
 
 def _with_parameters(tree: ast.Module, path: Path) -> dict:
     """The defaults of the script's top-level ``PARAMETERS = {...}`` (none: {}); `tree` gets
-    ``PARAMETERS.update(overrides)`` right after that assignment."""
+    ``PARAMETERS.update(overrides)`` right after that assignment. ValueError when it is not a
+    dict literal of names."""
     for i, node in enumerate(tree.body):
         if (isinstance(node, ast.Assign) and len(node.targets) == 1
                 and isinstance(node.targets[0], ast.Name) and node.targets[0].id == "PARAMETERS"):
@@ -89,11 +90,9 @@ def _with_parameters(tree: ast.Module, path: Path) -> dict:
                 defaults = None
             if not isinstance(defaults, dict) or not all(
                     isinstance(k, str) and k.isidentifier() for k in defaults):
-                from fem.script import ScriptError
-
-                raise ScriptError(f"script {path}: PARAMETERS (line {node.lineno}) must be a "
-                                  "dict literal of parameter names (identifiers) to default "
-                                  "values")
+                raise ValueError(f"script {path}: PARAMETERS (line {node.lineno}) must be a "
+                                 "dict literal of parameter names (identifiers) to default "
+                                 "values")
             update = ast.parse(f"PARAMETERS.update({_OVERRIDES})").body[0]
             tree.body.insert(i + 1, ast.copy_location(update, node))
             ast.fix_missing_locations(tree)

@@ -35,9 +35,10 @@ def test_rigid_motion_through_constraints_deforms_no_element(name, ndm, ndf, mas
     m.element(name, 1, tuple(range(1, cls.nodes_per_element + 1)), **params)
     d = m.domain()
     # the master's DOFs are the only free ones: translations of the element's scale, rotations
-    # that move the element's nodes by about as much
+    # that move the element's nodes by about as much (none for a type with P-Delta terms,
+    # rotation_invariant = False)
     size = max(float(np.max(np.abs(np.subtract(coords, master[:ndm])))), 1.0)
-    per_dof = np.array([scale] * ndm + [scale / size] * (ndf - ndm))
+    per_dof = np.array([scale] * ndm + [scale / size * cls.rotation_invariant] * (ndf - ndm))
     index = [m.dof_names.index(d.label.node_dof(i)[1]) for i in range(d.nfree)]
     d.set_trial(per_dof[index] * np.array(motion)[index],
                 per_dof[index] * np.array(rate)[index])
