@@ -67,6 +67,7 @@ from fem.elements.link import (
     global_matrix,
     link_axes,
 )
+from fem.materials.heating import CONDUCTIVITY_STEEL, DIFFUSIVITY_STEEL, T_AMBIENT
 from fem.materials.triple_fp_surfaces import TripleFPSurfaces, solve
 
 from fem.errors import ElementError
@@ -89,6 +90,24 @@ class TripleFP(TwoNodeLink):
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
         "uy": Param((0.01, 0.01, 0.01, 0.01), shape=(4,), check=positive,
                     doc="Bouc-Wen yield displacements of surfaces 1..4 (length)"),
+        "pressure_factor": Param(False, kind=bool,
+                                 doc="friction depends on the contact pressure (k_p)"),
+        "temperature_factor": Param(False, kind=bool,
+                                    doc="friction depends on the surface temperature (k_T)"),
+        "contact_radius": Param(None, shape=(4,), check=positive,
+                                doc="radii of the contact areas on surfaces 1..4 (length)"),
+        "p_ref": Param(None, shape=(4,), check=positive,
+                       doc="reference pressures of mu on surfaces 1..4 (force/length^2)"),
+        "pressure_scale": Param(0.05, check=positive,
+                                doc="50 MPa in the model's units (default kN/mm^2)"),
+        "diffusivity": Param(DIFFUSIVITY_STEEL, check=positive,
+                             doc="thermal diffusivity of the steel (length^2/time)"),
+        "conductivity": Param(CONDUCTIVITY_STEEL, check=positive,
+                              doc="thermal conductivity of the steel (power/(length C))"),
+        "T0": Param(T_AMBIENT, doc="initial temperature of the surfaces (C)"),
+        "heat_time_range": Param((1e-4, 1e4), shape=(2,), check=positive,
+                                 doc="shortest step and longest analysis of the heat "
+                                     "conduction fit (time)"),
         **BOUC_WEN_PARAMS,
         **BEARING_LINK_PARAMS,
     }
@@ -106,6 +125,18 @@ class TripleFP(TwoNodeLink):
         if fast is not None and np.any(fast < params["mu_slow"]):
             raise ValueError(f"parameter 'mu_fast' {fast.tolist()} must not be below 'mu_slow' "
                              f"{params['mu_slow'].tolist()}")
+        law = [name for name in ("pressure_factor", "temperature_factor") if params[name]]
+        if law and params["contact_radius"] is None:
+            raise ValueError(f"parameter 'contact_radius' is needed with {' and '.join(law)} "
+                             "(the pressure and the heat flux are on the contact area; Kumar, "
+                             "Whittaker & Constantinou 2015)")
+        if params["pressure_factor"] and params["p_ref"] is None:
+            raise ValueError("parameter 'p_ref' (the pressure at which mu_slow and mu_fast "
+                             "hold) is needed with pressure_factor")
+        span = params["heat_time_range"]
+        if not span[0] < span[1]:
+            raise ValueError(f"parameter 'heat_time_range' must be (shortest step, longest "
+                             f"analysis) in increasing order, got {span.tolist()}")
         if params["vecxz"] is not None and ndm != 3:
             raise ValueError("parameter 'vecxz' applies to 3D models only")
 
@@ -144,9 +175,15 @@ class TripleFP(TwoNodeLink):
                             float)
         d = p["d"].copy()
         d[~p["inner_restrainer"].astype(bool), 1:3] = np.inf
-        self.surfaces = TripleFPSurfaces(p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"],
-                                         p["uy"], p["A"], p["gamma"], p["beta"], p["eta"],
-                                         ndim=self.m, tags=self.tags, owner=self.type_name)
+        span = np.asarray(p["heat_time_range"], float).reshape(-1, 2)
+        self.surfaces = TripleFPSurfaces(
+            p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"], p["uy"], p["A"], p["gamma"],
+            p["beta"], p["eta"], ndim=self.m, tags=self.tags, owner=self.type_name,
+            contact_radius=_per_surface(p["contact_radius"], 1.0),
+            p_ref=_per_surface(p["p_ref"], 1.0), pressure_factor=p["pressure_factor"],
+            pressure_scale=p["pressure_scale"], temperature_factor=p["temperature_factor"],
+            diffusivity=p["diffusivity"], conductivity=p["conductivity"], T0=p["T0"],
+            heat_time_range=(span[:, 0].min(), span[:, 1].max()))
         self.N = np.zeros(self.n)
 
     def basic_matrix(self):
@@ -165,6 +202,7 @@ class TripleFP(TwoNodeLink):
         ctx = self.context
         hold = ctx.dt == 0.0  # the committed time: the committed sliding speeds
         rho = 1.0 / ctx.dt if ctx.dt > 0.0 and ctx.c_v > 0.0 else 0.0  # speed / increment
+        sf.prepare_step(ctx.dt)
         args = (self.b, p["kv"], p["k_eff"], p["k_rot"], hold, rho,
                 sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
                 self.force, self.stiffness)
@@ -243,6 +281,15 @@ class TripleFP(TwoNodeLink):
         if name in values:
             return np.array(values[name](), float)
         return super().get_response(name)
+
+
+def _per_surface(value, default) -> np.ndarray | float:
+    """A per-surface parameter whose default is None: `default` where it was not given."""
+    if value is None:
+        return default
+    if isinstance(value, list):  # some elements without it
+        return np.array([np.full(4, default) if v is None else v for v in value], float)
+    return value
 
 
 OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`

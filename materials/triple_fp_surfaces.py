@@ -53,6 +53,14 @@ from __future__ import annotations
 
 import numpy as np
 from fem.materials.bouc_wen import point_step
+from fem.materials.heating import (
+    CONDUCTIVITY_STEEL,
+    DIFFUSIVITY_STEEL,
+    T_AMBIENT,
+    advance_history,
+    fit_inverse_sqrt,
+    history_integral,
+)
 
 from fem.errors import ElementError
 from fem.jit import inner
@@ -61,8 +69,11 @@ from fem.jit import inner
 # -1: none), and an order in which that surface comes first
 _BASE = (-1, 0, 3, -1)
 _ORDER = (0, 3, 1, 2)
-# columns of the per-surface constants (n, 4, 13)
-(_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS, _BOUND) = range(13)
+# columns of the per-surface constants (n, 4, 19)
+(_R, _MU_SLOW, _MU_FAST, _RATE, _SPAN, _D, _UY, _A, _GAMMA, _BETA, _ETA, _KS, _BOUND,
+ _AREA, _P_REF, _KP, _KT_ON, _COVER, _HEAT) = range(19)
+# the temperature factor of Kumar et al. (2015): k_T = KT_SCALE (0.7^(T / 50 C) + KT_FLOOR)
+KT_SCALE, KT_FLOOR, KT_RATE = 0.789, 0.4, np.log(0.7) / 50.0  # KT_RATE: 1/C
 _ROUNDOFF = 8 * np.finfo(float).eps  # of a residual, relative to the largest surface force
 # kernel status per bearing
 OK, NOT_CONVERGED = 0, 1
@@ -93,7 +104,10 @@ class TripleFPSurfaces:
     bw_tol = 1e-13
 
     def __init__(self, R_eff, mu_slow, mu_fast, rate, d, k_stop, uy, A, gamma, beta, eta,
-                 ndim=2, tags=None, owner="triple_fp"):
+                 ndim=2, tags=None, owner="triple_fp", *, contact_radius=1.0, p_ref=0.0,
+                 pressure_factor=False, pressure_scale=0.05, temperature_factor=False,
+                 diffusivity=DIFFUSIVITY_STEEL, conductivity=CONDUCTIVITY_STEEL, T0=T_AMBIENT,
+                 heat_time_range=(1e-4, 1e4), heat_tol=1e-5):
         R = np.asarray(R_eff, float)
         self.n, self.m = R.shape[0], int(ndim)
         # its length is m as the kernels' compile-time constant: their loops over the m
@@ -108,10 +122,32 @@ class TripleFPSurfaces:
                        for x in (A, gamma, beta, eta, k_stop)]
         A, gamma, beta, eta = per_bearing[:4]
         bound = (A / (gamma + beta)) ** (1 / eta)  # the largest |Z|
+        # friction law of Kumar et al. (2015): pressure on the contact area, temperature at the
+        # centre of the steel surface (heated while the contact area covers it)
+        radius = np.broadcast_to(np.asarray(contact_radius, float), (n, 4))
+        kp_on = np.broadcast_to(np.asarray(pressure_factor, bool)[..., None], (n, 4))
+        kt_on = np.broadcast_to(np.asarray(temperature_factor, bool)[..., None], (n, 4))
+        scale = np.broadcast_to(np.asarray(pressure_scale, float)[..., None], (n, 4))
+        heat = np.broadcast_to((np.sqrt(np.asarray(diffusivity, float) / np.pi)
+                                / np.asarray(conductivity, float))[..., None], (n, 4))
+        law = [np.pi * radius ** 2, np.broadcast_to(np.asarray(p_ref, float), (n, 4)),
+               np.where(kp_on, np.log(0.7) / scale, 0.0), kt_on.astype(float),
+               radius * np.sqrt(np.pi) / 2.0, heat]
         cs = [*per_surface, span, np.asarray(d, float), np.broadcast_to(uy, (n, 4)).astype(float),
-              *per_bearing, bound]
+              *per_bearing, bound, *law]
         self.constants = np.ascontiguousarray(np.stack(cs, axis=2))  # (n, 4, _NC)
         self.rate_free = bool(np.all((span == 0.0) | (rate == 0.0)))
+        # pressure_factor: mu depends on N beyond N mu; thermal: temperatures tracked
+        self.pressure = bool(np.any(kp_on))
+        self.thermal = bool(np.any(kt_on))
+        self.T0 = np.broadcast_to(np.asarray(T0, float), (n,)).copy()
+        span_t = (float(heat_time_range[0]), float(heat_time_range[1]))
+        self.fit = fit_inverse_sqrt(*span_t, heat_tol) if self.thermal else None
+        L = len(self.fit.rates) if self.thermal else 0
+        self.weights = self.fit.weights if self.thermal else np.zeros(0)
+        # the step's factors (`prepare_step`): decay, gain (L,) and [2 sqrt(dt), dt]
+        self.decay, self.gain, self.own = np.ones(L), np.zeros(L), np.zeros(2)
+        self._dt = 0.0
         self.d = self.constants[:, :, _D]
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
         self.owner = owner
@@ -119,22 +155,47 @@ class TripleFPSurfaces:
         # trial and committed (suffix _c) state, each a view of one block that commit and
         # revert copy at once; the flags block pairs touched with sliding_trial (trial) and
         # touched_c with sliding (committed: the flags of the step last committed)
-        shapes = [(n, 4, m), (n, 4, m), (n, 3 * m, m + 1), (n, m + 1), (n, 4)]
-        self.U, self.Z, self.dx_dp, self.p, self.speed, self._floats = _views(shapes, float)
-        (self.U_c, self.Z_c, self.dx_dp_c, self.p_c, self.speed_c,
-         self._floats_c) = _views(shapes, float)
+        # thermal state: temperature T, flux q into the surface's centre, heat generated (energy)
+        # and the history terms S of `fem.materials.heating`
+        shapes = [(n, 4, m), (n, 4, m), (n, 3 * m, m + 1), (n, m + 1), (n, 4), (n, 4), (n, 4),
+                  (n, 4), (n, 4, L)]
+        (self.U, self.Z, self.dx_dp, self.p, self.speed, self.T, self.q, self.heat, self.S,
+         self._floats) = _views(shapes, float)
+        (self.U_c, self.Z_c, self.dx_dp_c, self.p_c, self.speed_c, self.T_c, self.q_c,
+         self.heat_c, self.S_c, self._floats_c) = _views(shapes, float)
+        self.T[:], self.T_c[:] = self.T0[:, None], self.T0[:, None]
         self.touched, self.sliding_trial, self._flags = _views([(n, 4)] * 2, bool)
         self.touched_c, self.sliding, self._flags_c = _views([(n, 4)] * 2, bool)
         self.F, self.dF_dp = np.zeros((n, m)), np.zeros((n, m, m + 1))
         self.status, self.norm = np.zeros(n, np.int64), np.zeros(n)
         self.trial = (self.F, self.dF_dp, self.U, self.Z, self.dx_dp, self.p, self.touched,
-                      self.sliding_trial, self.speed, self.status, self.norm)
+                      self.sliding_trial, self.speed, self.T, self.q, self.heat, self.S,
+                      self.status, self.norm)
 
     # ----------------------------------------------------------------------- state
     def revert_to_start(self):
         self._floats_c.fill(0.0)
+        self.T_c[:] = self.T0[:, None]
         self._flags_c.fill(False)
         self.revert_to_last_commit()
+
+    def prepare_step(self, dt: float) -> None:
+        """The thermal factors of a step of `dt` (time; 0: the committed time, nothing
+        changes), in place."""
+        if not self.thermal or dt == self._dt:
+            return
+        if 0.0 < dt < self.fit.s_min or dt > self.fit.s_max:
+            raise ElementError(
+                f"{self.owner}: time step {dt:g} outside the range {self.fit.s_min:g} .. "
+                f"{self.fit.s_max:g} of the heat-conduction fit (parameter 'heat_time_range')",
+                element_type=self.owner, tags=self.tags)
+        self._dt = dt
+        if dt > 0.0:
+            self.decay[:], self.gain[:] = self.fit.step_factors(dt)
+        else:
+            self.decay.fill(1.0)
+            self.gain.fill(0.0)
+        self.own[:] = 2.0 * np.sqrt(dt), dt
 
     def revert_to_last_commit(self):
         np.copyto(self._floats, self._floats_c)
@@ -148,8 +209,10 @@ class TripleFPSurfaces:
     # ------------------------------------------------------------------- evaluation
     def kernel_state(self) -> tuple:
         """The constants and committed state `solve` takes after (u, N, hold, rho)."""
-        return (self.axes, self.constants, self.rate_free, self.U_c, self.Z_c, self.speed_c,
-                int(self.max_iter), self.tol, self.basin, int(self.bw_max_iter), self.bw_tol)
+        return (self.axes, self.constants, self.rate_free, self.pressure, self.thermal,
+                self.T0, self.weights, self.decay, self.gain, self.own, self.U_c, self.Z_c,
+                self.speed_c, self.T_c, self.heat_c, self.S_c, int(self.max_iter), self.tol,
+                self.basin, int(self.bw_max_iter), self.bw_tol)
 
     def failure(self) -> ElementError:
         """The error naming the bearings whose last local solve failed (`status`); the trial
@@ -203,12 +266,17 @@ def _views(shapes, dtype) -> list[np.ndarray]:
 
 # --------------------------------------------------------------------------- kernels
 @inner(inline="always")
-def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, bw_iter, bw_tol,
-                    U, W, Z, dZ, c, G, K, mu, speed, touched):
+def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free, law,
+                    bw_iter, bw_tol, U, W, Z, dZ, c, G, K, mu, speed, touched, law_out):
     """Surface forces G (4, m) of one bearing (m plan components) at unknowns x (3, m) (rho:
-    the speed of a unit increment), with K (4, m, m) = d(f_i + r_i)/du_i, mu, the tilts
-    c (4, m), the speeds and contacts. Returns (Bouc-Wen converged, max |R|) (inf when not
-    finite)."""
+    the speed of a unit increment), with K (4, m, m) = d(f_i + r_i)/du_i, mu and dmu/dN at
+    fixed u_i, the tilts c (4, m), the speeds and contacts, and (`thermal`) the temperatures T
+    (4,) solved with the friction (base_T: T0 plus the history part, own = 2 sqrt(dt)), the
+    fluxes q and the heat generated; law = (pressure, thermal, base_T, own, Tc, heat_c), law_out
+    = (dmu_dN, T, q, heat) (tuples: a call of more than 30 arguments cannot be inlined). Returns
+    (Bouc-Wen converged, max |R|) (inf when not finite)."""
+    pressure, thermal, base_T, own, Tc, heat_c = law
+    dmu_dN, T, q, heat = law_out
     for a in range(m):
         s = 0.0
         for i in range(3):
@@ -225,10 +293,14 @@ def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free
         # spec eq. 17, coupled, implicit
         ok &= point_step(Zc[i], W[i], cs[i, _UY], cs[i, _A], cs[i, _GAMMA], cs[i, _BETA],
                          cs[i, _ETA], bw_iter, bw_tol, Z[i], dZ[i])
+    plain = rate_free and not pressure and not thermal
     for i in range(4):
-        dmu = along = 0.0
-        if rate_free:
-            mu[i] = cs[i, _MU_SLOW]
+        dmu0_ds = along = inv = 0.0
+        kT, dmu_dP, flow, zw, g = 1.0, 0.0, 0.0, 0.0, 0.0
+        active = False
+        if plain:
+            mu0 = cs[i, _MU_SLOW]
+            dmu0_dN = 0.0
             speed[i] = 0.0
         else:
             zz = 0.0
@@ -237,16 +309,61 @@ def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free
             inv = 1.0 / np.sqrt(zz) if zz > 0.0 else 1.0  # 1 / |Z|
             for a in range(m):
                 along += W[i, a] * (Z[i, a] * inv)
-            active = along > 0.0 and rho > 0.0
+            active = along > 0.0 and rho > 0.0 and not hold
             sp = rho * along if active else 0.0
             if hold:
                 sp = speed_c[i]
-                active = False
+            # the velocity factor: spec eq. 12, Kumar et al.'s k_v with mu_slow = mu_fast / 2
             decay = np.exp(-cs[i, _RATE] * sp) if sp != 0.0 else 1.0
-            mu[i] = cs[i, _MU_FAST] - cs[i, _SPAN] * decay  # spec eq. 12
+            mu0 = cs[i, _MU_FAST] - cs[i, _SPAN] * decay
             if active:
-                dmu = cs[i, _RATE] * cs[i, _SPAN] * decay
+                dmu0_ds = cs[i, _RATE] * cs[i, _SPAN] * decay
             speed[i] = sp
+            dmu0_dN = 0.0
+            if pressure:  # Kumar et al. (2015): k_p = 0.7^((p - p_ref) / 50 MPa), p = N / area
+                kp = np.exp(cs[i, _KP] * (N / cs[i, _AREA] - cs[i, _P_REF]))
+                dmu0_dN = mu0 * cs[i, _KP] / cs[i, _AREA] * kp
+                mu0 *= kp
+                dmu0_ds *= kp
+            if thermal:
+                on = cs[i, _KT_ON]
+                Ti = Tc[i]
+                if not hold:
+                    # the flux into the centre of the steel surface, q = mu flow: mu times the
+                    # friction power per area and mu, (N/area) Z.w/dt, while the contact area
+                    # covered the centre at the step's start (as FPBearingPTV)
+                    if active:
+                        for a in range(m):
+                            zw += Z[i, a] * W[i, a]
+                        rr = 0.0
+                        for a in range(m):
+                            rr += Uc[i, a] * Uc[i, a]
+                        if np.sqrt(rr) < cs[i, _COVER]:
+                            flow = N * rho * zw / cs[i, _AREA]
+                    # T = base_T + g mu0 flow k_T(T) (heating eq. 1 over the step), by Newton:
+                    # increasing and concave in T, so it converges from any start
+                    g = cs[i, _HEAT] * own
+                    Ti = max(T[i], base_T[i])
+                    for _it in range(60):
+                        ex = np.exp(KT_RATE * Ti)
+                        f = 1.0 + on * (KT_SCALE * (ex + KT_FLOOR) - 1.0)
+                        dT = ((Ti - base_T[i] - g * flow * mu0 * f)
+                                / (1.0 - g * flow * mu0 * on * KT_SCALE * KT_RATE * ex))
+                        Ti -= dT
+                        if abs(dT) <= 1e-14 * (1.0 + abs(Ti)):
+                            break
+                ex = np.exp(KT_RATE * Ti)
+                kT = 1.0 + on * (KT_SCALE * (ex + KT_FLOOR) - 1.0)  # Kumar et al. (2015), k_T
+                if not hold:
+                    dkT = on * KT_SCALE * KT_RATE * ex
+                    # dmu/dP, P = mu0 flow: mu0 k_T'(T) dT/dP, dT/dP = g k_T / (1 - g P k_T')
+                    dmu_dP = mu0 * dkT * g * kT / (1.0 - g * flow * mu0 * dkT)
+                T[i] = Ti
+        mu[i] = mu0 * kT
+        if thermal:
+            q[i] = mu[i] * flow
+            heat[i] = heat_c[i] + (N * mu[i] * zw if active else 0.0)
+        dmu_dN[i] = kT * dmu0_dN + dmu_dP * (flow * dmu0_dN + mu0 * flow / N)
         Nmu = N * mu[i]
         rr = 0.0
         for a in range(m):
@@ -254,16 +371,21 @@ def _surface_forces(m, x, u, rho, N, cs, inv_R, Uc, Zc, speed_c, hold, rate_free
             for b in range(m):
                 K[i, a, b] = Nmu * dZ[i, a, b]
             rr += U[i, a] * U[i, a]
-        if dmu != 0.0:
-            # df/dw = N (mu dZ + Z ds/dw^T dmu), ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|)
-            Ndmu = N * dmu
+        if active and (dmu0_ds != 0.0 or dmu_dP != 0.0):
+            # df/dw = N (mu dZ + Z dmu/dw^T): dmu/dw = (k_T + dmu/dP flow) dmu0/ds ds/dw +
+            # dmu/dP mu0 dflow/dw, ds/dw = rho (n + dZ^T (I - n n^T) w / |Z|),
+            # dflow/dw = flow / (Z.w) (Z + dZ^T w)
+            per_zw = flow / zw if flow != 0.0 else 0.0
             for b in range(m):
-                t = 0.0
+                t = tw = 0.0
                 for e in range(m):
                     t += dZ[i, e, b] * (W[i, e] - along * Z[i, e] * inv)
+                    tw += dZ[i, e, b] * W[i, e]
                 ds = rho * (Z[i, b] * inv + t * inv)
+                dmu = ((kT + dmu_dP * flow) * dmu0_ds * ds
+                       + dmu_dP * mu0 * per_zw * (Z[i, b] + tw))
                 for a in range(m):
-                    K[i, a, b] += Ndmu * Z[i, a] * ds
+                    K[i, a, b] += N * Z[i, a] * dmu
         r = np.sqrt(rr)
         touched[i] = r > cs[i, _D]
         if touched[i]:  # circular restrainer
@@ -379,8 +501,9 @@ def _series(axes, N, inv_R, A_inv, C, S_inv, B, dF, unit, w):
 
 
 @inner
-def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_iter, tol, basin,
-          bw_iter, bw_tol, F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, status, norm):
+def solve(u, N, hold, rho, axes, constants, rate_free, pressure, thermal, T0, weights, decay,
+          gain, own, U_c, Z_c, speed_c, T_c, heat_c, S_c, max_iter, tol, basin, bw_iter, bw_tol,
+          F, dF_dp, U, Z, dx_dp, p, touched, sliding, speed, T, q, heat, S, status, norm):
     """The local solve and tangent of every bearing (see the module docstring): inputs u
     (n, m), N (n,), hold, rho (the speed of a unit increment), then
     `TripleFPSurfaces.kernel_state` (axes: (0,) or (0, 1), m = len(axes)); overwrites the trial
@@ -399,7 +522,7 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
     dZ, K = np.empty((2, 4, m, m))
     A_inv, C = np.empty((4, m, m)), np.empty((4, m, m))
     u_c = np.empty(m)
-    mu, inv_R = np.empty((2, 4))
+    mu, inv_R, dmu_dN, base_T = np.empty((4, 4))
     S_inv, dF, dp, w = np.empty((m, m)), np.empty((m, npar)), np.empty(npar), np.empty(m)
     rhs, sens = np.empty((4, m, 1)), np.empty((4, m, npar))
     converged_all = True
@@ -411,6 +534,10 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
         dp[m] = N[k] - p[k, m]
         p[k, m] = N[k]
         status[k], norm[k] = OK, 0.0
+        cs = constants[k]
+        if thermal:  # the temperatures the surfaces reach without flux in this step
+            for i in range(4):
+                base_T[i] = T0[k] + cs[i, _HEAT] * history_integral(S_c[k, i], weights, decay)
         if not N[k] > 0.0:  # uplift: no horizontal force, surface 4 takes the motion
             for a in range(m):
                 s = 0.0
@@ -426,8 +553,14 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
             touched[k] = False
             sliding[k] = False
             speed[k] = 0.0
+            if thermal:  # no contact, no heat: the surfaces cool
+                for i in range(4):
+                    T[k, i] = base_T[i] if not hold else T_c[k, i]
+                    q[k, i] = 0.0
+                    heat[k, i] = heat_c[k, i]
+                    advance_history(S_c[k, i], decay, gain, 0.0, S[k, i])
             continue
-        Nk, cs = N[k], constants[k]
+        Nk = N[k]
         for i in range(3):
             for a in range(m):
                 s = U[k, i, a]
@@ -443,8 +576,10 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
         iterations = halvings = 0
         while True:
             ok, new = _surface_forces(m, x, u[k], rho, Nk, cs, inv_R, U_c[k], Z_c[k], speed_c[k],
-                                      hold, rate_free, bw_iter, bw_tol, U[k], W, Z[k], dZ, c,
-                                      G, K, mu, speed[k], touched[k])
+                                      hold, rate_free,
+                                      (pressure, thermal, base_T, own[0], T_c[k], heat_c[k]),
+                                      bw_iter, bw_tol, U[k], W, Z[k], dZ, c, G, K, mu, speed[k],
+                                      touched[k], (dmu_dN, T[k], q[k], heat[k]))
             if start:
                 # a start at the end residual or the round-off of the surface forces
                 # (restrainer forces: of k_stop |u_i|) is the solution, taken as it is: the
@@ -503,7 +638,7 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
             for a in range(m):
                 for b in range(m):
                     sens[i, a, b] = 0.0
-                sens[i, a, m] = c[i, a] + mu[i] * Z[k, i, a]
+                sens[i, a, m] = c[i, a] + (mu[i] + Nk * dmu_dN[i]) * Z[k, i, a]
         _series(axes, Nk, inv_R, A_inv, C, S_inv, sens, dF, True, w)
         for a in range(m):
             F[k, a] = G[3, a]
@@ -511,6 +646,9 @@ def solve(u, N, hold, rho, axes, constants, rate_free, U_c, Z_c, speed_c, max_it
                 dF_dp[k, a, j] = dF[a, j]
                 for i in range(3):
                     dx_dp[k, i * m + a, j] = sens[i, a, j]
+        if thermal:
+            for i in range(4):
+                advance_history(S_c[k, i], decay, gain, q[k, i], S[k, i])
         total = 0.0
         for a in range(m):
             total += (u[k, a] - u_c[a]) ** 2

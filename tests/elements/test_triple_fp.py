@@ -290,3 +290,48 @@ def test_bouc_wen_exponent_other_than_2(build, check_tangents, eta):
     last = drive(g, [p[None] for p in ramp((0, 0), (60, 20), 60) + ramp((60, 20), (58, 25), 5)])
     trial = last + nodal([(-0.3, 0.2)], N=0) - nodal(np.zeros((1, 2)), N=0)
     check_tangents(g, trial, (trial - last) / 0.01, rtol=1e-5)
+
+
+HEATING = dict(temperature_factor=True, pressure_factor=True, contact_radius=(60, 30, 30, 60),
+               p_ref=(0.003, 0.012, 0.012, 0.003), conductivity=0.0018)
+
+
+def shear_tangent_error(g, u, v, h=1e-5):
+    """max |dF/dp - central differences| / max |dF/dp| of the bearings' plan forces F with
+    respect to the top node's plan and axial displacements (the rows and columns where
+    friction, pressure and temperature act; the whole-element check measures against the
+    axial stiffness, 1e4 times larger)."""
+    g.update(u, v)
+    k = g.tangent_stiffness()[:, 6:8, 6:9].copy()
+    fd = np.empty_like(k)
+    for j in range(3):
+        step = np.zeros_like(u)
+        step[:, 6 + j] = h
+        g.update(u + step, v)
+        plus = g.resisting_force()[:, 6:8].copy()
+        g.update(u - step, v)
+        fd[:, :, j] = (plus - g.resisting_force()[:, 6:8]) / (2 * h)
+    g.update(u, v)
+    return np.max(np.abs(k - fd) / np.max(np.abs(fd), axis=(1, 2))[:, None, None])
+
+
+def test_tangent_with_heating_matches_finite_differences(build, check_tangents):
+    """Friction with pressure and temperature factors (Kumar et al. 2015), the temperature
+    solved with the step's friction: dF/du and dF/dN include dT/du through the heat flux (a
+    conductivity 10 times steel's, so that the temperature terms are large), fast sliding
+    (2-4 mm per 10 ms step) in regime III, after a reversal, bidirectional, on a restrainer."""
+    g = group_of(build, 3, "velocity", **HEATING)
+    paths = [ramp((0, 0), (30, 0), 15), ramp((0, 0), (40, 30), 15),
+             ramp((0, 0), (60, 0), 15)]
+    last = drive(g, np.stack(paths, axis=1))
+    sf = g.surfaces
+    assert np.all(sf.T.max(axis=1) > 34.0) and np.all(sf.q[:, 2] > 0.0)  # hot; inner slider too
+    trial = last + nodal([(4.0, 0.0), (3.0, 2.0), (-4.0, 0.5)], N=0) - nodal(np.zeros((3, 2)), N=0)
+    trial[:, 8] *= 1.1
+    v = (trial - last) / 0.01
+    assert shear_tangent_error(g, trial, v) < 5e-6  # achieved 5.3e-7
+    check_tangents(g, trial, v, rtol=1e-5)
+    g.update(trial, v)
+    g.commit_state()
+    more = trial + nodal([(3.0, 0.0), (2.0, 3.0), (-4.0, 0.0)], N=0) - nodal(np.zeros((3, 2)), N=0)
+    assert shear_tangent_error(g, more, (more - trial) / 0.01) < 5e-6  # 2.2e-8
