@@ -40,7 +40,37 @@ shear_location   distance of the shear deformation from node i; default L/2
 k_rot            rotational stiffness (force length/rad); default 0
 mass             total mass, half at each node; default 0
 vecxz            3D only: vector in the local x-z plane
+pressure_factor  friction times k_p(p) (Kumar et al. 2015); default False
+temperature_factor friction times k_T(T), the temperature of the heated surface; default
+                 False
+contact_radius   radii of the contact areas (length; needed with either factor): surfaces
+                 1, 4 the slide plates' on the outer plates, 2, 3 the inner slider's
+p_ref            reference pressures (force/length^2) at which mu_slow, mu_fast hold
+                 (needed with pressure_factor)
+pressure_scale   50 MPa in the model's units; default 0.05 (kN/mm^2)
+diffusivity      steel's thermal diffusivity; default 4.44 (mm^2/s)
+conductivity     steel's thermal conductivity; default 0.018 (kN/(s C) = 18 W/(m C))
+T0               initial temperature (C); default 20
+heat_time_range  (shortest step, longest analysis) of the conduction fit (time); default
+                 (1e-4, 1e4) s; a step outside it is an error
 ================ ====================================================================
+
+Friction of Kumar, Whittaker & Constantinou (2015), per surface i: mu_i = mu_v(v_i) k_p(p)
+k_T(T_i). mu_v is the velocity law above (spec eq. 12; the paper's mu_ref k_v with k_v = 1 -
+0.5 exp(-a v) is mu_fast = mu_ref, mu_slow = mu_ref / 2); k_p = 0.7^((p - p_ref) / 50 MPa),
+p = N / (pi r_i^2); k_T = 0.789 (0.7^(T / 50 C) + 0.4) (1.0 at 20 C; the constants of the
+paper's fit as OpenSees's FPBearingPTV and TripleFrictionPendulumX use them, OpenSees/OpenSees
+SRC/element/frictionBearing/, commit 2890cb3). The heat, as there: all of the friction power
+enters the steel surface (the PTFE-type liner is taken as insulating), whose temperature T_i is
+tracked at its centre, a half-space (Carslaw & Jaeger) heated by the flux q = mu_i p v_i while
+the contact area covers the centre (|u_i| < r_i sqrt(pi) / 2, the half-width of the square of
+the same area, as FPBearingPTV; here tested at the step's start) and cooling otherwise
+(`fem.materials.heating`, O(1) per step). The inner slider's surfaces 2 and 3 are treated as
+the outer ones: the slide plates' recesses are the heated steel. Unlike OpenSees, the
+temperature and the friction are solved together in each step (not lagged), and the tangent
+includes dT/du and dT/dN. Outputs: ``temperature`` (C), ``heat_flux`` (the flux into the
+centre, power/area), ``heat`` (the heat generated since the start, energy: the friction work)
+and ``friction`` (mu_i) per surface.
 
 Responses: ``basic_force``, ``basic_deformation`` and ``axial_force`` as `fp_link`;
 ``surface_displacement`` (plan displacement u_i on each surface, i = 1..4, in the basic shear
@@ -264,7 +294,9 @@ class TripleFP(TwoNodeLink):
                 "surface_displacement": per_surface,
                 "Z": tuple(f"Z{i}{c}" for i in range(1, 5) for c in comps),
                 "restrainer": ("r1", "r2", "r3", "r4"), "sliding": ("s1", "s2", "s3", "s4"),
-                "regime": ("regime",)}
+                "regime": ("regime",), "temperature": ("T1", "T2", "T3", "T4"),
+                "heat_flux": ("q1", "q2", "q3", "q4"), "heat": ("Q1", "Q2", "Q3", "Q4"),
+                "friction": ("mu1", "mu2", "mu3", "mu4")}
 
     def get_response(self, name):
         sf = self.surfaces
@@ -277,6 +309,10 @@ class TripleFP(TwoNodeLink):
             "restrainer": lambda: sf.touched.astype(float),
             "sliding": lambda: sf.sliding.astype(float),
             "regime": lambda: self.regime()[:, None].astype(float),
+            "temperature": lambda: sf.T,
+            "heat_flux": lambda: sf.q,
+            "heat": lambda: sf.heat,
+            "friction": lambda: sf.friction(),
         }
         if name in values:
             return np.array(values[name](), float)

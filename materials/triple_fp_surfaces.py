@@ -34,6 +34,17 @@ negative damping. When the state is evaluated at the committed time (`hold`, dt 
 `set_trial(..., hold=True)`) the committed speeds are kept, so that the committed force is
 returned. The force does not depend on the bearing's velocity: dF/dv = 0.
 
+Pressure and temperature (Kumar, Whittaker & Constantinou 2015; `fem.elements.triple_fp` for
+the assumptions): mu_i = mu_v(s_i) k_p(N / A_i) k_T(T_i), with the temperature of the step
+T_i = T_base,i + g q_i (`fem.materials.heating` eq. 1 over the step: T_base,i the committed
+history's part, g = 2 sqrt(D dt / pi) / k) and the flux q_i = mu_i N (Z_i . w_i) / (A_i dt)
+(the friction power per contact area, zero while the contact area does not cover the centre),
+solved per surface inside every evaluation (scalar Newton: T - T_base - g q(T) is increasing
+and concave), so that temperature and friction are unknowns of the step and dmu/dw, dmu/dN
+include dT/dw, dT/dN (implicit function theorem on that scalar equation). The heat generated
+adds N mu_i (Z_i . w_i) per step (the friction work). The history terms S (n, 4, L) advance on
+each converged solve.
+
 The unknowns x = (u1, u2, u3) (u4 = u - u1 - u2 - u3) solve the 3 ndim equations
 R_i = G_i - G_4 = 0 by Newton's method with backtracking (per bearing), started from the
 last trial state of the step (the first trial of a step: the committed state) moved by its
@@ -213,6 +224,20 @@ class TripleFPSurfaces:
                 self.T0, self.weights, self.decay, self.gain, self.own, self.U_c, self.Z_c,
                 self.speed_c, self.T_c, self.heat_c, self.S_c, int(self.max_iter), self.tol,
                 self.basin, int(self.bw_max_iter), self.bw_tol)
+
+    def friction(self) -> np.ndarray:
+        """Friction coefficients (n, 4) of the last trial: mu_v(speed) k_p(N / area) k_T(T)
+        (zero where the bearing is lifted off)."""
+        cs = self.constants
+        mu = cs[:, :, _MU_FAST] - cs[:, :, _SPAN] * np.exp(-cs[:, :, _RATE] * self.speed)
+        if self.rate_free:
+            mu = cs[:, :, _MU_SLOW].copy()
+        N = self.p[:, self.m:]
+        mu *= np.exp(cs[:, :, _KP] * (N / cs[:, :, _AREA] - cs[:, :, _P_REF]))
+        if self.thermal:
+            mu *= 1.0 + cs[:, :, _KT_ON] * (KT_SCALE * (np.exp(KT_RATE * self.T) + KT_FLOOR)
+                                            - 1.0)
+        return np.where(N > 0.0, mu, 0.0)
 
     def failure(self) -> ElementError:
         """The error naming the bearings whose last local solve failed (`status`); the trial

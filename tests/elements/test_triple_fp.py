@@ -335,3 +335,59 @@ def test_tangent_with_heating_matches_finite_differences(build, check_tangents):
     g.commit_state()
     more = trial + nodal([(3.0, 0.0), (2.0, 3.0), (-4.0, 0.0)], N=0) - nodal(np.zeros((3, 2)), N=0)
     assert shear_tangent_error(g, more, (more - trial) / 0.01) < 5e-6  # 2.2e-8
+
+
+def test_heated_surfaces_temperature_is_the_conduction_of_their_own_flux(build):
+    """Two cycles at 400 mm/s peak (sine, 40 mm, dt = 10 ms): every surface's temperature at the
+    end of each step is the half-space integral of its own flux up to and including that step
+    (`fem.materials.heating`, direct O(N^2) sum: within the fit's relative error), the flux
+    being mu p v with mu at that same temperature (implicit, not lagged: the surface forces
+    N c_i + N mu_i Z_i match F); the heat generated is the friction work of every step to
+    round-off, and the trial thermal state reverts."""
+    from fem.materials.heating import direct_surface_temperature, fit_inverse_sqrt
+
+    options = dict(HEATING, conductivity=0.018, pressure_factor=False,
+                   contact_radius=(25, 15, 15, 25))
+    g = group_of(build, 1, "velocity", **options)
+    sf = g.surfaces
+    dt, R = 0.01, np.array(paper_bearing().R_eff)
+    t = dt * np.arange(1, 127)
+    x = 40.0 * np.sin(10.0 * t)
+    previous, Uc = np.zeros((1, 12)), np.zeros(4)
+    T, q, heat, work = [], [], [], []
+    for xi in x:
+        u = nodal([(xi, 0.0)])
+        g.update(u, (u - previous) / dt)
+        T.append(sf.T[0].copy())
+        q.append(sf.q[0].copy())
+        heat.append(sf.heat[0].copy())
+        N, U, F = sf.p[0, 2], sf.U[0, :, 0], sf.F[0, 0]
+        c = U / R
+        c[1] += c[0]
+        c[2] += c[3]
+        friction = F - N * c  # no restrainer touched at 40 mm
+        np.testing.assert_allclose(N * g.get_response("friction")[0] * sf.Z[0, :, 0], friction,
+                                   rtol=1e-9, atol=1e-9 * abs(F))
+        work.append(np.maximum(friction * (U - Uc), 0.0))  # negative: against the friction
+        g.commit_state()
+        previous, Uc = u, U.copy()
+    T, q, heat = np.array(T), np.array(q), np.array(heat)
+    assert T.max() > 30.0 and np.all(q[:, [0, 2, 3]].max(axis=0) > 0)
+    eps = fit_inverse_sqrt(1e-4, 1e4).error
+    for i in range(4):
+        exact = direct_surface_temperature(q[:, i], dt, 4.44, 0.018)
+        assert np.all(np.abs(T[:, i] - exact) <= eps * (exact - 20.0) + 1e-9), i
+    # to the local solve's residual (1e-11 N): F - N c_i differs from f_i by that
+    np.testing.assert_allclose(heat, np.cumsum(work, axis=0), rtol=1e-9, atol=1e-9)
+    # trial, revert, the same trial again
+    committed = (sf.T.copy(), sf.S.copy(), sf.heat.copy())
+    u = nodal([(40.0 * np.sin(10.0 * 1.27), 0.0)])
+    g.update(u, (u - previous) / dt)
+    first = (sf.T.copy(), sf.S.copy(), sf.F.copy())
+    assert not np.array_equal(first[0], committed[0])
+    g.revert_to_last_commit()
+    for now, then in zip((sf.T, sf.S, sf.heat), committed, strict=True):
+        np.testing.assert_array_equal(now, then)
+    g.update(u, (u - previous) / dt)
+    for now, then in zip((sf.T, sf.S, sf.F), first, strict=True):
+        np.testing.assert_array_equal(now, then)
