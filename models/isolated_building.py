@@ -76,16 +76,17 @@ def series_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axi
 
 
 def triple_bearing(model, ground: int, basemat: int, *, friction: str, gaps, axis: float,
-                   friction_factor: float = 1.0) -> Bearing:
+                   friction_factor: float = 1.0, heating: bool = False) -> Bearing:
     """The native `triple_fp` element of the paper's bearing (`fem.models.native_bearing`)
     between `ground` and `basemat`. Its restrainers are exact circles on each surface, so
     `gaps` and `axis` do not apply. FP elements 2 and 3 are read as their series-model
-    equivalents, u1 (Reff1 - Reff2)/Reff1 and u4 (Reff4 - Reff3)/Reff4 (spec section 3)."""
+    equivalents, u1 (Reff1 - Reff2)/Reff1 and u4 (Reff4 - Reff3)/Reff4 (spec section 3).
+    `heating`: friction that falls with the surfaces' temperature (`triple_fp_params`)."""
     from fem.models.native_bearing import add_triple_fp_element
 
     real = paper_bearing(friction, W=TOTAL_WEIGHT / len(PLAN), friction_factor=friction_factor)
     tag = max(model.elements, default=0) + 1
-    add_triple_fp_element(model, tag, ground, basemat, real)
+    add_triple_fp_element(model, tag, ground, basemat, real, heating=heating)
     R = real.R_eff
 
     def surface(i, scale):  # basic shears y, z of a vertical link act along global X, Y
@@ -126,16 +127,22 @@ class IsolatedBuilding:
 
 def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float = 0.0,
                             bearing: str = "series", period: float = 0.20,
-                            friction_factor: float = 1.0) -> IsolatedBuilding:
+                            friction_factor: float = 1.0, heating: bool = False
+                            ) -> IsolatedBuilding:
     """The 3D building on four bearings, its gravity pattern and named responses.
 
     `gaps`: restrainers per FP element 2 and 3 (2 along `axis` degrees from X, N >= 4 at
     360/N-degree steps from `axis`, or "circle"); `bearing`: a key of `BEARING_BUILDERS`;
-    `friction_factor`: multiplies every friction coefficient of every bearing.
+    `friction_factor`: multiplies every friction coefficient of every bearing; `heating`
+    (native element only): friction that falls with the surfaces' temperature.
     """
     if bearing not in BEARING_BUILDERS:
         raise ModelError(f"isolated building: bearing must be one of "
                          f"{', '.join(BEARING_BUILDERS)}, got {bearing!r}")
+    if heating and bearing != "triple":
+        raise ModelError("isolated building: heating=True needs bearing='triple' (the native "
+                         "element; the series model has no surface temperatures)")
+    extra = {"heating": True} if heating else {}
     model = Model(ndm=3)
     ground = [model.node(i + 1, x, y, 0.0) for i, (x, y) in enumerate(PLAN)]
     for tag in ground:
@@ -145,7 +152,8 @@ def build_isolated_building(*, friction: str = "velocity", gaps=2, axis: float =
     for g, b in zip(ground, frame.base_joints, strict=True):
         out.bearings.append(BEARING_BUILDERS[bearing](model, g, b, friction=friction,
                                                       gaps=gaps, axis=axis,
-                                                      friction_factor=friction_factor))
+                                                      friction_factor=friction_factor,
+                                                      **extra))
     gravity = model.pattern("gravity", Constant())
     n = len(PLAN)
     for joint in frame.base_joints:

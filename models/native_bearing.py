@@ -19,18 +19,26 @@ KV = 1.0 / (1 / 4000.0 + 1 / 8000.0 + 1 / 4000.0)  # kN/mm, the assembly's links
 K_ROT = 3.0e6 / 3  # kN mm/rad
 UY = (0.01, 0.005, 0.005, 0.01)  # mm, per surface
 K_EFF = 0.1  # kN/mm, first guess only (the assembly's links' k_eff in series)
+# heating (`heating=True`): radii of the contact areas, mm, surfaces 1..4 - the slide plates'
+# on the outer plates, the inner slider's on the recesses. Assumed, not in the paper's Table 3:
+# contact pressures of 11 MPa (outer) and 25 MPa (inner) at W = 50 kN, in the range of
+# PTFE-type liners; the friction then falls with the temperature (k_T of Kumar et al. 2015),
+# not with the pressure (the paper's coefficients hold at these pressures).
+CONTACT_RADIUS = (38.0, 25.0, 25.0, 38.0)
 
 
 def triple_fp_params(bearing: TripleFPBearing, *, inner_restrainer: bool = True,
                      kv: float = KV, k_stop: float = 250.0, uy=UY,
-                     k_rot: float = K_ROT, **extra) -> dict:
-    """Keyword parameters of a `triple_fp` element for `bearing`; `extra` is passed through
-    (e.g. shear_location, mass, vecxz)."""
+                     k_rot: float = K_ROT, heating: bool = False, **extra) -> dict:
+    """Keyword parameters of a `triple_fp` element for `bearing`; `heating`: friction falls
+    with the surfaces' temperature (temperature_factor, `CONTACT_RADIUS`, steel's thermal
+    properties); `extra` is passed through (e.g. shear_location, mass, vecxz)."""
     f = bearing.friction
+    law = dict(temperature_factor=True, contact_radius=CONTACT_RADIUS) if heating else {}
     return dict(R_eff=bearing.R_eff, mu_slow=[s.mu_slow for s in f],
                 mu_fast=[s.mu_fast for s in f], rate=[s.rate for s in f], d=bearing.d,
                 inner_restrainer=inner_restrainer, kv=kv, k_stop=k_stop, uy=uy, k_eff=K_EFF,
-                k_rot=k_rot, **extra)
+                k_rot=k_rot, **law, **extra)
 
 
 def add_triple_fp_element(model, tag: int, bottom: int, top: int, bearing: TripleFPBearing,

@@ -12,7 +12,10 @@ velocity of the test). `plot`: a PNG/PDF path for the loop drawn over the closed
 `fem.models.oracle` (a Figure 5 look-alike). `bearing`: "series" (the Figure 4 assembly) or
 "triple" (the native `triple_fp` element, `fem.models.native_bearing`, element tag 1, built from
 the real bearing; `inner_restrainer` switches its inner slider's restrainers, which the series
-model leaves out).
+model leaves out). `heating` (bearing="triple" only): friction that falls as the sliding surfaces
+warm (Kumar, Whittaker & Constantinou 2015; `fem.models.native_bearing.CONTACT_RADIUS`); the
+test then has rates (backward-Euler velocities), and the element records each surface's
+``temperature``, ``heat_flux`` and ``friction``.
 
 Named responses: ``bearing_displacement`` (mm, top relative to bottom, X) and
 ``bearing_force_ratio`` (horizontal force / W).
@@ -41,6 +44,7 @@ PARAMETERS = {
     "steps_per_cycle": 400,
     "hysteresis": "bouc_wen",  # FP link friction model: "bouc_wen" or "plastic"
     "plot": None,  # path of a loop plot over the closed form (PNG or PDF), or None
+    "heating": False,  # bearing=triple: friction falls with the surfaces' temperature
 }
 UNITS = "kN, mm, s"
 BEARINGS = ("series", "triple")
@@ -56,11 +60,15 @@ CHECKS = {
 HEIGHT = 125.0  # mm, bottom to top of the assembly (spec section 5 link heights)
 
 
-def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=True):
+def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=True,
+          heating=False):
     """The test model: bearing between node 1 (fixed) and node 2 (loaded, driven)."""
     if bearing not in BEARINGS:
         raise ValueError(f"parameter 'bearing' must be one of {', '.join(BEARINGS)}, got "
                          f"{bearing!r}")
+    if heating and bearing != "triple":
+        raise ValueError("parameter 'heating' needs bearing='triple' (the native element; the "
+                         "series model has no surface temperatures)")
     series = series_parameters(paper_bearing(friction), inner_capacity="unlimited")
     model = Model(ndm=3)
     bottom, top = model.node(1, 0.0, 0.0, 0.0), model.node(2, 0.0, 0.0, HEIGHT)
@@ -70,7 +78,7 @@ def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=Tru
         assembly = add_triple_fp(model, bottom, top, series, gaps=2, hysteresis=hysteresis)
     else:
         assembly = add_triple_fp_element(model, 1, bottom, top, paper_bearing(friction),
-                                         inner_restrainer=inner_restrainer)
+                                         inner_restrainer=inner_restrainer, heating=heating)
     model.pattern("weight", Constant()).load(top, fz=-series.W)
     model.pattern("drive", Sine(period, amplitude=amplitude)).impose(top, ux=1.0)
     model.response("bearing_displacement", disp(top, "ux") - disp(bottom, "ux"), units="mm",
@@ -81,23 +89,24 @@ def build(amplitude, friction, bearing, period, hysteresis, inner_restrainer=Tru
 
 
 def run(session, amplitude, cycles, friction, bearing, inner_restrainer, period,
-        steps_per_cycle, hysteresis, plot):
+        steps_per_cycle, hysteresis, plot, heating):
     model, series, assembly = build(amplitude, friction, bearing, period, hysteresis,
-                                    inner_restrainer)
+                                    inner_restrainer, heating)
     loop = LoopRecorder(model)
     if bearing == "series":
         elements = [ElementRecorder("fp_links", type_name="fp_link",
                                     responses=("basic_force", "basic_deformation", "Z")),
                     ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed"))]
     else:
+        thermal = ("temperature", "heat_flux", "friction") if heating else ()
         elements = [ElementRecorder("triple_fp", type_name="triple_fp",
                                     responses=("basic_force", "surface_displacement",
-                                               "restrainer", "sliding", "regime"))]
+                                               "restrainer", "sliding", "regime", *thermal))]
     recorders = session.start(model, [
         NodeRecorder("top", ("displacement", "reaction"), nodes=[1, 2]), *elements])
     with session.stage("weight") as progress:  # not recorded: the test starts after it
         apply_weight(model, progress)
-    test = cycle_analysis(model, friction, [*recorders, loop])
+    test = cycle_analysis(model, friction, [*recorders, loop], rates=heating)
     with session.stage("cycles", test, period=period, amplitude=amplitude) as progress:
         test.analyze(cycles * period, period / steps_per_cycle, progress=progress)
     if plot:
@@ -110,10 +119,11 @@ def apply_weight(model, progress=None) -> None:
     static_gravity(model, steps=1, patterns=["weight"], progress=progress)
 
 
-def cycle_analysis(model, friction, recorders) -> TransientAnalysis:
-    """The displacement-controlled cycles; with velocity-dependent friction the nodes between
-    the links get the backward-Euler velocity of the test."""
-    velocity = "backward_euler" if friction == "velocity" else "none"
+def cycle_analysis(model, friction, recorders, rates=False) -> TransientAnalysis:
+    """The displacement-controlled cycles; with velocity-dependent friction (or `rates`: a
+    heated bearing, whose flux is its sliding speed times its friction) the nodes between the
+    links get the backward-Euler velocity of the test."""
+    velocity = "backward_euler" if friction == "velocity" or rates else "none"
     return TransientAnalysis(model, ImposedDisplacementControl(velocity=velocity),
                              recorders=recorders)
 

@@ -27,6 +27,10 @@ Superstructure damping 0.25 % at 0.20 s, stiffness-proportional on the column gr
 and the rigid-body motion on the isolators does not deform the columns, so the isolated mode is
 not damped either (docs/damping.md).
 
+`heating` (bearing="triple" only): friction that falls as the bearings' sliding surfaces warm
+(Kumar, Whittaker & Constantinou 2015; `fem.models.native_bearing.CONTACT_RADIUS`), each
+surface's ``temperature``, ``heat_flux`` and ``friction`` recorded.
+
 `friction_factor` multiplies every friction coefficient of every bearing, in both bearing
 models (the bounding properties of a design study, `fem study suite --bounds`). `LIMITS` declares
 the physical limits of the named responses that `fem study suite` labels a run by: the
@@ -62,6 +66,7 @@ PARAMETERS = {
     "record_x": None,  # PEER AT2 file along X; None: El Centro 180
     "record_y": None,  # PEER AT2 file along Y; None: El Centro 270 with xy, 180 with y
     "friction_factor": 1.0,  # multiplies every friction coefficient
+    "heating": False,  # bearing=triple: friction falls with the surfaces' temperature
 }
 CHECKS = {
     "direction": one_of("x", "y", "xy"),
@@ -98,12 +103,13 @@ def resolve_gaps(direction: str, gaps):
     return gaps
 
 
-def build(direction="x", gaps=None, friction="velocity", bearing="series", friction_factor=1.0):
+def build(direction="x", gaps=None, friction="velocity", bearing="series", friction_factor=1.0,
+          heating=False):
     """The building (`IsolatedBuilding`) for `direction`, gaps resolved."""
     gaps = resolve_gaps(direction, gaps)
     axis = 90.0 if (direction == "y" and gaps == 2) else 0.0
     return build_isolated_building(friction=friction, gaps=gaps, axis=axis, bearing=bearing,
-                                   friction_factor=friction_factor)
+                                   friction_factor=friction_factor, heating=heating)
 
 
 def records(direction: str, record_x=None, record_y=None) -> list:
@@ -133,9 +139,9 @@ def superstructure_damping():
 
 
 def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha, gravity,
-        record_x, record_y, friction_factor):
+        record_x, record_y, friction_factor, heating):
     motions = records(direction, record_x, record_y)
-    building = build(direction, gaps, friction, bearing, friction_factor)
+    building = build(direction, gaps, friction, bearing, friction_factor, heating)
     b1 = building.bearings[0]
     nodes = [building.frame.base_master, building.frame.roof_master]
     if b1.handle is not None and hasattr(b1.handle, "link_nodes"):
@@ -146,7 +152,9 @@ def run(session, direction, scale, dt, duration, gaps, friction, bearing, alpha,
                         responses=("basic_force", "basic_deformation", "Z", "sliding"))
         if bearing == "series" else
         ElementRecorder("triple_fp", type_name="triple_fp",
-                        responses=("basic_force", "surface_displacement", "Z", "sliding")),
+                        responses=("basic_force", "surface_displacement", "Z", "sliding",
+                                   *(("temperature", "heat_flux", "friction") if heating
+                                     else ()))),
     ])
     with session.stage("gravity", kind=gravity) as progress:  # not recorded
         apply_gravity(building, gravity, dt, alpha, progress)
