@@ -112,3 +112,13 @@ def test_ground_acceleration_kept_per_time_follows_new_excitations():
     assert d.ground_acceleration_at(0.25) == pytest.approx(x_only, abs=0)
     m.uniform_excitation("y", Sine(1.0), factor=-2.0)
     assert d.ground_acceleration_at(0.25) == pytest.approx([3.0, -2.0], abs=1e-12)
+
+
+def test_long_duration_record_is_the_source_file():
+    """Chi-Chi CHY034 N (models/data/README.md): sha256, NPTS, DT and PGA as noted there."""
+    path = DATA / "CHY034-N.AT2"
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == (
+        "2e50d52f7a92be0a0bc1b44c403fc2500c82395216419556d76da1bc50beebf7")
+    motion = read_at2(path)
+    assert len(motion.values) == 49250 and motion.dt == 0.004
+    assert np.min(motion.values) == pytest.approx(-0.3096959, abs=1e-7)
