@@ -156,8 +156,8 @@ class TripleFPSurfaces:
         self.fit = fit_inverse_sqrt(*span_t, heat_tol) if self.thermal else None
         L = len(self.fit.rates) if self.thermal else 0
         self.weights = self.fit.weights if self.thermal else np.zeros(0)
-        # the step's factors (`prepare_step`): decay, gain (L,) and [2 sqrt(dt), dt]
-        self.decay, self.gain, self.own = np.ones(L), np.zeros(L), np.zeros(2)
+        # the step's factors (`prepare_step`): decay, gain (L,) and [2 sqrt(dt)]
+        self.decay, self.gain, self.own = np.ones(L), np.zeros(L), np.zeros(1)
         self._dt = 0.0
         self.d = self.constants[:, :, _D]
         self.tags = np.arange(self.n) if tags is None else np.asarray(tags)
@@ -206,7 +206,7 @@ class TripleFPSurfaces:
         else:
             self.decay.fill(1.0)
             self.gain.fill(0.0)
-        self.own[:] = 2.0 * np.sqrt(dt), dt
+        self.own[0] = 2.0 * np.sqrt(dt)
 
     def revert_to_last_commit(self):
         np.copyto(self._floats, self._floats_c)

@@ -391,3 +391,22 @@ def test_heated_surfaces_temperature_is_the_conduction_of_their_own_flux(build):
     g.update(u, (u - previous) / dt)
     for now, then in zip((sf.T, sf.S, sf.F), first, strict=True):
         np.testing.assert_array_equal(now, then)
+
+
+def test_pressure_factor_of_kumar_et_al(build):
+    """k_p = 0.7^((p - p_ref) / 50 MPa) with p = N / (pi r^2) (Kumar et al. 2015): at N = 50 kN
+    on r = 25 mm (25.5 MPa) against p_ref = 10 MPa, k_p = 0.8956 on every surface's friction
+    (quasi-static push: the slow values, no heating)."""
+    g = group_of(build, 1, pressure_factor=True, contact_radius=(25.0,) * 4,
+                 p_ref=(0.01,) * 4)
+    g.begin_step(StepContext(time=0.01, dt=0.01, c_v=0.0))
+    drive(g, [p[None] for p in ramp((0, 0), (30, 0), 60)])
+    kp = 0.7 ** ((W / (np.pi * 25.0 ** 2) - 0.01) / 0.05)
+    assert kp == pytest.approx(0.8956, abs=1e-4)
+    slow = np.array([f.mu_slow for f in paper_bearing().friction])
+    np.testing.assert_allclose(g.get_response("friction")[0], kp * slow, rtol=1e-12)
+    sf = g.surfaces
+    c = sf.U[0, :, 0] / np.array(paper_bearing().R_eff)
+    c[1] += c[0]
+    c[2] += c[3]
+    np.testing.assert_allclose(W * c + W * kp * slow * sf.Z[0, :, 0], sf.F[0, 0], rtol=1e-9)
