@@ -1,6 +1,8 @@
 """Benchmark (run by hand): friction that heats in the native `triple_fp` element.
 
-    .venv/bin/python bench/bench_heating.py [record] [scale] [repeats] [plot]
+    .venv/bin/python bench/bench_heating.py [record] [scale] [repeats] [plot] [parts]
+
+`parts`: "all" (default), "peaks" (1 only) or "cost" (2 only).
 
 1. The paper's 3D building on four native bearings (`models/scripts/shear_building.py`'s model,
    velocity-dependent friction, HHT alpha = -0.1, dt = 0.004 s: the record's) under a
@@ -10,8 +12,8 @@
    every surface, `fem.models.native_bearing.CONTACT_RADIUS`), the peak temperature of each
    surface of bearing 1, and the plot `plot` (default docs/heating_temperatures.png) of the
    four surfaces' temperatures of bearing 1 over the record with the isolator displacement.
-2. Cost: CPU seconds per step of the whole earthquake analysis, and wall seconds of the
-   element's compiled update alone (four bearings, one call: kinematics, local solves with the
+2. Cost: CPU seconds per step of the whole earthquake analysis, and of the element's
+   compiled update alone (four bearings, one call: kinematics, local solves with the
    temperatures, tangent; the record's own isolator displacements of the first 40 s replayed,
    three calls a step), heating off and on, interleaved `repeats` times (default 5); medians
    and their ratio, with the load average (timings on a shared machine are noisy: read the
@@ -111,10 +113,10 @@ def element_cost(record: Path, scale: float, repeats: int) -> dict:
                 nodes[:, 6] = x + 0.01 * np.arange(4)  # four slightly different bearings
                 nodes[:, 8] = -50.0 / 1600.0
                 v = (nodes - previous) / DT
-                start = time.perf_counter()
+                start = time.process_time()
                 for _ in range(3):  # three iterations a step: the compiled call alone
                     kernel(nodes, v, args)
-                spent += time.perf_counter() - start
+                spent += time.process_time() - start
                 g.commit_state()
                 previous = nodes
             times[heating].append(spent / (3 * len(u)))
@@ -149,7 +151,16 @@ def main(argv):
     scale = float(argv[1]) if len(argv) > 1 else 1.0
     repeats = int(argv[2]) if len(argv) > 2 else 5
     path = Path(argv[3]) if len(argv) > 3 else ROOT / "docs" / "heating_temperatures.png"
+    parts = argv[4] if len(argv) > 4 else "all"
     print(f"load average before: {os.getloadavg()}")
+    if parts in ("all", "peaks"):
+        peaks(record, scale, path)
+    if parts in ("all", "cost"):
+        cost(record, scale, repeats)
+    print(f"load average after: {os.getloadavg()}")
+
+
+def peaks(record: Path, scale: float, path: Path) -> None:
     runs = {}
     for heating in (False, True):
         seconds, steps, trace = earthquake(record, scale, heating)
@@ -166,6 +177,9 @@ def main(argv):
                   + "; lowest friction: " + ", ".join(f"{x:.4f}" for x in mu.min(axis=0)))
     plot(runs[True], runs[False], path, record.name, scale)
     print(f"plot: {path}")
+
+
+def cost(record: Path, scale: float, repeats: int) -> None:
     whole = {False: [], True: []}
     for _ in range(repeats):
         for heating in (False, True):
@@ -178,7 +192,6 @@ def main(argv):
         print(f"{name}: off {off:.3e}, on {on:.3e}, ratio {on / off:.3f} "
               f"(medians of {repeats}; ratios per repeat "
               f"{[round(b / a, 3) for a, b in zip(times[False], times[True], strict=True)]})")
-    print(f"load average after: {os.getloadavg()}")
 
 
 if __name__ == "__main__":
