@@ -40,9 +40,8 @@ shear_location   distance of the shear deformation from node i; default L/2
 k_rot            rotational stiffness (force length/rad); default 0
 mass             total mass, half at each node; default 0
 vecxz            3D only: vector in the local x-z plane
-pressure_factor  friction times k_p(p) (Kumar et al. 2015); default False
-temperature_factor friction times k_T(T), the temperature of the heated surface; default
-                 False
+pressure_factor  friction times k_p(p) (Kumar et al. 2015); default False (and
+                 temperature_factor: times k_T(T), the heated surface's; default False)
 contact_radius   radii of the contact areas (length; needed with either factor): surfaces
                  1, 4 the slide plates' on the outer plates, 2, 3 the inner slider's
 p_ref            reference pressures (force/length^2) at which mu_slow, mu_fast hold

@@ -410,3 +410,22 @@ def test_pressure_factor_of_kumar_et_al(build):
     c[1] += c[0]
     c[2] += c[3]
     np.testing.assert_allclose(W * c + W * kp * slow * sf.Z[0, :, 0], sf.F[0, 0], rtol=1e-9)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(temperature_factor=True), "'contact_radius' is needed with temperature_factor"),
+    (dict(pressure_factor=True, contact_radius=(25.0,) * 4), "'p_ref'"),
+    (dict(temperature_factor=True, contact_radius=(25.0,) * 4, heat_time_range=(1.0, 0.1)),
+     "'heat_time_range' must be"),
+    (dict(temperature_factor=True, contact_radius=(25.0, -1.0, 25.0, 25.0)), "contact_radius"),
+])
+def test_heating_parameters_are_checked(build, options, message):
+    with pytest.raises(Exception, match=message):
+        group_of(build, 1, **options)
+
+
+def test_a_step_outside_the_conduction_fit_is_an_error(build):
+    g = group_of(build, 1, temperature_factor=True, contact_radius=(25.0,) * 4)
+    with pytest.raises(ElementError, match="time step 1e-05 outside the range 0.0001 .. 10000"):
+        g.begin_step(StepContext(time=1e-5, dt=1e-5, c_v=1e5))
+        g.update(nodal([(0.0, 0.0)]), np.zeros((1, 12)))
