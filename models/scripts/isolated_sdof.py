@@ -24,6 +24,9 @@ from the real bearing, `fem.models.native_bearing`, element tag 2, inner restrai
 `inner_restrainer`); with "triple" fp2/fp3_displacement_x are the series-model equivalents of
 the surface displacements (u1 (Reff1 - Reff2)/Reff1, u4 (Reff4 - Reff3)/Reff4, spec section 3)
 and surface1/surface4_displacement_x the plan displacements on surfaces 1 and 4 themselves.
+`heating` (bearing="triple" only): friction that falls as the sliding surfaces warm (Kumar,
+Whittaker & Constantinou 2015; `fem.models.native_bearing.CONTACT_RADIUS`), each surface's
+``temperature``, ``heat_flux`` and ``friction`` recorded.
 """
 
 from fem.integrators.hht import HHT
@@ -53,6 +56,7 @@ PARAMETERS = {
     "bearing": "series",  # "series" (Figure 4 assembly) or "triple" (the triple_fp element)
     "inner_restrainer": True,  # bearing=triple: the inner slider's restrainers act
     "energy": True,  # record the energy balance (/responses/energy_*; fem.energy)
+    "heating": False,  # bearing=triple: friction falls with the surfaces' temperature
 }
 BEARINGS = ("series", "triple")
 CHECKS = {
@@ -68,11 +72,14 @@ CHECKS = {
 UNITS = "kN, mm, s"
 
 
-def build(friction, hysteresis, bearing="series", inner_restrainer=True):
+def build(friction, hysteresis, bearing="series", inner_restrainer=True, heating=False):
     """The model, its gravity pattern, the assembly tags and the named responses."""
     if bearing not in BEARINGS:
         raise ValueError(f"parameter 'bearing' must be one of {', '.join(BEARINGS)}, got "
                          f"{bearing!r}")
+    if heating and bearing != "triple":
+        raise ValueError("parameter 'heating' needs bearing='triple' (the native element; the "
+                         "series model has no surface temperatures)")
     real = paper_bearing(friction)
     series = series_parameters(real, inner_capacity="unlimited")
     model = Model(ndm=2)
@@ -82,7 +89,8 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
                              hysteresis=hysteresis)
     else:
         tags = add_triple_fp_element(model, 2, share.ground, share.basemat,
-                                     real, inner_restrainer=inner_restrainer)
+                                     real, inner_restrainer=inner_restrainer,
+                                     heating=heating)
     gravity = model.pattern("gravity", Constant())
     gravity.load(share.basemat, fy=-series.W / 3).load(share.roof, fy=-2 * series.W / 3)
 
@@ -119,8 +127,8 @@ def build(friction, hysteresis, bearing="series", inner_restrainer=True):
 
 
 def run(session, dt, scale, duration, component, friction, hysteresis, alpha, energy,
-        bearing, inner_restrainer):
-    model, share, _ = build(friction, hysteresis, bearing, inner_restrainer)
+        bearing, inner_restrainer, heating):
+    model, share, _ = build(friction, hysteresis, bearing, inner_restrainer, heating)
     if energy:
         record_energy(model, units="kN mm")
     if bearing == "series":
@@ -129,9 +137,10 @@ def run(session, dt, scale, duration, component, friction, hysteresis, alpha, en
                                                "sliding")),
                     ElementRecorder("gaps", type_name="gap", responses=("axial_force", "closed"))]
     else:
+        thermal = ("temperature", "heat_flux", "friction") if heating else ()
         elements = [ElementRecorder("triple_fp", type_name="triple_fp",
                                     responses=("basic_force", "surface_displacement",
-                                               "restrainer", "sliding", "regime"))]
+                                               "restrainer", "sliding", "regime", *thermal))]
     recorders = session.start(model, [
         NodeRecorder("nodes", ("displacement", "absolute_acceleration"),
                      nodes=[share.basemat, share.roof]), *elements])

@@ -43,3 +43,17 @@ def test_building_with_heating_runs(tmp_path):
         assert f.attrs["status"] == "complete"
         T = f["recorders/triple_fp/temperature"][:]  # (steps, bearings, surfaces)
     assert T.shape[1:] == (4, 4) and np.all(T >= 20.0) and np.all(T[-1, :, 0] > 20.0)
+
+
+def test_one_bearing_building_with_heating_runs(tmp_path):
+    """The 2D one-bearing building (`isolated_sdof.py`, bearing=triple) with heating: 2 s of El
+    Centro x 2.15; the series model refuses it."""
+    out = tmp_path / "sdof.h5"
+    run_script(SCRIPTS / "isolated_sdof.py", out, dict(bearing="triple", heating=True,
+                                                       duration=2.0, energy=False))
+    with h5py.File(out) as f:
+        assert f.attrs["status"] == "complete"
+        T = f["recorders/triple_fp/temperature"][:, 0]
+    assert np.all(T >= 20.0) and T[-1].max() > 20.0
+    bad = run_script(SCRIPTS / "isolated_sdof.py", tmp_path / "bad.h5", dict(heating=True))
+    assert bad.status == "failed" and "'heating' needs bearing='triple'" in bad.message
