@@ -22,15 +22,15 @@ number updated recursively (`advance_history`)::
 
 (the exact integrals of the piecewise-constant flux against each exponential). Error bound: the
 fit's largest relative error eps on [s_min, s_max] (`InverseSqrtSum.error`, measured on a grid
-of 64 points per e-fold of s; the fit's error oscillates with a period of about 1.6 e-folds, so
-the grid resolves it) bounds the history part, hence for a flux of one sign
+of 64 points per e-fold of s; a grid 40 times finer finds no larger error, tests/materials/
+test_heating.py) bounds the history part, hence for a flux of one sign
 |T_n - T_n,exact| <= eps |T_n,exact - T0| as long as every step is at least s_min long and the
 analysis no longer than s_max.
 
 The fit: 1/sqrt(s) = 2/sqrt(pi) integral_0^inf exp(-s x^2) dx, with x = x_s exp(y - exp(-y))
 (a double-exponential map at x -> 0, x_s = 1/sqrt(s_max)) and the trapezoidal rule in y with a
-step h made smaller until the measured error is below the tolerance (about 45 terms for 1e-5
-over eight decades of s; the count grows with the logarithm of s_max/s_min).
+step h made smaller until the measured error is below the tolerance (50 terms and an error of
+3.8e-6 for a tolerance of 1e-5 over 1e-4 .. 1e4 s; the count grows with log(s_max / s_min)).
 
 `history_integral` and `advance_history` are numba kernels: `surface_temperature` and the
 triple FP element's kernel (`fem.materials.triple_fp_surfaces`) share them.
