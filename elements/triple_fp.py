@@ -40,7 +40,36 @@ shear_location   distance of the shear deformation from node i; default L/2
 k_rot            rotational stiffness (force length/rad); default 0
 mass             total mass, half at each node; default 0
 vecxz            3D only: vector in the local x-z plane
+pressure_factor  friction times k_p(p) (Kumar et al. 2015); default False (and
+                 temperature_factor: times k_T(T), the heated surface's; default False)
+contact_radius   radii of the contact areas (length; needed with either factor): surfaces
+                 1, 4 the slide plates' on the outer plates, 2, 3 the inner slider's
+p_ref            reference pressures (force/length^2) at which mu_slow, mu_fast hold
+                 (needed with pressure_factor)
+pressure_scale   50 MPa in the model's units; default 0.05 (kN/mm^2)
+diffusivity      steel's thermal diffusivity; default 4.44 (mm^2/s)
+conductivity     steel's thermal conductivity; default 0.018 (kN/(s C) = 18 W/(m C))
+T0               initial temperature (C); default 20
+heat_time_range  (shortest step, longest analysis) of the conduction fit (time); default
+                 (1e-4, 1e4) s; a step outside it is an error
 ================ ====================================================================
+
+Friction of Kumar, Whittaker & Constantinou (2015), per surface i: mu_i = mu_v(v_i) k_p(p)
+k_T(T_i). mu_v is the velocity law above (spec eq. 12; the paper's mu_ref k_v with k_v = 1 -
+0.5 exp(-a v) is mu_fast = mu_ref, mu_slow = mu_ref / 2); k_p = 0.7^((p - p_ref) / 50 MPa),
+p = N / (pi r_i^2); k_T = 0.789 (0.7^(T / 50 C) + 0.4) (1.0 at 20 C; the constants of the
+paper's fit as OpenSees's FPBearingPTV and TripleFrictionPendulumX use them, OpenSees/OpenSees
+SRC/element/frictionBearing/, commit 2890cb3). The heat, as there: all of the friction power
+enters the steel surface (the PTFE-type liner is taken as insulating), whose temperature T_i is
+tracked at its centre, a half-space (Carslaw & Jaeger) heated by the flux q = mu_i p v_i while
+the contact area covers the centre (|u_i| < r_i sqrt(pi) / 2, the half-width of the square of
+the same area, as FPBearingPTV; here tested at the step's start) and cooling otherwise
+(`fem.materials.heating`, O(1) per step). The inner slider's surfaces 2 and 3 are treated as
+the outer ones: the slide plates' recesses are the heated steel. Unlike OpenSees, the
+temperature and the friction are solved together in each step (not lagged), and the tangent
+includes dT/du and dT/dN. Outputs: ``temperature`` (C), ``heat_flux`` (the flux into the
+centre, power/area), ``heat`` (the heat generated since the start, energy: the friction work)
+and ``friction`` (mu_i) per surface.
 
 Responses: ``basic_force``, ``basic_deformation`` and ``axial_force`` as `fp_link`;
 ``surface_displacement`` (plan displacement u_i on each surface, i = 1..4, in the basic shear
@@ -67,6 +96,7 @@ from fem.elements.link import (
     global_matrix,
     link_axes,
 )
+from fem.materials.heating import CONDUCTIVITY_STEEL, DIFFUSIVITY_STEEL, T_AMBIENT
 from fem.materials.triple_fp_surfaces import TripleFPSurfaces, solve
 
 from fem.errors import ElementError
@@ -89,6 +119,24 @@ class TripleFP(TwoNodeLink):
         "kv": Param(check=positive, doc="vertical stiffness in compression (force/length)"),
         "uy": Param((0.01, 0.01, 0.01, 0.01), shape=(4,), check=positive,
                     doc="Bouc-Wen yield displacements of surfaces 1..4 (length)"),
+        "pressure_factor": Param(False, kind=bool,
+                                 doc="friction depends on the contact pressure (k_p)"),
+        "temperature_factor": Param(False, kind=bool,
+                                    doc="friction depends on the surface temperature (k_T)"),
+        "contact_radius": Param(None, shape=(4,), check=positive,
+                                doc="radii of the contact areas on surfaces 1..4 (length)"),
+        "p_ref": Param(None, shape=(4,), check=positive,
+                       doc="reference pressures of mu on surfaces 1..4 (force/length^2)"),
+        "pressure_scale": Param(0.05, check=positive,
+                                doc="50 MPa in the model's units (default kN/mm^2)"),
+        "diffusivity": Param(DIFFUSIVITY_STEEL, check=positive,
+                             doc="thermal diffusivity of the steel (length^2/time)"),
+        "conductivity": Param(CONDUCTIVITY_STEEL, check=positive,
+                              doc="thermal conductivity of the steel (power/(length C))"),
+        "T0": Param(T_AMBIENT, doc="initial temperature of the surfaces (C)"),
+        "heat_time_range": Param((1e-4, 1e4), shape=(2,), check=positive,
+                                 doc="shortest step and longest analysis of the heat "
+                                     "conduction fit (time)"),
         **BOUC_WEN_PARAMS,
         **BEARING_LINK_PARAMS,
     }
@@ -106,6 +154,18 @@ class TripleFP(TwoNodeLink):
         if fast is not None and np.any(fast < params["mu_slow"]):
             raise ValueError(f"parameter 'mu_fast' {fast.tolist()} must not be below 'mu_slow' "
                              f"{params['mu_slow'].tolist()}")
+        law = [name for name in ("pressure_factor", "temperature_factor") if params[name]]
+        if law and params["contact_radius"] is None:
+            raise ValueError(f"parameter 'contact_radius' is needed with {' and '.join(law)} "
+                             "(the pressure and the heat flux are on the contact area; Kumar, "
+                             "Whittaker & Constantinou 2015)")
+        if params["pressure_factor"] and params["p_ref"] is None:
+            raise ValueError("parameter 'p_ref' (the pressure at which mu_slow and mu_fast "
+                             "hold) is needed with pressure_factor")
+        span = params["heat_time_range"]
+        if not span[0] < span[1]:
+            raise ValueError(f"parameter 'heat_time_range' must be (shortest step, longest "
+                             f"analysis) in increasing order, got {span.tolist()}")
         if params["vecxz"] is not None and ndm != 3:
             raise ValueError("parameter 'vecxz' applies to 3D models only")
 
@@ -144,9 +204,15 @@ class TripleFP(TwoNodeLink):
                             float)
         d = p["d"].copy()
         d[~p["inner_restrainer"].astype(bool), 1:3] = np.inf
-        self.surfaces = TripleFPSurfaces(p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"],
-                                         p["uy"], p["A"], p["gamma"], p["beta"], p["eta"],
-                                         ndim=self.m, tags=self.tags, owner=self.type_name)
+        span = np.asarray(p["heat_time_range"], float).reshape(-1, 2)
+        self.surfaces = TripleFPSurfaces(
+            p["R_eff"], mu_slow, fast, p["rate"], d, p["k_stop"], p["uy"], p["A"], p["gamma"],
+            p["beta"], p["eta"], ndim=self.m, tags=self.tags, owner=self.type_name,
+            contact_radius=_per_surface(p["contact_radius"], 1.0),
+            p_ref=_per_surface(p["p_ref"], 1.0), pressure_factor=p["pressure_factor"],
+            pressure_scale=p["pressure_scale"], temperature_factor=p["temperature_factor"],
+            diffusivity=p["diffusivity"], conductivity=p["conductivity"], T0=p["T0"],
+            heat_time_range=(span[:, 0].min(), span[:, 1].max()))
         self.N = np.zeros(self.n)
 
     def basic_matrix(self):
@@ -165,6 +231,7 @@ class TripleFP(TwoNodeLink):
         ctx = self.context
         hold = ctx.dt == 0.0  # the committed time: the committed sliding speeds
         rho = 1.0 / ctx.dt if ctx.dt > 0.0 and ctx.c_v > 0.0 else 0.0  # speed / increment
+        sf.prepare_step(ctx.dt)
         args = (self.b, p["kv"], p["k_eff"], p["k_rot"], hold, rho,
                 sf.kernel_state(), sf.trial, self.ub, self.vb, self.N, self.qb, self.kb,
                 self.force, self.stiffness)
@@ -226,7 +293,9 @@ class TripleFP(TwoNodeLink):
                 "surface_displacement": per_surface,
                 "Z": tuple(f"Z{i}{c}" for i in range(1, 5) for c in comps),
                 "restrainer": ("r1", "r2", "r3", "r4"), "sliding": ("s1", "s2", "s3", "s4"),
-                "regime": ("regime",)}
+                "regime": ("regime",), "temperature": ("T1", "T2", "T3", "T4"),
+                "heat_flux": ("q1", "q2", "q3", "q4"), "heat": ("Q1", "Q2", "Q3", "Q4"),
+                "friction": ("mu1", "mu2", "mu3", "mu4")}
 
     def get_response(self, name):
         sf = self.surfaces
@@ -239,10 +308,23 @@ class TripleFP(TwoNodeLink):
             "restrainer": lambda: sf.touched.astype(float),
             "sliding": lambda: sf.sliding.astype(float),
             "regime": lambda: self.regime()[:, None].astype(float),
+            "temperature": lambda: sf.T,
+            "heat_flux": lambda: sf.q,
+            "heat": lambda: sf.heat,
+            "friction": lambda: sf.friction(),
         }
         if name in values:
             return np.array(values[name](), float)
         return super().get_response(name)
+
+
+def _per_surface(value, default) -> np.ndarray | float:
+    """A per-surface parameter whose default is None: `default` where it was not given."""
+    if value is None:
+        return default
+    if isinstance(value, list):  # some elements without it
+        return np.array([np.full(4, default) if v is None else v for v in value], float)
+    return value
 
 
 OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`

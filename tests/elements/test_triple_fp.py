@@ -290,3 +290,142 @@ def test_bouc_wen_exponent_other_than_2(build, check_tangents, eta):
     last = drive(g, [p[None] for p in ramp((0, 0), (60, 20), 60) + ramp((60, 20), (58, 25), 5)])
     trial = last + nodal([(-0.3, 0.2)], N=0) - nodal(np.zeros((1, 2)), N=0)
     check_tangents(g, trial, (trial - last) / 0.01, rtol=1e-5)
+
+
+HEATING = dict(temperature_factor=True, pressure_factor=True, contact_radius=(60, 30, 30, 60),
+               p_ref=(0.003, 0.012, 0.012, 0.003), conductivity=0.0018)
+
+
+def shear_tangent_error(g, u, v, h=1e-5):
+    """max |dF/dp - central differences| / max |dF/dp| of the bearings' plan forces F with
+    respect to the top node's plan and axial displacements (the rows and columns where
+    friction, pressure and temperature act; the whole-element check measures against the
+    axial stiffness, 1e4 times larger)."""
+    g.update(u, v)
+    k = g.tangent_stiffness()[:, 6:8, 6:9].copy()
+    fd = np.empty_like(k)
+    for j in range(3):
+        step = np.zeros_like(u)
+        step[:, 6 + j] = h
+        g.update(u + step, v)
+        plus = g.resisting_force()[:, 6:8].copy()
+        g.update(u - step, v)
+        fd[:, :, j] = (plus - g.resisting_force()[:, 6:8]) / (2 * h)
+    g.update(u, v)
+    return np.max(np.abs(k - fd) / np.max(np.abs(fd), axis=(1, 2))[:, None, None])
+
+
+def test_tangent_with_heating_matches_finite_differences(build, check_tangents):
+    """Friction with pressure and temperature factors (Kumar et al. 2015), the temperature
+    solved with the step's friction: dF/du and dF/dN include dT/du through the heat flux (a
+    conductivity 10 times steel's, so that the temperature terms are large), fast sliding
+    (2-4 mm per 10 ms step) in regime III, after a reversal, bidirectional, on a restrainer."""
+    g = group_of(build, 3, "velocity", **HEATING)
+    paths = [ramp((0, 0), (30, 0), 15), ramp((0, 0), (40, 30), 15),
+             ramp((0, 0), (60, 0), 15)]
+    last = drive(g, np.stack(paths, axis=1))
+    sf = g.surfaces
+    assert np.all(sf.T.max(axis=1) > 34.0) and np.all(sf.q[:, 2] > 0.0)  # hot; inner slider too
+    trial = last + nodal([(4.0, 0.0), (3.0, 2.0), (-4.0, 0.5)], N=0) - nodal(np.zeros((3, 2)), N=0)
+    trial[:, 8] *= 1.1
+    v = (trial - last) / 0.01
+    assert shear_tangent_error(g, trial, v) < 5e-6  # achieved 5.3e-7
+    check_tangents(g, trial, v, rtol=1e-5)
+    g.update(trial, v)
+    g.commit_state()
+    more = trial + nodal([(3.0, 0.0), (2.0, 3.0), (-4.0, 0.0)], N=0) - nodal(np.zeros((3, 2)), N=0)
+    assert shear_tangent_error(g, more, (more - trial) / 0.01) < 5e-6  # 2.2e-8
+
+
+def test_heated_surfaces_temperature_is_the_conduction_of_their_own_flux(build):
+    """Two cycles at 400 mm/s peak (sine, 40 mm, dt = 10 ms): every surface's temperature at the
+    end of each step is the half-space integral of its own flux up to and including that step
+    (`fem.materials.heating`, direct O(N^2) sum: within the fit's relative error), the flux
+    being mu p v with mu at that same temperature (implicit, not lagged: the surface forces
+    N c_i + N mu_i Z_i match F); the heat generated is the friction work of every step to
+    round-off, and the trial thermal state reverts."""
+    from fem.materials.heating import direct_surface_temperature, fit_inverse_sqrt
+
+    options = dict(HEATING, conductivity=0.018, pressure_factor=False,
+                   contact_radius=(25, 15, 15, 25))
+    g = group_of(build, 1, "velocity", **options)
+    sf = g.surfaces
+    dt, R = 0.01, np.array(paper_bearing().R_eff)
+    t = dt * np.arange(1, 127)
+    x = 40.0 * np.sin(10.0 * t)
+    previous, Uc = np.zeros((1, 12)), np.zeros(4)
+    T, q, heat, work = [], [], [], []
+    for xi in x:
+        u = nodal([(xi, 0.0)])
+        g.update(u, (u - previous) / dt)
+        T.append(sf.T[0].copy())
+        q.append(sf.q[0].copy())
+        heat.append(sf.heat[0].copy())
+        N, U, F = sf.p[0, 2], sf.U[0, :, 0], sf.F[0, 0]
+        c = U / R
+        c[1] += c[0]
+        c[2] += c[3]
+        friction = F - N * c  # no restrainer touched at 40 mm
+        np.testing.assert_allclose(N * g.get_response("friction")[0] * sf.Z[0, :, 0], friction,
+                                   rtol=1e-9, atol=1e-9 * abs(F))
+        work.append(np.maximum(friction * (U - Uc), 0.0))  # negative: against the friction
+        g.commit_state()
+        previous, Uc = u, U.copy()
+    T, q, heat = np.array(T), np.array(q), np.array(heat)
+    assert T.max() > 30.0 and np.all(q[:, [0, 2, 3]].max(axis=0) > 0)
+    eps = fit_inverse_sqrt(1e-4, 1e4).error
+    for i in range(4):
+        exact = direct_surface_temperature(q[:, i], dt, 4.44, 0.018)
+        assert np.all(np.abs(T[:, i] - exact) <= eps * (exact - 20.0) + 1e-9), i
+    # to the local solve's residual (1e-11 N): F - N c_i differs from f_i by that
+    np.testing.assert_allclose(heat, np.cumsum(work, axis=0), rtol=1e-9, atol=1e-9)
+    # trial, revert, the same trial again
+    committed = (sf.T.copy(), sf.S.copy(), sf.heat.copy())
+    u = nodal([(40.0 * np.sin(10.0 * 1.27), 0.0)])
+    g.update(u, (u - previous) / dt)
+    first = (sf.T.copy(), sf.S.copy(), sf.F.copy())
+    assert not np.array_equal(first[0], committed[0])
+    g.revert_to_last_commit()
+    for now, then in zip((sf.T, sf.S, sf.heat), committed, strict=True):
+        np.testing.assert_array_equal(now, then)
+    g.update(u, (u - previous) / dt)
+    for now, then in zip((sf.T, sf.S, sf.F), first, strict=True):
+        np.testing.assert_array_equal(now, then)
+
+
+def test_pressure_factor_of_kumar_et_al(build):
+    """k_p = 0.7^((p - p_ref) / 50 MPa) with p = N / (pi r^2) (Kumar et al. 2015): at N = 50 kN
+    on r = 25 mm (25.5 MPa) against p_ref = 10 MPa, k_p = 0.8956 on every surface's friction
+    (quasi-static push: the slow values, no heating)."""
+    g = group_of(build, 1, pressure_factor=True, contact_radius=(25.0,) * 4,
+                 p_ref=(0.01,) * 4)
+    g.begin_step(StepContext(time=0.01, dt=0.01, c_v=0.0))
+    drive(g, [p[None] for p in ramp((0, 0), (30, 0), 60)])
+    kp = 0.7 ** ((W / (np.pi * 25.0 ** 2) - 0.01) / 0.05)
+    assert kp == pytest.approx(0.8956, abs=1e-4)
+    slow = np.array([f.mu_slow for f in paper_bearing().friction])
+    np.testing.assert_allclose(g.get_response("friction")[0], kp * slow, rtol=1e-12)
+    sf = g.surfaces
+    c = sf.U[0, :, 0] / np.array(paper_bearing().R_eff)
+    c[1] += c[0]
+    c[2] += c[3]
+    np.testing.assert_allclose(W * c + W * kp * slow * sf.Z[0, :, 0], sf.F[0, 0], rtol=1e-9)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(temperature_factor=True), "'contact_radius' is needed with temperature_factor"),
+    (dict(pressure_factor=True, contact_radius=(25.0,) * 4), "'p_ref'"),
+    (dict(temperature_factor=True, contact_radius=(25.0,) * 4, heat_time_range=(1.0, 0.1)),
+     "'heat_time_range' must be"),
+    (dict(temperature_factor=True, contact_radius=(25.0, -1.0, 25.0, 25.0)), "contact_radius"),
+])
+def test_heating_parameters_are_checked(build, options, message):
+    with pytest.raises(Exception, match=message):
+        group_of(build, 1, **options)
+
+
+def test_a_step_outside_the_conduction_fit_is_an_error(build):
+    g = group_of(build, 1, temperature_factor=True, contact_radius=(25.0,) * 4)
+    with pytest.raises(ElementError, match="time step 1e-05 outside the range 0.0001 .. 10000"):
+        g.begin_step(StepContext(time=1e-5, dt=1e-5, c_v=1e5))
+        g.update(nodal([(0.0, 0.0)]), np.zeros((1, 12)))
