@@ -287,6 +287,12 @@ class ElementGroup:
             return self.resisting_force()
         raise KeyError(f"element type {self.type_name!r} has no response {name!r}")
 
+    def response_values(self, name: str) -> np.ndarray:
+        """The values of `get_response(name)` for a caller that copies them at once (the
+        results writer, every step): possibly the group's own array or a view of it, flags
+        possibly bool. Types override it where that saves building a new array."""
+        return self.get_response(name)
+
 
 def listed(tags, limit: int) -> str:
     """`tags` as "1, 2, 3" (the first `limit`, then "and N more")."""

@@ -429,16 +429,22 @@ class FPLink(TwoNodeLink):
                 "axial_force": ("N",)}
 
     def get_response(self, name):
-        values = {
-            "basic_force": lambda: self.qb,
-            "basic_deformation": lambda: self.ub,
-            "Z": lambda: self.z,
-            "sliding": lambda: self.sliding[:, None].astype(float),
-            "axial_force": lambda: self.N[:, None],
-        }
-        if name in values:
-            return values[name]().copy()
-        return super().get_response(name)
+        read = _RESPONSE_VALUES.get(name)
+        return super().get_response(name) if read is None else np.array(read(self), float)
+
+    def response_values(self, name):
+        read = _RESPONSE_VALUES.get(name)
+        return super().response_values(name) if read is None else read(self)
+
+
+# response -> its values from the group (views of its arrays; get_response copies them)
+_RESPONSE_VALUES = {
+    "basic_force": lambda g: g.qb,
+    "basic_deformation": lambda g: g.ub,
+    "Z": lambda g: g.z,
+    "sliding": lambda g: g.sliding[:, None],
+    "axial_force": lambda g: g.N[:, None],
+}
 
 
 @kernel

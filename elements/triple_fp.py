@@ -229,20 +229,25 @@ class TripleFP(TwoNodeLink):
                 "regime": ("regime",)}
 
     def get_response(self, name):
-        sf = self.surfaces
-        values = {
-            "basic_force": lambda: self.qb,
-            "basic_deformation": lambda: self.ub,
-            "axial_force": lambda: self.N[:, None],
-            "surface_displacement": lambda: sf.U.reshape(self.n, -1),
-            "Z": lambda: sf.Z.reshape(self.n, -1),
-            "restrainer": lambda: sf.touched.astype(float),
-            "sliding": lambda: sf.sliding.astype(float),
-            "regime": lambda: self.regime()[:, None].astype(float),
-        }
-        if name in values:
-            return np.array(values[name](), float)
-        return super().get_response(name)
+        read = _RESPONSE_VALUES.get(name)
+        return super().get_response(name) if read is None else np.array(read(self), float)
+
+    def response_values(self, name):
+        read = _RESPONSE_VALUES.get(name)
+        return super().response_values(name) if read is None else read(self)
+
+
+# response -> its values from the group (views of its arrays; get_response copies them)
+_RESPONSE_VALUES = {
+    "basic_force": lambda g: g.qb,
+    "basic_deformation": lambda g: g.ub,
+    "axial_force": lambda g: g.N[:, None],
+    "surface_displacement": lambda g: g.surfaces.U.reshape(g.n, -1),
+    "Z": lambda g: g.surfaces.Z.reshape(g.n, -1),
+    "restrainer": lambda g: g.surfaces.touched,
+    "sliding": lambda g: g.surfaces.sliding,
+    "regime": lambda g: g.regime()[:, None],
+}
 
 
 OK, NON_FINITE, LOCAL_FAILURE = 0, 1, 2  # results of `_update`

@@ -209,6 +209,30 @@ def hypot(*args) -> Expression:
     return Expression({Function("hypot", tuple(args)): 1.0})
 
 
+def _capture_function(spans: list, reads: dict, domain):
+    """``capture(view, out)``: each read of `spans` ((start, stop, read(view))) into its span
+    of `out`, as one straight-line function (generated: the per-step cost of a results file
+    is this copy, so it is written without a loop or a call per reduced vector)."""
+    lines, names = ["def capture(view, out):", "    c = domain.committed"], {"domain": domain}
+    for k, (key, (a, b, read)) in enumerate(zip(reads, spans, strict=True)):
+        if key in ("q", "qd", "qdd"):
+            lines.append(f"    out[{a}:{b}] = c.{key}")
+        else:
+            names[f"read{k}"] = read
+            lines.append(f"    out[{a}:{b}] = read{k}(view)")
+    exec("\n".join(lines), names)  # noqa: S102 - our own text: slices and names above
+    return names["capture"]
+
+
+def _sparse(matrix: np.ndarray):
+    """`matrix` (a few nonzeros a column) as CSR: a block times it is a loop over its nonzeros,
+    not a BLAS product, which on a loaded machine waits for BLAS's threads (measured on the
+    building's block, 1000 x 79 by 79 x 22 at load average 4: 16 ms dense, 0.15 ms sparse)."""
+    import scipy.sparse
+
+    return scipy.sparse.csr_matrix(matrix)
+
+
 class BulkResponses:
     """Expressions compiled against a domain: `capture` copies one step's raw state into a
     row of a buffer, `evaluate` turns a block of such rows into the values (rows, responses).
@@ -269,6 +293,7 @@ class BulkResponses:
             self._reads.append((start, start + size, read))
             start += size
         self.width = start
+        self.capture = _capture_function(self._reads, reads, d)
         M = np.zeros((self.width, len(self.channels)))
         for j, ch in enumerate(self.channels):
             if ch.quantity == "element":
@@ -287,7 +312,7 @@ class BulkResponses:
                     np.add.at(M[:, j], offset[key] + row.indices, row.data)
                 if ch.quantity == "absolute_acceleration" and a % d.ndf < d.ndm:
                     M[offset["ag"] + a % d.ndf, j] = 1.0
-        self._channel_matrix = M
+        self._channel_matrix = _sparse(M)
         self._compile_expressions()
 
     def _reaction_weights(self, reads: dict, full_index: dict) -> list:
@@ -298,8 +323,6 @@ class BulkResponses:
         prescribed DOFs; so each reaction is a fixed weighting of the element forces (each
         group's, raveled as ``Domain.group_dofs``) and of the pattern factors s_p(t). Returns
         [(segment key, weights (segment size, channels))]."""
-        from fem.domain import _checked_force
-
         d = self.domain
         columns = [j for j, ch in enumerate(self.channels) if ch.quantity == "reaction"]
         if not columns:
@@ -317,7 +340,8 @@ class BulkResponses:
             w = W[idx.ravel()]
             if np.any(w):
                 key = ("force", g)
-                reads[key] = (idx.size, lambda v, group=group: _checked_force(group).ravel())
+                # committed forces: finite (a step with others does not converge)
+                reads[key] = (idx.size, lambda v, group=group: group.resisting_force().ravel())
                 out.append((key, w))
         for p, (pattern, _, full) in enumerate(d.load_vectors):
             w = -(full @ W)
@@ -341,7 +365,7 @@ class BulkResponses:
             rows = np.array([r for r, _, _ in items], np.int64)
             cols = np.array([c for _, c, _ in items], np.int64)
             reads[key] = (len(items), lambda v, g=group, r=response, i=rows, j=cols:
-                          v.group_response(g, r)[i, j])
+                          g.response_values(r)[i, j])
             out.update({ch: (key, k) for k, (_, _, ch) in enumerate(items)})
         return out
 
@@ -370,20 +394,20 @@ class BulkResponses:
         for k, e in enumerate(self.expressions):
             for atom, c in e.terms.items():
                 A[col[atom], k] += c
-        self._response_matrix = A
+        self._response_matrix = _sparse(A)
         self._constants = np.array([e.constant for e in self.expressions])
 
     # ------------------------------------------------------------------ per step, per block
-    def capture(self, view, out: np.ndarray) -> None:
-        """Copy the raw state of `view` (its committed state) into the row `out` (width,)."""
-        for a, b, read in self._reads:
-            out[a:b] = read(view)
+    # capture(view, out): copy the raw state of `view` (its committed state) into the row
+    # `out` (width,); made by `_capture_function` in `_compile`
 
     def evaluate(self, raw: np.ndarray) -> np.ndarray:
         """Values (rows, expressions) of the raw rows `raw` (rows, width)."""
         atoms = np.empty((len(raw), self._atoms))
         atoms[:, : len(self.channels)] = raw @ self._channel_matrix
         for j, (function, args) in enumerate(self._functions, len(self.channels)):
-            values = [atoms[:, cols] @ coefs + constant for cols, coefs, constant in args]
+            values = [sum((c * atoms[:, k] for k, c in zip(cols.tolist(), coefs.tolist(),
+                                                           strict=True)), constant)
+                      for cols, coefs, constant in args]
             atoms[:, j] = function.block(values)
         return atoms @ self._response_matrix + self._constants

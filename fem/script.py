@@ -218,6 +218,12 @@ def _line_in(exc: BaseException, path: Path) -> str:
     return f" ({path.name}, line {frames[-1].lineno})" if frames else ""
 
 
+def _imports_openseespy(source: str) -> bool:
+    from fem.opensees.run import is_opensees_script  # fem.opensees: only for such scripts
+
+    return is_opensees_script(source)
+
+
 def load_script(path, opensees: bool = False) -> Script:
     """Load (execute) the input script at `path` and check its contract. An openseespy script
     (one that imports openseespy, or any with `opensees`) is not executed here: it runs under
@@ -229,9 +235,9 @@ def load_script(path, opensees: bool = False) -> Script:
         source = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScriptError(f"script {path}: cannot read it ({exc})") from None
-    from fem.opensees.run import is_opensees_script, script_module
+    if opensees or ("openseespy" in source and _imports_openseespy(source)):
+        from fem.opensees.run import script_module
 
-    if opensees or is_opensees_script(source):
         try:
             module = script_module(path, source)
         except SyntaxError as exc:

@@ -46,7 +46,7 @@ from fem._version import __version__
 from fem.constraints import EqualDOF, RigidBeam, RigidDiaphragm
 from fem.errors import AnalysisError, FEMError, ModelError
 from fem.expressions import BulkResponses, Channel, Expression
-from fem.recorders import NodeRecorder, Recorder
+from fem.recorders import ElementRecorder, NodeRecorder, Recorder
 from fem.responses import StateView, check_name
 from fem.results import lock
 from fem.results.format import FORMAT, FORMAT_VERSION, LIBVER, STATUSES, STUDY_FORMAT
@@ -57,6 +57,13 @@ log = logging.getLogger(__name__)
 STATUS_BYTES, MESSAGE_BYTES = 16, 4096
 STAGE_NAME_BYTES, SETTINGS_BYTES = 64, 16384
 BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
+# Filters, chosen by measurement (the paper's building, 8000 steps, 39 datasets, 10 MB raw):
+# gzip 4 + shuffle on everything cost 0.24 s of CPU (30 us a step) for a file of 6.1 MB; the
+# float values of responses and recorders compress only to 0.5-0.9 of their size (a third of
+# that CPU for gzip 1), while times, step counters and flags compress a hundredfold for next to
+# nothing. So values (`_values`) are stored unfiltered and the rest with gzip 1 + shuffle:
+# 0.03 s, 10 MB. ``ResultsWriter(compress_values=True)`` compresses the values too.
+COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
 RESERVE_MARGIN = 32 << 10  # file space kept free beyond each flush, for closing cleanly
 _NO_SPACE = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
 
@@ -192,7 +199,7 @@ class _Table:
     """
 
     def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None, *,
-                 scratch=None, in_place=(), derive=None):
+                 scratch=None, in_place=(), derive=None, plain=()):
         self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
         scratch = scratch or {}  # name -> (shape, dtype): buffered per row, not stored
@@ -209,9 +216,9 @@ class _Table:
             dtype = np.dtype(dtype)
             one = max(1, int(np.prod(shape))) * dtype.itemsize
             chunk = int(min(capacity, max(BUFFER_BYTES // one, 1)))
+            filters = {} if name in plain else COMPRESSION
             ds = group.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
-                                      chunks=(chunk, *shape), dtype=dtype,
-                                      compression="gzip", compression_opts=4, shuffle=True)
+                                      chunks=(chunk, *shape), dtype=dtype, **filters)
             for k, v in (attrs or {}).items():
                 ds.attrs[k] = v
             self.datasets[name] = ds
@@ -237,6 +244,15 @@ class _Table:
         for name in self.direct:
             buffers[name][self.n] = values[name]
         self.n += 1
+        if self.n == self.capacity:
+            self.write_out()
+
+    def append_row(self, *values) -> None:
+        """`append` of the values of the columns not filled in place, in their order."""
+        n, buffers = self.n, self.buffers
+        for name, value in zip(self.direct, values, strict=True):
+            buffers[name][n] = value
+        self.n = n + 1
         if self.n == self.capacity:
             self.write_out()
 
@@ -290,11 +306,13 @@ class ResultsWriter:
     value) become root attributes. As a context manager it closes with the status that the
     way the block ends implies (complete; failed on an exception; interrupted on
     KeyboardInterrupt). ``model=None`` writes a file without model, steps or recorders (for a
-    run that failed before its analysis started).
+    run that failed before its analysis started). `compress_values`: gzip the float values of
+    responses and recorders too (a smaller file for more CPU; `COMPRESSION`).
     """
 
     def __init__(self, path, model=None, recorders=(), *, units: str = "", attrs=None,
-                 flush_every: int = 1000, flush_seconds: float = 5.0):
+                 flush_every: int = 1000, flush_seconds: float = 5.0,
+                 compress_values: bool = False):
         if int(flush_every) < 1 or not flush_seconds > 0:
             raise ValueError(f"flush_every must be >= 1 and flush_seconds > 0, got "
                              f"{flush_every!r}, {flush_seconds!r}")
@@ -303,6 +321,7 @@ class ResultsWriter:
         self.model = model
         self.recorders = list(recorders)
         self.flush_every, self.flush_seconds = int(flush_every), float(flush_seconds)
+        self.compress_values = bool(compress_values)  # see COMPRESSION
         self.responses = list(model.responses) if model is not None else []
         # expressions (fem.expressions) are evaluated per block at write-out; functions
         # per step
@@ -313,6 +332,7 @@ class ResultsWriter:
         self._limited = [r for r in self._step_responses if r.limit is not None]
         self._check(model)
         self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
+        self._element_plans: dict[str, tuple] = {}  # element recorder -> `_element_plan`
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
@@ -412,7 +432,8 @@ class ResultsWriter:
             for r in self.responses}, self.flush_every, self._make_room,
             scratch={"_raw": ((self._bulk.width if bulk else 0,), np.float64),
                      "_time": ((), np.float64)},
-            in_place=(*bulk, "_raw"), derive=self._derive_responses)
+            in_place=(*bulk, "_raw"), derive=self._derive_responses,
+            plain=() if self.compress_values else [r.name for r in self.responses])
         self._tables = {}
         recorders = f.create_group("recorders", track_order=True)
         for rec in self.recorders:
@@ -426,6 +447,8 @@ class ResultsWriter:
             for q, lay in layouts.items():
                 columns[q] = (lay.shape, lay.dtype, {
                     "tags": lay.tags, "components": strings(lay.components)})
+            plain = () if self.compress_values else [
+                q for q, lay in layouts.items() if lay.dtype.kind == "f"]
             bulk = {"in_place": tuple(layouts)}  # filled by _append_sample
             if isinstance(rec, NodeRecorder):  # nodal values: linear in the state, per block
                 plan = self._node_plans[rec.name] = _node_plan(rec, layouts, self._domain)
@@ -434,7 +457,7 @@ class ResultsWriter:
                             derive=lambda buffers, n, rec=rec: self._derive_nodal(rec, buffers,
                                                                                  n))
             self._tables[rec.name] = _Table(g, columns, -(-self.flush_every // rec.every),
-                                            self._make_room, **bulk)
+                                            self._make_room, plain=plain, **bulk)
         if self.model is not None:
             write_model(f.create_group("model"), self.model)
         f.swmr_mode = True
@@ -478,20 +501,27 @@ class ResultsWriter:
                 rec.skipped_last = False
 
     def _append_sample(self, rec, view, row: int) -> None:
-        """A row of recorder `rec`: its raw state (node recorders; values at write-out) or
-        its sample."""
+        """A row of recorder `rec`: its raw state (node recorders; values at write-out), the
+        element group's arrays (element recorders) or its sample."""
         table = self._tables[rec.name]
         plan = self._node_plans.get(rec.name)
-        if plan is None:
-            for q, values in rec._sample(view).items():  # cast to the column's dtype here
+        if plan is not None:
+            if plan.domain is not view.domain:  # refused if what it records changed
+                plan = self._node_plans[rec.name] = _replan(
+                    table, lambda: _node_plan(rec, rec.layouts(view.domain), view.domain))
+            plan.capture(view, table.next_row("_raw"))
+        elif type(rec) is ElementRecorder:
+            domain, copies = self._element_plans.get(rec.name, (None, ()))
+            if domain is not view.domain:
+                domain, copies = self._element_plans[rec.name] = _element_plan(rec,
+                                                                               view.domain)
+            n, buffers = table.n, table.buffers
+            for q, read, rows in copies:  # cast to the column's dtype here
+                buffers[q][n] = read(q) if rows is None else read(q)[rows]
+        else:
+            for q, values in rec._sample(view).items():
                 table.next_row(q)[...] = values
-            table.append({"time": view.time, "row": row})
-            return
-        if plan.domain is not view.domain:  # refused if what it records changed
-            plan = self._node_plans[rec.name] = _replan(
-                table, lambda: _node_plan(rec, rec.layouts(view.domain), view.domain))
-        plan.capture(view, table.next_row("_raw"))
-        table.append({"time": view.time, "row": row})
+        table.append_row(view.time, row)
 
     def _derive_nodal(self, rec, buffers: dict, n: int) -> None:
         if n:
@@ -524,10 +554,9 @@ class ResultsWriter:
         self._response_table.append(values)
         for rec in due:
             self._append_sample(rec, view, row)
-        self._main.append({"time": view.time, "step": row + 1 if step is None else step,
-                           "stage": self._stage, "dt": math.nan if dt is None else dt,
-                           **{k: _count(info.get(k)) for k in ("iterations", "substeps",
-                                                                "retries")}})
+        self._main.append_row(view.time, row + 1 if step is None else step, self._stage,
+                              _count(info.get("iterations")), math.nan if dt is None else dt,
+                              _count(info.get("substeps")), _count(info.get("retries")))
         self._last_view, self.last_time = view, view.time
         now = _time.monotonic()
         if (self.rows - self._rows_at_flush >= self.flush_every
@@ -697,6 +726,16 @@ def _node_plan(rec, layouts: dict, domain) -> BulkResponses:
     channels = [Expression({Channel(q, int(t), d): 1.0})
                 for q, lay in layouts.items() for t in lay.tags for d in lay.components]
     return BulkResponses(domain, channels, [f"node recorder {rec.name!r}"] * len(channels))
+
+
+def _element_plan(rec: ElementRecorder, domain) -> tuple:
+    """(domain, [(response, read, rows)]) of element recorder `rec`: each step copies
+    ``read(response)`` (the group's `response_values`) at `rows` (None: all, in order) into
+    the buffer of the response."""
+    layouts = rec.layouts(domain)
+    group = domain.group_by_type[rec.bound_type]
+    rows = None if np.array_equal(rec._rows, np.arange(group.n)) else rec._rows
+    return domain, [(q, group.response_values, rows) for q in layouts]
 
 
 def _holds_a_complete_run(path: Path) -> bool:

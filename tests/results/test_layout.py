@@ -81,7 +81,11 @@ def test_shapes_and_attributes_follow_the_documentation(portal):
             for q in set(g) - {"time", "row"}:
                 tags, comps = g[q].attrs["tags"], g[q].attrs["components"]
                 assert g[q].shape == (r, len(tags), len(comps))
-                assert g[q].chunks is not None and g[q].compression == "gzip"
+                # documented filters: float values unfiltered, integers and flags gzip
+                assert g[q].chunks is not None
+                assert g[q].compression == (None if g[q].dtype.kind == "f" else "gzip")
+            assert g["time"].compression == g["row"].compression == "gzip"
+        assert f["time"].compression == f["step"].compression == "gzip"
         assert f["status"].shape == () and f["stages/name"].shape == (2,)
 
 
