@@ -44,8 +44,10 @@ analysis stage alone recording nothing (the in-memory worker above, no peaks kep
 the recording run's CPU beyond the start-up against the analysis alone; beside them the CPU of
 ``fem --version``, of ``python -c "import numpy, scipy, h5py, numba"`` and, for the paper
 building, of OpenSees's whole process (``--worker opensees-x``: Python, openseespy, the model,
-gravity and the earthquake). Warm kernel cache: a first round, not counted, fills it. Repeats
-are interleaved, medians reported.
+gravity and the earthquake). Warm caches: the package's bytecode is compiled first
+(``compileall``, as an installed package has it), and a first round, not counted, fills the
+kernel cache. Repeats are interleaved, medians reported, with the load average before and
+after.
 """
 
 from __future__ import annotations
@@ -283,8 +285,15 @@ def end_to_end(names: list[str], repeats: int) -> list[str]:
     if opensees:
         fixed["OpenSees whole process (opensees-x)"] = [
             sys.executable, str(Path(__file__).resolve()), "--worker", "opensees-x"]
+    # bytecode as an installed package has it (pip compiles it; an editable install writes it
+    # on first import, unless PYTHONDONTWRITEBYTECODE is set, as on the project's machine,
+    # where every process would otherwise compile the package's sources: about 0.3 s CPU)
+    subprocess.run([sys.executable, "-m", "compileall", "-q", *(str(ROOT / d) for d in (
+        "fem", "elements", "materials", "integrators", "models"))], check=True,
+        capture_output=True)
     cpu: dict = {}
     steps: dict = {}
+    load_before = ", ".join(f"{x:.1f}" for x in _loadavg())
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for k in range(repeats + 1):  # round 0 warms the kernel cache, not counted
@@ -304,21 +313,23 @@ def end_to_end(names: list[str], repeats: int) -> list[str]:
     med = {key: statistics.median(v[1:]) for key, v in cpu.items()}
     lines = ["| process | CPU s |", "|---|---|"]
     lines += [f"| {label} | {med[label]:.2f} |" for label in fixed]
+    imports = med["import numpy, scipy, h5py, numba"]
     lines += ["", "| case | steps | fem run CPU s | start-up (0.01 s run) CPU s | "
-              "analysis alone CPU s | recording run us/step | analysis alone us/step | "
-              "ratio | fem run / OpenSees |", "|" + "---|" * 9]
+              "start-up - imports s | analysis alone CPU s | recording run us/step | "
+              "analysis alone us/step | ratio | fem run / OpenSees |", "|" + "---|" * 10]
     for name in names:
         run, start, alone = (med[(name, k)] for k in ("run", "start", "alone"))
         n = steps[name]
         per_step, alone_step = (run - start) / n, alone / n
         versus = (f"{run / med['OpenSees whole process (opensees-x)']:.2f}"
                   if opensees and name in RATIOS else "-")
-        lines.append(f"| {name} | {n} | {run:.2f} | {start:.2f} | {alone:.2f} | "
+        lines.append(f"| {name} | {n} | {run:.2f} | {start:.2f} | {start - imports:.2f} | "
+                     f"{alone:.2f} | "
                      f"{1e6 * per_step:.0f} | {1e6 * alone_step:.0f} | "
                      f"{per_step / alone_step:.2f} | {versus} |")
     load = ", ".join(f"{x:.1f}" for x in _loadavg())
     return [f"python {sys.version.split()[0]}; {repeats} repeats (median, after a warm-up "
-            f"round); load average {load}", *lines]
+            f"round); load average {load_before} before, {load} after", *lines]
 
 
 def ratios(results: dict[str, list[dict]]) -> list[str]:
