@@ -70,3 +70,28 @@ def test_info_loads_only_numpy_and_h5py_beside_the_package(results_file):
     code, modules, text = loaded("info", str(results_file))
     assert code == 0 and "complete" in text
     assert heavy(modules) == []
+
+
+LOADED_KERNELS = textwrap.dedent("""
+    import json, sys
+    from numba.core.registry import CPUDispatcher
+    from fem.script import run_script
+    from fem.models import scripts
+    run_script(f"{scripts.__path__[0]}/portal_pushover.py", sys.argv[1], {"steps": 2})
+    loaded = sorted(f"{name}.{attr}" for name, module in list(sys.modules.items())
+                    if name.startswith("fem.") for attr, value in vars(module).items()
+                    if isinstance(value, CPUDispatcher) and value.signatures)
+    print(json.dumps(loaded))
+""")
+
+
+def test_a_run_loads_only_the_kernels_of_its_element_types(tmp_path):
+    """The portal frame (elastic beams) calls the assembler's kernels, never a bearing's."""
+    out = subprocess.run([sys.executable, "-c", LOADED_KERNELS, str(tmp_path / "p.h5")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    loaded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert loaded, "no kernel was loaded at all"
+    bearings = [k for k in loaded if k.split(".")[1] in ("elements", "materials")
+                and any(w in k for w in ("triple_fp", "fp_link", "bouc_wen", "gap"))]
+    assert bearings == [], loaded
