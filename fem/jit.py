@@ -25,10 +25,12 @@ code turns into an `ElementError` naming the element. Kernels may call other ker
 
 from __future__ import annotations
 
+import atexit
 import functools
 import hashlib
 import os
 import sys
+import time
 from pathlib import Path
 
 import numba
@@ -37,34 +39,67 @@ from numba.core import caching, event
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-# what a compilation is, and roughly how long it takes (CPU, measured on a 2-core machine on
-# a cold cache: the native bearing's kernels 33 s, the series assembly's 11 s; the Newton step
-# of a combination of element types 17-23 s)
+# what a compilation is, and roughly how long it takes (CPU on the project's 2-core machine, cold
+# cache: `fem compile`'s building entries, element kernels and Newton step, 44.9 s on the series
+# bearings and 42.4 s on the native one; the portal frame's kernels 1.2 s; a Newton step alone
+# 17-23 s, measured last round). At exit the process says how long it compiled (measured).
 NOTICES = {
-    "kernels": "fem: compiling element kernels into the cache {folder} (once per element type "
-               "and installation; 10-35 s per type) ...",
+    "kernels": "fem: compiling the element kernels of this model into the cache {folder} (once "
+               "per installation and element type; about 40 s of CPU for the paper's building, "
+               "a few seconds for a frame; `fem compile` does every shipped script's ahead) ...",
     "step": "fem: compiling the Newton step of this model's combination of element types (once "
-            "per combination; 15-25 s; `fem compile` does every shipped one ahead) ...",
+            "per combination; about 15-25 s of CPU; `fem compile` does every shipped one "
+            "ahead) ...",
 }
 
 
 class _CompileNotice(event.Listener):
     """Prints one line the first time an element kernel, and the first time a generated
-    Newton step (`fem.compiled_newton`), is compiled in this process."""
+    Newton step (`fem.compiled_newton`), is compiled in this process, and at exit how long the
+    process spent compiling them (`compile_seconds`)."""
 
     shown: set = set()
+    depth, started, seconds = 0, 0.0, 0.0
 
-    def on_start(self, ev) -> None:
+    @staticmethod
+    def _kind(ev) -> str | None:
         dispatcher = (ev.data or {}).get("dispatcher")
         module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        kind = "step" if module.startswith("fem_step_") else (
+        return "step" if module.startswith("fem_step_") else (
             "kernels" if module.startswith("fem.") else None)
-        if kind is not None and kind not in self.shown:
+
+    def on_start(self, ev) -> None:
+        kind = self._kind(ev)
+        if kind is None:
+            return
+        if self.depth == 0:  # kernels compile the kernels they call inside their own event
+            type(self).started = time.process_time()
+        type(self).depth += 1
+        if kind not in self.shown:
             self.shown.add(kind)
             print(NOTICES[kind].format(folder=cache_folder()), file=sys.stderr, flush=True)
 
     def on_end(self, ev) -> None:
-        pass
+        if self._kind(ev) is None:
+            return
+        type(self).depth -= 1
+        if self.depth == 0:
+            type(self).seconds += time.process_time() - self.started
+
+
+def compile_seconds() -> float:
+    """CPU seconds this process has spent compiling element kernels and Newton steps."""
+    return _CompileNotice.seconds
+
+
+@atexit.register
+def _compile_report() -> None:
+    seconds = compile_seconds()
+    if seconds >= 1.0:
+        where = ("in memory (the cache could not be used)" if _warned_cache else
+                 f"into the cache {cache_folder()}; later runs load them")
+        print(f"fem: compiled for {seconds:.0f} s of CPU, {where}", file=sys.stderr,
+              flush=True)
 
 
 event.register("numba:compile", _CompileNotice())

@@ -15,7 +15,9 @@ from fem.models import scripts
 from fem.precompile import SHIPPED
 
 PROBE = ("from fem.precompile import compile_shipped\n"
-         "compile_shipped(scripts={'portal_pushover.py': [{'steps': 2}]})\n")
+         "from fem.jit import compile_seconds\n"
+         "compile_shipped(scripts={'portal_pushover.py': [{'steps': 2}]})\n"
+         "print('compile seconds', compile_seconds())\n")
 
 
 def compile_portal(cache: Path) -> subprocess.CompletedProcess:
@@ -26,6 +28,11 @@ def compile_portal(cache: Path) -> subprocess.CompletedProcess:
     return out
 
 
+def seconds(out: subprocess.CompletedProcess) -> float:
+    """`fem.jit.compile_seconds()` at the end of the call: CPU spent compiling."""
+    return float(out.stdout.rsplit("compile seconds", 1)[1])
+
+
 def cached(cache: Path) -> dict:
     return {p: p.stat().st_mtime_ns for p in cache.rglob("*") if p.is_file()}
 
@@ -34,10 +41,12 @@ def test_compile_fills_the_cache_and_a_second_call_compiles_nothing(tmp_path):
     first = compile_portal(tmp_path)
     assert "fem: compiling" in first.stderr  # the notice: it compiled
     assert "portal_pushover.py (steps=2)" in first.stdout
+    assert seconds(first) > 0.0
     files = cached(tmp_path)
     assert any(p.suffix == ".nbi" for p in files)  # numba's cache index
     second = compile_portal(tmp_path)
     assert "fem: compiling" not in second.stderr, second.stderr
+    assert seconds(second) == 0.0 and "fem: compiled for" not in second.stderr
     assert cached(tmp_path) == files  # nothing compiled, nothing rewritten
 
 
