@@ -40,9 +40,10 @@ OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 # what a compilation is, and roughly how long it takes (CPU on the project's 2-core machine, cold
-# cache: `fem compile`'s building entries, element kernels and Newton step, 44.9 s on the series
-# bearings and 42.4 s on the native one; the portal frame's kernels 1.2 s; a Newton step alone
-# 17-23 s, measured last round). At exit the process says how long it compiled (measured).
+# cache: `fem compile` 136 s in all, its building entries, element kernels and Newton step,
+# 44.9 s on the series bearings and 42.4 s on the native one, the native 2D bearing 45.7 s, the
+# others then at most 1 s; the portal frame's kernels alone 1.2 s; a Newton step alone 17-23 s,
+# measured last round). At exit the process says how long it compiled (measured).
 NOTICES = {
     "kernels": "fem: compiling the element kernels of this model into the cache {folder} (once "
                "per installation and element type; about 40 s of CPU for the paper's building, "
