@@ -32,8 +32,6 @@ stage). A `fem.transient.TransientAnalysis` keeps the balance when the model rec
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic")
@@ -46,18 +44,15 @@ _DESCRIPTIONS = {
 }
 
 
-def _term(term: str):
-    def value(s) -> float:
-        energy = s.step_info.get("energy")
-        return math.nan if energy is None else energy[term]
-    return value
-
-
 def record_energy(model, units: str = "force x length") -> None:
     """Declare the energy terms as named responses of `model` (``energy_input``, ...), so that
-    results files store them and transient analyses of the model keep the balance."""
+    results files store them and transient analyses of the model keep the balance. They are
+    expressions (`fem.expressions.energy`): the results writer copies the terms per step and
+    stores them a block at a time."""
+    from fem.expressions import energy
+
     for name, term in RESPONSES.items():
-        model.response(name, _term(term), units, _DESCRIPTIONS[term])
+        model.response(name, energy(term), units, _DESCRIPTIONS[term])
 
 
 def records_energy(model) -> bool:

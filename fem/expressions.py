@@ -44,11 +44,16 @@ class Channel:
     def value(self, view) -> float:
         if self.quantity == "element":
             return view.element(self.tag, *self.dof)
+        if self.quantity == "energy":
+            terms = view.step_info.get("energy")
+            return math.nan if terms is None else float(terms[self.dof])
         return view.nodal(self.quantity, self.tag, self.dof)
 
     def __str__(self) -> str:
         if self.quantity == "element":
             return f"element({self.tag}, {self.dof[0]!r}, {self.dof[1]!r})"
+        if self.quantity == "energy":
+            return f"energy({self.dof!r})"
         return f"{self.quantity}({self.tag}, {self.dof!r})"
 
 
@@ -202,11 +207,28 @@ def element(tag, response: str, component: str) -> Expression:
     return Expression({Channel("element", _tag(tag, "element"), (response, component)): 1.0})
 
 
+def energy(term: str) -> Expression:
+    """Term `term` of the energy balance after the step (`fem.energy`: ``input``, ``kinetic``,
+    ``damping``, ``elastic``, ``hysteretic``, ``residual``; NaN in steps without energy
+    bookkeeping, e.g. a static stage)."""
+    from fem.energy import RESPONSES
+
+    if term not in RESPONSES.values():
+        raise ModelError(f"energy({term!r}): the terms are {', '.join(RESPONSES.values())}")
+    return Expression({Channel("energy", 0, term): 1.0})
+
+
 def hypot(*args) -> Expression:
     """sqrt(sum of squares) of expressions (a plan resultant)."""
     if len(args) < 2 or not all(isinstance(a, Expression) for a in args):
         raise ModelError("hypot(...) takes two or more response expressions")
     return Expression({Function("hypot", tuple(args)): 1.0})
+
+
+def _energy_values(view, terms: list) -> list:
+    """The energy terms `terms` of the step of `view` (NaN without energy bookkeeping)."""
+    energy = view.step_info.get("energy")
+    return [math.nan] * len(terms) if energy is None else [energy[t] for t in terms]
 
 
 def _capture_function(spans: list, reads: dict, domain):
@@ -283,8 +305,11 @@ class BulkResponses:
                     k = q == "velocity"
                     reads["vp" if k else "up"] = (T_p.shape[1], lambda v, k=k:
                                                   d.prescribed_values(v.time)[k])
+        energy_terms = [ch.dof for ch in self.channels if ch.quantity == "energy"]
+        if energy_terms:  # the step's energy terms asked for (NaN without bookkeeping)
+            reads["energy"] = (len(energy_terms), lambda v: _energy_values(v, energy_terms))
         full_index = {ch: int(view._locate_nodal(ch.tag, ch.dof).index)
-                      for ch in self.channels if ch.quantity != "element"}
+                      for ch in self.channels if ch.quantity not in ("element", "energy")}
         weights = self._reaction_weights(reads, full_index)
         element_column = self._element_reads(view, reads)
         self._reads, start, offset = [], 0, {}
@@ -299,6 +324,8 @@ class BulkResponses:
             if ch.quantity == "element":
                 key, k = element_column[ch]
                 M[offset[key] + k, j] = 1.0
+            elif ch.quantity == "energy":  # a NaN term reaches only its own channel (sparse)
+                M[offset["energy"] + energy_terms.index(ch.dof), j] = 1.0
             elif ch.quantity == "reaction":
                 for key, w in weights:
                     M[offset[key]: offset[key] + len(w), j] = w[:, j]

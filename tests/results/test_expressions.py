@@ -15,7 +15,7 @@ from fem.models import scripts
 import fem.results
 from fem import Linear, Model, StaticAnalysis
 from fem.errors import ModelError
-from fem.expressions import Expression, accel, disp, element, hypot, reaction, vel
+from fem.expressions import Expression, accel, disp, element, energy, hypot, reaction, vel
 from fem.responses import ResponseSet
 from fem.results import ResultsWriter
 from fem.script import run_script
@@ -86,6 +86,8 @@ def test_expression_algebra_and_its_refusals():
         disp(1, 0)
     with pytest.raises(ModelError, match="two or more"):
         hypot(disp(1, "ux"))
+    with pytest.raises(ModelError, match="the terms are input, kinetic"):
+        energy("potential")
 
 
 @pytest.mark.parametrize("expression, words", [
