@@ -61,8 +61,9 @@ BUFFER_BYTES = 4 << 20  # largest buffer of one table (all its datasets)
 # gzip 4 + shuffle on everything cost 0.24 s of CPU (30 us a step) for a file of 6.1 MB; the
 # float values of responses and recorders compress only to 0.5-0.9 of their size (a third of
 # that CPU for gzip 1), while times, step counters and flags compress a hundredfold for next to
-# nothing. So values (`_values`) are stored unfiltered and the rest with gzip 1 + shuffle:
-# 0.03 s, 10 MB. ``ResultsWriter(compress_values=True)`` compresses the values too.
+# nothing. So the float values are stored unfiltered (`_Table`'s `plain` columns) and the rest
+# with gzip 1 + shuffle: 0.03 s, 10 MB. ``ResultsWriter(compress_values=True)`` compresses the
+# values too.
 COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
 RESERVE_MARGIN = 32 << 10  # file space kept free beyond each flush, for closing cleanly
 _NO_SPACE = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
@@ -209,7 +210,7 @@ class _Table:
         for name, (shape, dtype) in scratch.items():
             self.buffers[name] = np.zeros((capacity, *shape), dtype)
         # columns `in_place` are not given to `append`: filled before it (`next_row`) or at
-        # write-out, by derive(buffers, rows)
+        # write-out, by derive(buffers, rows); columns `plain` are stored without a filter
         self.direct = [name for name in (*columns, *scratch) if name not in in_place]
         self.derive = derive
         for name, (shape, dtype, attrs) in columns.items():
@@ -240,12 +241,7 @@ class _Table:
         return self.buffers[name][self.n]
 
     def append(self, values: dict) -> None:
-        buffers = self.buffers
-        for name in self.direct:
-            buffers[name][self.n] = values[name]
-        self.n += 1
-        if self.n == self.capacity:
-            self.write_out()
+        self.append_row(*(values[name] for name in self.direct))
 
     def append_row(self, *values) -> None:
         """`append` of the values of the columns not filled in place, in their order."""
