@@ -17,7 +17,8 @@ Channels (model units, global axes, as `fem.responses.StateView`): `disp`, `vel`
 (relative, or ``absolute=True``), `reaction` of one node's DOF, `element` (one component of
 an element response) and `energy` (a term of the step's energy balance, `fem.energy`).
 Expressions combine by ``+``, ``-``, multiplication and division by numbers, `sum`, `hypot`
-and `abs`; anything else is a function (``lambda s: ...``), evaluated per step as before. An expression is also callable on a `StateView`, giving the same number per step.
+and `abs`; anything else is a function (``lambda s: ...``), evaluated per step as before. An
+expression is also callable on a `StateView`, giving the same number per step.
 """
 
 from __future__ import annotations
@@ -263,9 +264,9 @@ class BulkResponses:
     accelerations (free DOFs), the ground acceleration (ndm), the prescribed displacements and
     velocities, the forces of the element groups at a supported DOF asked for and the factors
     of the load patterns on one (reactions, `_reaction_weights`), and the element components
-    and energy terms asked for. Every channel is a fixed weighting of them (a nodal value a row of T_f and T_p),
-    so the channels of a block are one product with the matrix `_channel_matrix` (raw width,
-    channels).
+    and energy terms asked for. Every channel is a fixed weighting of them (a nodal value a row
+    of T_f and T_p), so the channels of a block are one product with the matrix
+    `_channel_matrix` (raw width, channels).
     """
 
     def __init__(self, domain, expressions: list[Expression], names: list[str]):
