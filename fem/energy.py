@@ -34,8 +34,10 @@ from __future__ import annotations
 
 import numpy as np
 
-TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic")
-RESPONSES = {f"energy_{t}": t for t in (*TERMS, "residual")}  # response name -> term
+from fem.expressions import ENERGY_TERMS, energy
+
+TERMS = ENERGY_TERMS[:-1]  # the balance's terms; the last, residual, is what they leave
+RESPONSES = {f"energy_{t}": t for t in ENERGY_TERMS}  # response name -> term
 _DESCRIPTIONS = {
     "input": "work of the loads and the effective earthquake force (relative energy)",
     "kinetic": "kinetic energy (relative velocities)", "damping": "viscous damping work",
@@ -49,8 +51,6 @@ def record_energy(model, units: str = "force x length") -> None:
     results files store them and transient analyses of the model keep the balance. They are
     expressions (`fem.expressions.energy`): the results writer copies the terms per step and
     stores them a block at a time."""
-    from fem.expressions import energy
-
     for name, term in RESPONSES.items():
         model.response(name, energy(term), units, _DESCRIPTIONS[term])
 

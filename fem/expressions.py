@@ -208,14 +208,15 @@ def element(tag, response: str, component: str) -> Expression:
     return Expression({Channel("element", _tag(tag, "element"), (response, component)): 1.0})
 
 
-def energy(term: str) -> Expression:
-    """Term `term` of the energy balance after the step (`fem.energy`: ``input``, ``kinetic``,
-    ``damping``, ``elastic``, ``hysteretic``, ``residual``; NaN in steps without energy
-    bookkeeping, e.g. a static stage)."""
-    from fem.energy import RESPONSES
+ENERGY_TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic", "residual")
+"""The terms of ``step_info["energy"]`` (`fem.energy`), residual = input - the others."""
 
-    if term not in RESPONSES.values():
-        raise ModelError(f"energy({term!r}): the terms are {', '.join(RESPONSES.values())}")
+
+def energy(term: str) -> Expression:
+    """Term `term` (`ENERGY_TERMS`) of the energy balance after the step (`fem.energy`; NaN in
+    steps without energy bookkeeping, e.g. a static stage)."""
+    if term not in ENERGY_TERMS:
+        raise ModelError(f"energy({term!r}): the terms are {', '.join(ENERGY_TERMS)}")
     return Expression({Channel("energy", 0, term): 1.0})
 
 
