@@ -32,12 +32,12 @@ stage). A `fem.transient.TransientAnalysis` keeps the balance when the model rec
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic")
-RESPONSES = {f"energy_{t}": t for t in (*TERMS, "residual")}  # response name -> term
+from fem.expressions import ENERGY_TERMS, energy
+
+TERMS = ENERGY_TERMS[:-1]  # the balance's terms; the last, residual, is what they leave
+RESPONSES = {f"energy_{t}": t for t in ENERGY_TERMS}  # response name -> term
 _DESCRIPTIONS = {
     "input": "work of the loads and the effective earthquake force (relative energy)",
     "kinetic": "kinetic energy (relative velocities)", "damping": "viscous damping work",
@@ -46,18 +46,13 @@ _DESCRIPTIONS = {
 }
 
 
-def _term(term: str):
-    def value(s) -> float:
-        energy = s.step_info.get("energy")
-        return math.nan if energy is None else energy[term]
-    return value
-
-
 def record_energy(model, units: str = "force x length") -> None:
     """Declare the energy terms as named responses of `model` (``energy_input``, ...), so that
-    results files store them and transient analyses of the model keep the balance."""
+    results files store them and transient analyses of the model keep the balance. They are
+    expressions (`fem.expressions.energy`): the results writer copies the terms per step and
+    stores them a block at a time."""
     for name, term in RESPONSES.items():
-        model.response(name, _term(term), units, _DESCRIPTIONS[term])
+        model.response(name, energy(term), units, _DESCRIPTIONS[term])
 
 
 def records_energy(model) -> bool:

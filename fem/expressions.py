@@ -14,10 +14,11 @@ response values with one matrix product (plus the few `hypot` and `abs` of the b
     model.response("drift", hypot(drift_x, disp(roof, "uy") - disp(base, "uy")))
 
 Channels (model units, global axes, as `fem.responses.StateView`): `disp`, `vel`, `accel`
-(relative, or ``absolute=True``), `reaction` of one node's DOF, and `element` (one component of
-an element response). Expressions combine by ``+``, ``-``, multiplication and division by
-numbers, `sum`, `hypot` and `abs`; anything else is a function (``lambda s: ...``), evaluated per
-step as before. An expression is also callable on a `StateView`, giving the same number per step.
+(relative, or ``absolute=True``), `reaction` of one node's DOF, `element` (one component of
+an element response) and `energy` (a term of the step's energy balance, `fem.energy`).
+Expressions combine by ``+``, ``-``, multiplication and division by numbers, `sum`, `hypot`
+and `abs`; anything else is a function (``lambda s: ...``), evaluated per step as before. An
+expression is also callable on a `StateView`, giving the same number per step.
 """
 
 from __future__ import annotations
@@ -44,11 +45,16 @@ class Channel:
     def value(self, view) -> float:
         if self.quantity == "element":
             return view.element(self.tag, *self.dof)
+        if self.quantity == "energy":
+            terms = view.step_info.get("energy")
+            return math.nan if terms is None else float(terms[self.dof])
         return view.nodal(self.quantity, self.tag, self.dof)
 
     def __str__(self) -> str:
         if self.quantity == "element":
             return f"element({self.tag}, {self.dof[0]!r}, {self.dof[1]!r})"
+        if self.quantity == "energy":
+            return f"energy({self.dof!r})"
         return f"{self.quantity}({self.tag}, {self.dof!r})"
 
 
@@ -202,11 +208,53 @@ def element(tag, response: str, component: str) -> Expression:
     return Expression({Channel("element", _tag(tag, "element"), (response, component)): 1.0})
 
 
+ENERGY_TERMS = ("input", "kinetic", "damping", "elastic", "hysteretic", "residual")
+"""The terms of ``step_info["energy"]`` (`fem.energy`), residual = input - the others."""
+
+
+def energy(term: str) -> Expression:
+    """Term `term` (`ENERGY_TERMS`) of the energy balance after the step (`fem.energy`; NaN in
+    steps without energy bookkeeping, e.g. a static stage)."""
+    if term not in ENERGY_TERMS:
+        raise ModelError(f"energy({term!r}): the terms are {', '.join(ENERGY_TERMS)}")
+    return Expression({Channel("energy", 0, term): 1.0})
+
+
 def hypot(*args) -> Expression:
     """sqrt(sum of squares) of expressions (a plan resultant)."""
     if len(args) < 2 or not all(isinstance(a, Expression) for a in args):
         raise ModelError("hypot(...) takes two or more response expressions")
     return Expression({Function("hypot", tuple(args)): 1.0})
+
+
+def _energy_values(view, terms: list) -> list:
+    """The energy terms `terms` of the step of `view` (NaN without energy bookkeeping)."""
+    energy = view.step_info.get("energy")
+    return [math.nan] * len(terms) if energy is None else [energy[t] for t in terms]
+
+
+def _capture_function(spans: list, reads: dict, domain):
+    """``capture(view, out)``: each read of `spans` ((start, stop, read(view))) into its span
+    of `out`, as one straight-line function (generated: the per-step cost of a results file
+    is this copy, so it is written without a loop or a call per reduced vector)."""
+    lines, names = ["def capture(view, out):", "    c = domain.committed"], {"domain": domain}
+    for k, (key, (a, b, read)) in enumerate(zip(reads, spans, strict=True)):
+        if key in ("q", "qd", "qdd"):
+            lines.append(f"    out[{a}:{b}] = c.{key}")
+        else:
+            names[f"read{k}"] = read
+            lines.append(f"    out[{a}:{b}] = read{k}(view)")
+    exec("\n".join(lines), names)  # noqa: S102 - our own text: slices and names above
+    return names["capture"]
+
+
+def _sparse(matrix: np.ndarray):
+    """`matrix` (a few nonzeros a column) as CSR: a block times it is a loop over its nonzeros,
+    not a BLAS product, which on a loaded machine waits for BLAS's threads (measured on the
+    building's block, 1000 x 79 by 79 x 22 at load average 4: 16 ms dense, 0.15 ms sparse)."""
+    import scipy.sparse
+
+    return scipy.sparse.csr_matrix(matrix)
 
 
 class BulkResponses:
@@ -217,9 +265,9 @@ class BulkResponses:
     accelerations (free DOFs), the ground acceleration (ndm), the prescribed displacements and
     velocities, the forces of the element groups at a supported DOF asked for and the factors
     of the load patterns on one (reactions, `_reaction_weights`), and the element components
-    asked for. Every channel is a fixed weighting of them (a nodal value a row of T_f and T_p),
-    so the channels of a block are one product with the matrix `_channel_matrix` (raw width,
-    channels).
+    and energy terms asked for. Every channel is a fixed weighting of them (a nodal value a row
+    of T_f and T_p), so the channels of a block are one product with the matrix
+    `_channel_matrix` (raw width, channels).
     """
 
     def __init__(self, domain, expressions: list[Expression], names: list[str]):
@@ -259,8 +307,11 @@ class BulkResponses:
                     k = q == "velocity"
                     reads["vp" if k else "up"] = (T_p.shape[1], lambda v, k=k:
                                                   d.prescribed_values(v.time)[k])
+        energy_terms = [ch.dof for ch in self.channels if ch.quantity == "energy"]
+        if energy_terms:  # the step's energy terms asked for (NaN without bookkeeping)
+            reads["energy"] = (len(energy_terms), lambda v: _energy_values(v, energy_terms))
         full_index = {ch: int(view._locate_nodal(ch.tag, ch.dof).index)
-                      for ch in self.channels if ch.quantity != "element"}
+                      for ch in self.channels if ch.quantity not in ("element", "energy")}
         weights = self._reaction_weights(reads, full_index)
         element_column = self._element_reads(view, reads)
         self._reads, start, offset = [], 0, {}
@@ -269,11 +320,14 @@ class BulkResponses:
             self._reads.append((start, start + size, read))
             start += size
         self.width = start
+        self.capture = _capture_function(self._reads, reads, d)
         M = np.zeros((self.width, len(self.channels)))
         for j, ch in enumerate(self.channels):
             if ch.quantity == "element":
                 key, k = element_column[ch]
                 M[offset[key] + k, j] = 1.0
+            elif ch.quantity == "energy":  # a NaN term reaches only its own channel (sparse)
+                M[offset["energy"] + energy_terms.index(ch.dof), j] = 1.0
             elif ch.quantity == "reaction":
                 for key, w in weights:
                     M[offset[key]: offset[key] + len(w), j] = w[:, j]
@@ -287,7 +341,7 @@ class BulkResponses:
                     np.add.at(M[:, j], offset[key] + row.indices, row.data)
                 if ch.quantity == "absolute_acceleration" and a % d.ndf < d.ndm:
                     M[offset["ag"] + a % d.ndf, j] = 1.0
-        self._channel_matrix = M
+        self._channel_matrix = _sparse(M)
         self._compile_expressions()
 
     def _reaction_weights(self, reads: dict, full_index: dict) -> list:
@@ -298,8 +352,6 @@ class BulkResponses:
         prescribed DOFs; so each reaction is a fixed weighting of the element forces (each
         group's, raveled as ``Domain.group_dofs``) and of the pattern factors s_p(t). Returns
         [(segment key, weights (segment size, channels))]."""
-        from fem.domain import _checked_force
-
         d = self.domain
         columns = [j for j, ch in enumerate(self.channels) if ch.quantity == "reaction"]
         if not columns:
@@ -317,7 +369,8 @@ class BulkResponses:
             w = W[idx.ravel()]
             if np.any(w):
                 key = ("force", g)
-                reads[key] = (idx.size, lambda v, group=group: _checked_force(group).ravel())
+                # committed forces: finite (a step with others does not converge)
+                reads[key] = (idx.size, lambda v, group=group: group.resisting_force().ravel())
                 out.append((key, w))
         for p, (pattern, _, full) in enumerate(d.load_vectors):
             w = -(full @ W)
@@ -341,7 +394,7 @@ class BulkResponses:
             rows = np.array([r for r, _, _ in items], np.int64)
             cols = np.array([c for _, c, _ in items], np.int64)
             reads[key] = (len(items), lambda v, g=group, r=response, i=rows, j=cols:
-                          v.group_response(g, r)[i, j])
+                          g.response_values(r)[i, j])
             out.update({ch: (key, k) for k, (_, _, ch) in enumerate(items)})
         return out
 
@@ -370,20 +423,20 @@ class BulkResponses:
         for k, e in enumerate(self.expressions):
             for atom, c in e.terms.items():
                 A[col[atom], k] += c
-        self._response_matrix = A
+        self._response_matrix = _sparse(A)
         self._constants = np.array([e.constant for e in self.expressions])
 
     # ------------------------------------------------------------------ per step, per block
-    def capture(self, view, out: np.ndarray) -> None:
-        """Copy the raw state of `view` (its committed state) into the row `out` (width,)."""
-        for a, b, read in self._reads:
-            out[a:b] = read(view)
+    # capture(view, out): copy the raw state of `view` (its committed state) into the row
+    # `out` (width,); made by `_capture_function` in `_compile`
 
     def evaluate(self, raw: np.ndarray) -> np.ndarray:
         """Values (rows, expressions) of the raw rows `raw` (rows, width)."""
         atoms = np.empty((len(raw), self._atoms))
         atoms[:, : len(self.channels)] = raw @ self._channel_matrix
         for j, (function, args) in enumerate(self._functions, len(self.channels)):
-            values = [atoms[:, cols] @ coefs + constant for cols, coefs, constant in args]
+            values = [sum((c * atoms[:, k] for k, c in zip(cols.tolist(), coefs.tolist(),
+                                                           strict=True)), constant)
+                      for cols, coefs, constant in args]
             atoms[:, j] = function.block(values)
         return atoms @ self._response_matrix + self._constants
