@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from fem import compiled_newton
-from fem.convergence import ConvergenceTest, EnergyIncr, NormDispIncr, NormUnbalance
+from fem import compiled_newton, step_formulas
+from fem.convergence import ConvergenceTest, NormDispIncr
 from fem.damping import LowRankSolver
 from fem.errors import ConvergenceError
 from fem.linsolve import LinearSolver
@@ -45,32 +45,27 @@ class LineSearch:
 
     def search(self, integrator, dq, r0, r1) -> tuple[float, np.ndarray]:
         """Called after the full step dq was applied, with the unbalance r0 before and r1
-        after it; returns (eta now applied, unbalance there)."""
-        s0 = float(np.dot(dq, r0))
-        s1 = float(np.dot(dq, r1))
-        if s0 == 0.0 or not np.isfinite(s1) or abs(s1) <= self.tolerance * abs(s0):
-            return 1.0, r1
-        eta, s, r = 1.0, s1, r1
-        lo, s_lo, hi, s_hi = 0.0, s0, 1.0, s1
-        for _ in range(self.max_iter):
-            trial = compiled_newton.line_search_trial(lo, s_lo, hi, s_hi, s0, s1,
-                                                      self.min_eta, self.max_eta)
-            if math.isnan(trial) or trial == eta:
+        after it; returns (eta now applied, unbalance there). The decisions are
+        `fem.step_formulas`' (`search_start`, `search_trial`, `search_took`), which the
+        compiled Newton step takes too."""
+        dot = step_formulas.dot
+        search, state = step_formulas.search_start(dot(dq, r0), dot(dq, r1), self.tolerance)
+        r = r1
+        for _ in range(self.max_iter if search else 0):
+            eta = step_formulas.search_trial(state, self.min_eta, self.max_eta)
+            if math.isnan(eta):
                 break
-            integrator.update((trial - eta) * dq)
+            integrator.update((eta - state.eta) * dq)
             r_new = integrator.form_unbalance()
-            s_new = float(np.dot(dq, r_new))
-            if not np.isfinite(s_new):
-                integrator.update((eta - trial) * dq)
+            verdict, new = step_formulas.search_took(state, eta, dot(dq, r_new),
+                                                     self.tolerance)
+            if verdict == step_formulas.NOT_FINITE:
+                integrator.update((state.eta - eta) * dq)
                 break
-            eta, s, r = trial, s_new, r_new
-            if abs(s) <= self.tolerance * abs(s0):
+            state, r = new, r_new
+            if verdict == step_formulas.ACCEPTED:
                 break
-            stop, lo, s_lo, hi, s_hi = compiled_newton.line_search_bracket(
-                lo, s_lo, hi, s_hi, s0, s1, eta, s)
-            if stop:
-                break
-        return eta, r
+        return state.eta, r
 
 
 class Switches:
@@ -212,7 +207,7 @@ class Newton:
     def _qualifies(self, integrator, solver) -> bool:
         search = self.line_search
         return (self.compiled and not self.modified and self.tangent == "tangent"
-                and type(self.test) in (NormDispIncr, NormUnbalance, EnergyIncr)
+                and self.test.compiled_norm() is not None
                 and (search is None or type(search) is LineSearch)
                 and type(solver) is LowRankSolver and type(solver.base) is LinearSolver
                 and getattr(integrator, "compiles", lambda: False)()

@@ -33,24 +33,36 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import math
 import os
 import sys
 import tempfile
 import weakref
+from collections import namedtuple
 from pathlib import Path
+from types import SimpleNamespace
 
 import numba
 import numpy as np
 import scipy.sparse as sp
 
+from fem import step_formulas as formulas
 from fem.assembler import csr_product, operator
 from fem.jit import cache_trouble, inner
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE
+from fem.step_formulas import (
+    convergence_norm,
+    dot,
+    effective_constant,
+    hht_unbalance,
+    newmark_correct,
+    newmark_predict,
+    search_start,
+    search_took,
+    search_trial,
+)
 
 # results of `newton_hht`
 CONVERGED, NOT_CONVERGED, ELEMENT_FAILED, SINGULAR, NOT_FINITE, DIVERGED = range(6)
-TESTS = {"NormDispIncr": 0, "NormUnbalance": 1, "EnergyIncr": 2}  # exact types only
 
 
 # ---------------------------------------------------------------------- compiled pieces
@@ -153,13 +165,39 @@ def lu_solve(a, b, scale, tol, x, last):
     return 0
 
 
+# ---------------------------------------------------------------------- the step's data
+# Python builds these by name and hands them over as plain tuples (numba types a tuple in C, a
+# named tuple in Python: ~6 us more per call); the generated step names them again.
+Group = namedtuple("Group", "indptr indices coef u v args force stiffness damping")
+Group.__doc__ = """A nonlinear element group: the CSR map G (n d, nfree) from the reduced DOFs
+to its element DOFs, the elements' u, v (n, d), its kernel's args, and the arrays its kernel
+writes: force (n, d), stiffness and damping dF/dv (n, d, d; damping empty: none)."""
+System = namedtuple("System", "mass k_linear damping a0 t_indptr t_indices t_data")
+System.__doc__ = """Dense M and K of the linear groups, C (empty: no damping), the constant part
+A0 = c_m M + s (K_lin + c_c C) of the effective tangent, and T_f (CSR) to the full vectors."""
+Step = namedtuple("Step", "p p_n g_n q_n v_n a_n")
+Step.__doc__ = """The step's load P, and P_n, G_n = f_d + F and q, v, a of the committed state."""
+Trial = namedtuple("Trial", "q v a f_d f u_full v_full")
+Trial.__doc__ = """The trial state (the domain's arrays, from the predictor on) and what the step
+leaves of it: f_d = C v, F of the final state and, when it converged, U = T_f q, V = T_f v."""
+Work = namedtuple("Work", "k scale last f_el inertia r r_new r_trial dq norms")
+Work.__doc__ = """Work arrays: the effective tangent K (LU in place), the LU's column scales
+and row ends, f_el = G^T f, M a, the unbalances before, after and at a line-search trial, the
+increment, and each iteration's norm."""
+Settings = namedtuple("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
+                                  "ls_min_eta ls_max_eta ls_max_iter pivot_tolerance")
+Settings.__doc__ = """The integrator's dt, c_c, c_m, alpha; the convergence test (its norm's
+code in `fem.step_formulas`, tolerance, iteration limit); whether to search and the line
+search's settings; the pivot test of `fem.linsolve`."""
+
+
 @inner
-def _unbalance(arrays, alpha, damped, f_el, r):
-    """F = K_lin q + f_el, f_d = C v, and r = (1 + alpha)(P - f_d - F) - alpha (P_n - G_n)
-    - M a (integrators/newmark.py)."""
-    m, k_lin, c = arrays[0], arrays[1], arrays[2]
-    p, p_n, g_n, q, v, a, f_d, f = (arrays[4], arrays[5], arrays[6], arrays[7], arrays[8],
-                                    arrays[9], arrays[10], arrays[11])
+def _unbalance(system, step, trial, work, alpha, r):
+    """F = K_lin q + f_el, f_d = C v, M a, and the unbalance r of `fem.step_formulas`."""
+    m, k_lin, c = system.mass, system.k_linear, system.damping
+    q, v, a, f_d, f, f_el, inertia = (trial.q, trial.v, trial.a, trial.f_d, trial.f, work.f_el,
+                                      work.inertia)
+    damped = c.shape[0] > 0
     n = len(q)
     for i in range(n):
         s = f_el[i]
@@ -173,39 +211,15 @@ def _unbalance(arrays, alpha, damped, f_el, r):
                 fd += c[i, j] * v[j]
         f[i] = s
         f_d[i] = fd
-        r[i] = (1.0 + alpha) * (p[i] - fd - s) - alpha * (p_n[i] - g_n[i]) - ma
+        inertia[i] = ma
+    hht_unbalance(step.p, f_d, f, step.p_n, step.g_n, inertia, alpha, r)
 
 
 @inner
-def _move(arrays, dq, eta, c_c, c_m):
-    """The integrator's update by eta dq: q += eta dq, v += c_c eta dq, a += c_m eta dq."""
-    q, v, a = arrays[7], arrays[8], arrays[9]
-    for i in range(len(q)):
-        d = eta * dq[i]
-        q[i] += d
-        v[i] += c_c * d
-        a[i] += c_m * d
-
-
-@inner
-def _predict(arrays, dt):
-    """Newmark's predictor (integrators/newmark.py): q = q_n + dt v_n + dt^2/2 a_n,
-    v = v_n + dt a_n, a = a_n, into the trial arrays."""
-    q, v, a, q_n, v_n, a_n = (arrays[7], arrays[8], arrays[9], arrays[21], arrays[22],
-                              arrays[23])
-    h = 0.5 * dt * dt
-    for i in range(len(q)):
-        q[i] = q_n[i] + dt * v_n[i] + h * a_n[i]
-        v[i] = v_n[i] + dt * a_n[i]
-        a[i] = a_n[i]
-
-
-@inner
-def _dot(x, y):
-    s = 0.0
-    for i in range(len(x)):
-        s += x[i] * y[i]
-    return s
+def _move(trial, dq, eta, settings):
+    """The integrator's corrector by eta dq, in place."""
+    newmark_correct(trial.q, trial.v, trial.a, dq, eta, settings.c_c, settings.c_m, trial.q,
+                    trial.v, trial.a)
 
 
 @inner
@@ -217,146 +231,101 @@ def _finite(x):
 
 
 @inner(inline="always")  # takes kernels: inlined, so they are not run-time values
-def _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r):
+def _evaluate(evaluate, groups, system, step, trial, work, settings, r):
     """Element updates at the trial state and the unbalance into r; 0, or the failing group
     index + 1."""
-    f_el[:] = 0.0
-    failed = evaluate(groups, arrays[7], arrays[8], f_el)
+    work.f_el[:] = 0.0
+    failed = evaluate(groups, trial.q, trial.v, work.f_el)
     if failed == 0:
-        _unbalance(arrays, alpha, damped, f_el, r)
+        _unbalance(system, step, trial, work, settings.alpha, r)
     return failed
 
 
-@inner
-def line_search_trial(lo, s_lo, hi, s_hi, s0, s1, min_eta, max_eta):
-    """The next step factor of the line search (both `fem.algorithms.LineSearch` and the
-    compiled step use this rule): regula falsi when s changes sign over [lo, hi], else the
-    secant through s(0) and s(1) beyond the full step while it decreases; clipped to [min_eta,
-    max_eta]. NaN: stop."""
-    if np.sign(s_lo) != np.sign(s_hi):
-        trial = hi - s_hi * (hi - lo) / (s_hi - s_lo)
-    elif abs(s1) < abs(s0):
-        trial = s0 / (s0 - s1)
-    else:
-        return np.nan
-    return min(max(trial, min_eta), max_eta)
-
-
-@inner
-def line_search_bracket(lo, s_lo, hi, s_hi, s0, s1, eta, s):
-    """The bracket after s(eta) = s (Illinois variant of regula falsi: the end kept twice has
-    its s halved): (stop, lo, s_lo, hi, s_hi). After the extrapolation, stop unless s changed
-    sign; then [1, eta] brackets the root."""
-    if np.sign(s_lo) == np.sign(s_hi):  # extrapolated once; do not repeat
-        if np.sign(s) == np.sign(s0):
-            return True, lo, s_lo, hi, s_hi
-        return False, 1.0, s1, eta, s
-    if np.sign(s) == np.sign(s_hi):
-        return False, lo, 0.5 * s_lo, eta, s
-    return False, eta, s, hi, 0.5 * s_hi
-
-
 @inner(inline="always")  # takes kernels: inlined, so they are not run-time values
-def _line_search(evaluate, groups, arrays, f_el, fs, dq, r0, r1, rt):
-    """`fem.algorithms.LineSearch.search` after the full step: returns eta (the state is
-    there, its unbalance in r1)."""
-    c_c, c_m, alpha, ls_tol, min_eta, max_eta = fs[1], fs[2], fs[3], fs[5], fs[6], fs[7]
-    damped, max_iter = arrays[2].shape[0] > 0, int(fs[8])
-    s0 = _dot(dq, r0)
-    s1 = _dot(dq, r1)
-    if s0 == 0.0 or not np.isfinite(s1) or abs(s1) <= ls_tol * abs(s0):
+def _line_search(evaluate, groups, system, step, trial, work, settings):
+    """`fem.algorithms.LineSearch.search` after the full step work.dq from the unbalance
+    work.r to work.r_new: returns eta (the state is there, its unbalance in work.r_new)."""
+    dq, r_new, r_trial = work.dq, work.r_new, work.r_trial
+    tolerance = settings.ls_tolerance
+    search, state = search_start(dot(dq, work.r), dot(dq, r_new), tolerance)
+    if not search:
         return 1.0
-    eta, s = 1.0, s1
-    lo, s_lo, hi, s_hi = 0.0, s0, 1.0, s1
-    for _ in range(max_iter):
-        trial = line_search_trial(lo, s_lo, hi, s_hi, s0, s1, min_eta, max_eta)
-        if np.isnan(trial) or trial == eta:
+    for _ in range(settings.ls_max_iter):
+        eta = search_trial(state, settings.ls_min_eta, settings.ls_max_eta)
+        if np.isnan(eta):
             break
-        _move(arrays, dq, trial - eta, c_c, c_m)
-        failed = _evaluate(evaluate, groups, arrays, f_el, alpha, damped, rt)
-        s_new = _dot(dq, rt) if failed == 0 else np.nan
-        if not np.isfinite(s_new):
-            _move(arrays, dq, eta - trial, c_c, c_m)
-            _evaluate(evaluate, groups, arrays, f_el, alpha, damped, rt)
+        _move(trial, dq, eta - state.eta, settings)
+        failed = _evaluate(evaluate, groups, system, step, trial, work, settings, r_trial)
+        verdict, new = search_took(state, eta, dot(dq, r_trial) if failed == 0 else np.nan,
+                                   tolerance)
+        if verdict == formulas.NOT_FINITE:
+            _move(trial, dq, state.eta - eta, settings)
+            _evaluate(evaluate, groups, system, step, trial, work, settings, r_trial)
             break
-        eta, s = trial, s_new
-        r1[:] = rt
-        if abs(s) <= ls_tol * abs(s0):
+        state = new
+        r_new[:] = r_trial
+        if verdict == formulas.ACCEPTED:
             break
-        stop, lo, s_lo, hi, s_hi = line_search_bracket(lo, s_lo, hi, s_hi, s0, s1, eta, s)
-        if stop:
-            break
-    return eta
+    return state.eta
 
 
 @inner(inline="always")  # takes kernels: inlined, so they are not run-time values
-def newton_hht(evaluate, assemble, groups, arrays, fs, ints):
-    """Newton iterations of a Newmark/HHT step from the trial state in `arrays`.
-
-    arrays: (M, K_lin, C (or empty), A0 = c_m M + s (K_lin + c_c C), P, P_n, G_n, q, v, a,
-    f_d, F, norms, K, scale, f_el, r, r_new, r_trial, dq, LU row ends, q_n, v_n, a_n, T_f
-    (indptr, indices, data), U, V): q, v, a (trial) start from the predictor of the committed
-    q_n, v_n, a_n; f_d, F are those of the final state and, when it converged, U = T_f q and
-    V = T_f v. fs: (dt, c_c, c_m, alpha, tol, ls_tol, ls_min_eta, ls_max_eta, ls_max_iter,
-    pivot_tol); ints: (test kind of `TESTS`, max_iter, line search). Returns (status,
-    iterations).
-    """
-    c_c, c_m, alpha, tol, pivot_tol = fs[1], fs[2], fs[3], fs[4], fs[9]
-    kind, max_iter, search = ints[0], ints[1], ints[2]
-    a0, norms, k, scale = arrays[3], arrays[12], arrays[13], arrays[14]
-    f_el, r, r_new, r_trial, dq = arrays[15], arrays[16], arrays[17], arrays[18], arrays[19]
-    last = arrays[20]
-    damped = arrays[2].shape[0] > 0
+def newton_hht(evaluate, assemble, groups, system, step, trial, work, settings):
+    """Newton iterations of a Newmark/HHT step (`System`, `Step`, `Trial`, `Work`, `Settings`):
+    the predictor from the committed state, then iterations until the test's norm is within
+    its tolerance. Returns (status, iterations)."""
+    c_c, alpha, tol = settings.c_c, settings.alpha, settings.tol
+    k, r, r_new, dq = work.k, work.r, work.r_new, work.dq
     s = 1.0 + alpha
-    _predict(arrays, fs[0])
-    if _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r) != 0:
+    newmark_predict(step.q_n, step.v_n, step.a_n, settings.dt, trial.q, trial.v, trial.a)
+    if _evaluate(evaluate, groups, system, step, trial, work, settings, r) != 0:
         return ELEMENT_FAILED, 0
-    for it in range(1, max_iter + 1):
-        k[:, :] = a0
+    for it in range(1, settings.max_iter + 1):
+        k[:, :] = system.a0
         assemble(groups, s, s * c_c, k)
-        if lu_solve(k, r, scale, pivot_tol, dq, last) != 0:
+        if lu_solve(k, r, work.scale, settings.pivot_tolerance, dq, work.last) != 0:
             return SINGULAR, it
-        _move(arrays, dq, 1.0, c_c, c_m)
-        if _evaluate(evaluate, groups, arrays, f_el, alpha, damped, r_new) != 0:
+        _move(trial, dq, 1.0, settings)
+        if _evaluate(evaluate, groups, system, step, trial, work, settings, r_new) != 0:
             return ELEMENT_FAILED, it
-        if search:
-            eta = _line_search(evaluate, groups, arrays, f_el, fs, dq, r, r_new, r_trial)
+        if settings.search:
+            eta = _line_search(evaluate, groups, system, step, trial, work, settings)
             for i in range(len(dq)):
                 dq[i] *= eta
         if not _finite(r_new):
             return NOT_FINITE, it
-        if kind == 0:
-            norm = math.sqrt(_dot(dq, dq))
-        elif kind == 1:
-            norm = math.sqrt(_dot(r_new, r_new))
-        else:
-            norm = 0.5 * abs(_dot(dq, r))
-        norms[it - 1] = norm
+        norm = convergence_norm(settings.test, dq, r, r_new)
+        work.norms[it - 1] = norm
         if norm <= tol:
-            csr_product(arrays[24], arrays[25], arrays[26], arrays[7], arrays[27], 1.0, False)
-            csr_product(arrays[24], arrays[25], arrays[26], arrays[8], arrays[28], 1.0, False)
+            csr_product(system.t_indptr, system.t_indices, system.t_data, trial.q,
+                        trial.u_full, 1.0, False)
+            csr_product(system.t_indptr, system.t_indices, system.t_data, trial.v,
+                        trial.v_full, 1.0, False)
             return CONVERGED, it
         if not np.isfinite(norm):
             return DIVERGED, it
         r[:] = r_new
-    return NOT_CONVERGED, max_iter
+    return NOT_CONVERGED, settings.max_iter
 
 
 # ---------------------------------------------------------------------- generated module
 _HEAD = '''"""Generated by fem.compiled_newton for one combination of element kernels."""
-from fem.compiled_newton import gather, newton_hht, scatter_matrix, scatter_vector
+from fem.compiled_newton import (Group, Settings, Step, System, Trial, Work, gather,
+                                 newton_hht, scatter_matrix, scatter_vector)
 from fem.jit import inner, kernel
 '''
 _STEP = '''
 
 @kernel
-def step(groups, arrays, fs, ints):
-    return newton_hht(evaluate, assemble, groups, arrays, fs, ints)
+def step(groups, system, loads, trial, work, settings):
+    return newton_hht(evaluate, assemble, groups, System(*system), Step(*loads),
+                      Trial(*trial), Work(*work), Settings(*settings))
 '''
 
 
 def _source(kernels) -> str:
-    lines = [_HEAD, f"# {__name__}: {_file_digest(sys.modules[__name__])}"]  # the inlined loop
+    lines = [_HEAD] + [f"# {m.__name__}: {_file_digest(m)}"  # the inlined loop
+                       for m in (sys.modules[__name__], formulas)]
     for i, k in enumerate(kernels):
         module = k.py_func.__module__
         # the step links the kernels' code in and numba checks only this file's time stamp:
@@ -365,16 +334,17 @@ def _source(kernels) -> str:
                   f"from {module} import {k.py_func.__name__} as kernel_{i}"]
     lines += ["", "", "@inner", "def evaluate(groups, q, v, f_el):"]
     for i in range(len(kernels)):
-        lines += [f"    g = groups[{i}]",
-                  "    gather(g[0], g[1], g[2], q, g[3])",
-                  "    gather(g[0], g[1], g[2], v, g[4])",
-                  f"    if kernel_{i}(g[3], g[4], g[5]) != 0:",
+        lines += [f"    g = Group(*groups[{i}])",
+                  "    gather(g.indptr, g.indices, g.coef, q, g.u)",
+                  "    gather(g.indptr, g.indices, g.coef, v, g.v)",
+                  f"    if kernel_{i}(g.u, g.v, g.args) != 0:",
                   f"        return {i + 1}",
-                  "    scatter_vector(g[0], g[1], g[2], g[6], f_el)"]
+                  "    scatter_vector(g.indptr, g.indices, g.coef, g.force, f_el)"]
     lines += ["    return 0", "", "", "@inner", "def assemble(groups, c_k, c_c, out):"]
     for i in range(len(kernels)):
-        lines += [f"    g = groups[{i}]",
-                  "    scatter_matrix(g[0], g[1], g[2], g[7], g[8], c_k, c_c, out)"]
+        lines += [f"    g = Group(*groups[{i}])",
+                  "    scatter_matrix(g.indptr, g.indices, g.coef, g.stiffness, g.damping, c_k, "
+                  "c_c, out)"]
     return "\n".join(lines + ["    return"]) + "\n" + _STEP
 
 
@@ -453,27 +423,32 @@ class DenseSystem:
         self.groups = groups  # no reference to the domain: it is the cache's weak key
         self.mass = domain.mass_matrix().toarray()
         self.k_linear = domain.matrix(domain.linear_stiffness_data()).toarray()
-        t_f = sp.csr_matrix(domain.dofmap.T_f)
-        full = operator(t_f)
+        full = operator(sp.csr_matrix(domain.dofmap.T_f))
         self.t_f = (full.indptr, full.indices, full.data)
+        t_f = sp.csr_matrix(domain.dofmap.T_f)
         self.maps = []
         for g in groups:
             idx = domain.group_dofs[domain.groups.index(g)]
             g_map = t_f[idx.ravel()].tocsr()
             g_map.sort_indices()
-            self.maps.append((g_map.indptr.astype(np.int64), g_map.indices.astype(np.int64),
-                              g_map.data.astype(float), np.empty(idx.shape), np.empty(idx.shape)))
-        # K, scale, f_el, r, r_new, r_trial, dq, and the LU's row ends
-        self.work = (np.empty((n, n)), *(np.empty(n) for _ in range(6)),
-                     np.empty(n, np.int64))
-        self._norms = np.empty(0)
-        self._constant_key = None
+            self.maps.append({"indptr": g_map.indptr.astype(np.int64),
+                              "indices": g_map.indices.astype(np.int64),
+                              "coef": g_map.data.astype(float), "u": np.empty(idx.shape),
+                              "v": np.empty(idx.shape)})
+        self.n = n
+        self._work = None
+        self._system_key = None
 
-    def norms(self, max_iter: int) -> np.ndarray:
-        """The buffer of a solve's norms (`max_iter` long)."""
-        if len(self._norms) != max_iter:
-            self._norms = np.empty(max_iter)
-        return self._norms
+    def work(self, max_iter: int) -> tuple:
+        """The `Work` arrays, norms `max_iter` long, and the same as a plain tuple."""
+        if self._work is None or len(self._work.norms) != max_iter:
+            n = self.n
+            self._work = Work(k=np.empty((n, n)), scale=np.empty(n), last=np.empty(n, np.int64),
+                              f_el=np.empty(n), inertia=np.empty(n), r=np.empty(n),
+                              r_new=np.empty(n), r_trial=np.empty(n), dq=np.empty(n),
+                              norms=np.empty(max_iter))
+            self._work_tuple = tuple(self._work)
+        return self._work, self._work_tuple
 
     @staticmethod
     def for_domain(domain):
@@ -482,17 +457,19 @@ class DenseSystem:
             cached = _systems[domain] = _Qualification(domain)
         return cached.system
 
-    def constant(self, c_m: float, s: float, c_c: float, damping) -> tuple:
-        """(A0, C or empty): the constant part c_m M + s (K_lin + c_c C) of the effective
-        tangent, kept while the coefficients and the damping matrix object are unchanged."""
+    def system(self, c_m: float, s: float, c_c: float, damping) -> tuple:
+        """The `System` (as a tuple) with A0 = c_m M + s (K_lin + c_c C), kept while the
+        coefficients and the damping matrix object are unchanged."""
         key = (c_m, s, c_c)
-        if self._constant_key != key or self._damping is not damping:
-            c = damping.toarray() if damping is not None else np.empty((0, 0))
-            a0 = c_m * self.mass + s * self.k_linear
-            if damping is not None:
-                a0 += (s * c_c) * c
-            self._constant, self._constant_key, self._damping = (a0, c), key, damping
-        return self._constant
+        if self._system_key != key or self._damping is not damping:
+            c = damping.toarray() if damping is not None else None
+            a0 = effective_constant(self.mass, self.k_linear, c, c_m, s, c_c)
+            self._system = tuple(System(
+                mass=self.mass, k_linear=self.k_linear,
+                damping=c if c is not None else np.empty((0, 0)), a0=a0,
+                t_indptr=self.t_f[0], t_indices=self.t_f[1], t_data=self.t_f[2]))
+            self._system_key, self._damping = key, damping
+        return self._system
 
 
 class _Qualification:
@@ -528,7 +505,8 @@ _systems: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def run_step(newton, integrator, terms) -> int | None:
     """Newton's iterations of the step `integrator` has just predicted, compiled; the number
     of iterations, or None when the step must run on the Python path (`Newton.step`).
-    `terms`: the integrator's ``compiled_terms()``."""
+    `terms`: the integrator's ``compiled_terms()``; `newton.test` has a compiled norm
+    (``compiled_norm()``)."""
     domain = integrator.domain
     system = DenseSystem.for_domain(domain)
     if system is None:
@@ -540,32 +518,34 @@ def run_step(newton, integrator, terms) -> int | None:
             return None
         kernel, args, force, stiffness, damping = update
         kernels.append(kernel)
-        groups.append((*g_map, args, force, stiffness,
-                       _NO_DAMPING if damping is None else damping))
+        groups.append(tuple(Group(**g_map, args=args, force=force, stiffness=stiffness,
+                                  damping=_NO_DAMPING if damping is None else damping)))
     step = step_function(tuple(kernels))
     if step is None:
         return None
     dt, c_c, c_m, alpha, p, p_n, g_n, damping = terms
-    a0, c_damping = system.constant(c_m, 1.0 + alpha, c_c, damping)
     tr, c = domain.trial, domain.committed
     test, search = newton.test, newton.line_search
-    f_d, f = np.empty(domain.nfree), np.empty(domain.nfree)
-    u_full, v_full = np.empty(domain.nall), np.empty(domain.nall)
-    norms = system.norms(test.max_iter)
-    searched = (0.5, 0.1, 10.0, 0.0) if search is None else (
-        search.tolerance, search.min_eta, search.max_eta, float(search.max_iter))
-    status, its = step(tuple(groups),
-                       (system.mass, system.k_linear, c_damping, a0, p, p_n, g_n, tr.q, tr.qd,
-                        tr.qdd, f_d, f, norms, *system.work, c.q, c.qd, c.qdd, *system.t_f,
-                        u_full, v_full),
-                       (dt, c_c, c_m, alpha, test.tol, *searched, PIVOT_TOLERANCE),
-                       (TESTS[type(test).__name__], test.max_iter, search is not None))
+    n = domain.nfree
+    trial = Trial(q=tr.q, v=tr.qd, a=tr.qdd, f_d=np.empty(n), f=np.empty(n),
+                  u_full=np.empty(domain.nall), v_full=np.empty(domain.nall))
+    work, work_tuple = system.work(test.max_iter)
+    ls = search or _NO_SEARCH
+    loads = Step(p=p, p_n=p_n, g_n=g_n, q_n=c.q, v_n=c.qd, a_n=c.qdd)
+    settings = Settings(dt, c_c, c_m, alpha, test=test.compiled_norm(), tol=test.tol,
+                        max_iter=test.max_iter, search=search is not None,
+                        ls_tolerance=ls.tolerance, ls_min_eta=ls.min_eta,
+                        ls_max_eta=ls.max_eta, ls_max_iter=ls.max_iter,
+                        pivot_tolerance=PIVOT_TOLERANCE)
+    status, its = step(tuple(groups), system.system(c_m, 1.0 + alpha, c_c, damping),
+                       tuple(loads), tuple(trial), work_tuple, tuple(settings))
     if status != CONVERGED:
         return None
-    test.norms = norms[:its].tolist()
-    domain.set_full_trial(u_full, v_full)
-    integrator.set_trial_forces(f_d, f)
+    test.norms = work.norms[:its].tolist()
+    domain.set_full_trial(trial.u_full, trial.v_full)
+    integrator.set_trial_forces(trial.f_d, trial.f)
     return its
 
 
 _NO_DAMPING = np.empty((0, 0, 0))
+_NO_SEARCH = SimpleNamespace(tolerance=0.8, min_eta=0.1, max_eta=10.0, max_iter=0)  # unused

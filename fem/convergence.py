@@ -4,19 +4,23 @@ A test is given, at every iteration, the increment ``dq`` just applied, the unba
 (``r_before``, the right-hand side that produced ``dq``) and after it (``r_after``). It records
 its norm in `norms` and says whether the iteration has converged. Tolerances are absolute, in
 model units (length for displacements, force for unbalance, force x length for energy); the
-``Relative*`` variants divide by the first iteration's value and are dimensionless.
+``Relative*`` variants divide by the first iteration's value and are dimensionless. The norms
+are those of `fem.step_formulas` (`convergence_norm`), which the compiled Newton step
+(`fem.compiled_newton`) computes too.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 
 import numpy as np
+
+from fem import step_formulas
 
 
 class ConvergenceTest:
     name = "?"
+    kind: int | None = None  # the code of its norm in fem.step_formulas (None: `norm` below)
 
     def __init__(self, tol: float, max_iter: int = 25):
         if not tol > 0:
@@ -30,7 +34,19 @@ class ConvergenceTest:
         self.norms = []
 
     def norm(self, dq, r_before, r_after) -> float:
-        raise NotImplementedError
+        if self.kind is None:
+            raise NotImplementedError
+        return step_formulas.convergence_norm(self.kind, dq, r_before, r_after)
+
+    def compiled_norm(self) -> int | None:
+        """The code of this test's norm (`fem.step_formulas.convergence_norm`) when the test is
+        that norm against `tol` and nothing else, so a compiled Newton step may run it; None
+        (a relative test, a subclass with its own norm or check) when not."""
+        cls = type(self)
+        if cls.norm is ConvergenceTest.norm and cls.check is ConvergenceTest.check \
+                and cls.start is ConvergenceTest.start:
+            return self.kind
+        return None
 
     def check(self, dq: np.ndarray, r_before: np.ndarray, r_after: np.ndarray) -> bool:
         value = float(self.norm(dq, r_before, r_after))
@@ -46,27 +62,21 @@ class NormDispIncr(ConvergenceTest):
     """2-norm of the displacement increment."""
 
     name = "displacement increment"
-
-    def norm(self, dq, r_before, r_after):
-        return math.sqrt(dq @ dq)
+    kind = step_formulas.NORM_DISP_INCR
 
 
 class NormUnbalance(ConvergenceTest):
     """2-norm of the unbalanced force after the increment."""
 
     name = "unbalanced force"
-
-    def norm(self, dq, r_before, r_after):
-        return np.linalg.norm(r_after)
+    kind = step_formulas.NORM_UNBALANCE
 
 
 class EnergyIncr(ConvergenceTest):
     """Energy of the increment, |dq . r_before| / 2."""
 
     name = "energy increment"
-
-    def norm(self, dq, r_before, r_after):
-        return 0.5 * abs(float(np.dot(dq, r_before)))
+    kind = step_formulas.ENERGY_INCR
 
 
 class _Relative(ConvergenceTest):

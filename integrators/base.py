@@ -18,6 +18,7 @@ import numpy as np
 from fem.assembler import operator
 from fem.damping import LowRankTangent
 from fem.groundmotion import effective_force
+from fem.step_formulas import effective_constant
 
 log = logging.getLogger(__name__)
 
@@ -156,9 +157,8 @@ class DynamicIntegrator(Integrator):
         c = self.damping.data if self.damping is not None else None
         key = (kind, c_m, scale, c_c)
         if self._constant_key != key or self._constant_damping is not c:
-            data = c_m * self.mass_data + scale * d.linear_stiffness_data()
-            if c is not None:
-                data += (scale * c_c) * c
+            data = effective_constant(self.mass_data, d.linear_stiffness_data(), c, c_m, scale,
+                                      c_c)
             self._constant, self._constant_key, self._constant_damping = data, key, c
         data = d.add_tangent_data(self._constant.copy(), kind, scale,
                                   scale * c_c if kind == "tangent" else None)

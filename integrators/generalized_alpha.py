@@ -34,6 +34,7 @@ import numpy as np
 from fem.integrators.base import DynamicIntegrator
 
 from fem.errors import ModelError
+from fem.step_formulas import newmark_correct, newmark_predict
 
 
 class GeneralizedAlpha(DynamicIntegrator):
@@ -74,12 +75,15 @@ class GeneralizedAlpha(DynamicIntegrator):
         self.c_m = 1.0 / (self.beta * dt * dt)
         self._a_n = c.qdd.copy()
         self._p = self.external(c.time + dt)
-        self._set_trial(c.q + dt * c.qd + 0.5 * dt * dt * c.qdd, c.qd + dt * c.qdd,
-                        c.qdd.copy(), c.time + dt)
+        q, v, a = (np.empty_like(c.q) for _ in range(3))
+        newmark_predict(c.q, c.qd, c.qdd, dt, q, v, a)
+        self._set_trial(q, v, a, c.time + dt)
 
     def update(self, dq: np.ndarray) -> None:
         tr = self.domain.trial
-        self._set_trial(tr.q + dq, tr.qd + self.c_c * dq, tr.qdd + self.c_m * dq)
+        q, v, a = (np.empty_like(tr.q) for _ in range(3))
+        newmark_correct(tr.q, tr.qd, tr.qdd, dq, 1.0, self.c_c, self.c_m, q, v, a)
+        self._set_trial(q, v, a)
 
     def form_unbalance(self) -> np.ndarray:
         am, af = self.alpha_m, self.alpha_f

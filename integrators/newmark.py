@@ -24,6 +24,9 @@ G = f_d + F. Elements receive the Newmark trial velocity v_{n+1} with q_{n+1}.
 
 Predictor: q_{n+1} = q_n + dt v_n + dt^2/2 a_n, which makes a_{n+1} = a_n and
 v_{n+1} = v_n + dt a_n for any beta, gamma.
+
+The predictor, corrector and unbalance are `fem.step_formulas`', which the compiled Newton step
+(`fem.compiled_newton`) runs too.
 """
 
 from __future__ import annotations
@@ -35,19 +38,9 @@ import numpy as np
 from fem.integrators.base import DynamicIntegrator
 
 from fem.errors import ModelError
-from fem.jit import kernel
+from fem.step_formulas import hht_unbalance, newmark_correct, newmark_predict
 
 log = logging.getLogger(__name__)
-
-
-@kernel
-def _unbalance(p, f_d, f, p_n, g_n, inertia, alpha):
-    """(1 + alpha)(P - f_d - F) - alpha (P_n - G_n) - M a, in one pass."""
-    out = np.empty_like(p)
-    for i in range(len(p)):
-        out[i] = ((1.0 + alpha) * (p[i] - f_d[i] - f[i]) - alpha * (p_n[i] - g_n[i])
-                  - inertia[i])
-    return out
 
 
 class Newmark(DynamicIntegrator):
@@ -89,8 +82,9 @@ class Newmark(DynamicIntegrator):
         if not predict:
             self._set_trial(self.domain.trial.q, time=c.time + dt, elements=False)
             return
-        q = c.q + dt * c.qd + 0.5 * dt * dt * c.qdd
-        self._set_trial(q, c.qd + dt * c.qdd, c.qdd.copy(), c.time + dt)
+        q, v, a = (np.empty_like(c.q) for _ in range(3))
+        newmark_predict(c.q, c.qd, c.qdd, dt, q, v, a)
+        self._set_trial(q, v, a, c.time + dt)
 
     def compiles(self) -> bool:
         """Whether `fem.compiled_newton` may solve this integrator's steps: its equations are
@@ -111,12 +105,16 @@ class Newmark(DynamicIntegrator):
 
     def update(self, dq: np.ndarray) -> None:
         tr = self.domain.trial
-        self._set_trial(tr.q + dq, tr.qd + self.c_c * dq, tr.qdd + self.c_m * dq)
+        q, v, a = (np.empty_like(tr.q) for _ in range(3))
+        newmark_correct(tr.q, tr.qd, tr.qdd, dq, 1.0, self.c_c, self.c_m, q, v, a)
+        self._set_trial(q, v, a)
 
     def form_unbalance(self) -> np.ndarray:
         f_d, f = self.trial_forces()
-        return _unbalance(self._p, f_d, f, self._p_n, self._g_n, self.inertia(
-            self.domain.trial.qdd), self.alpha)
+        out = np.empty_like(f)
+        hht_unbalance(self._p, f_d, f, self._p_n, self._g_n,
+                      self.inertia(self.domain.trial.qdd), self.alpha, out)
+        return out
 
     def form_tangent(self, kind: str = "tangent"):
         """K_eff = c_m M + (1 + alpha)(K + c_c (C + C_T))."""
