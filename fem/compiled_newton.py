@@ -2,16 +2,19 @@
 
 For a model of up to `fem.linsolve.DENSE_LIMIT` free DOFs without imposed displacements,
 integrated by `Newmark` / `HHT` (the integrator's ``compiles``) with plain Newton, with or
-without its `LineSearch`, and a `NormDispIncr`, `NormUnbalance` or `EnergyIncr` test, whose
-nonlinear element groups all provide a compiled update (``compiled_update``, below), the
-iterations of a step - element updates, assembly of the unbalance and of the effective tangent
-into a dense matrix, LU with partial pivoting and the pivot test of `fem.linsolve`, the line
-search, the convergence test - run in one compiled call. Python keeps the model, the predictor
-and loads, the fallbacks, the commit and the recording. The equations are those of
-`fem.integrators.newmark` and `fem.algorithms.Newton` (results agree to round-off); a step the
-compiled loop cannot finish (no convergence, an element that fails, a singular or non-finite
-system) is handed back, and `Newton.step` runs it again on the Python hooks, whose error names
-the DOF and the elements, or whose fallbacks take over.
+without its `LineSearch`, and a test with a compiled norm (``compiled_norm()``: `NormDispIncr`,
+`NormUnbalance`, `EnergyIncr`), whose nonlinear element groups all provide a compiled update
+(``compiled_update``, below), the iterations of a step - the predictor, element updates,
+assembly of the unbalance and of the effective tangent into a dense matrix, LU with partial
+pivoting and the pivot test of `fem.linsolve`, the line search, the convergence test - run in
+one compiled call. Python keeps the model, the loads, the fallbacks, the commit and the
+recording. The formulas (predictor, corrector, unbalance, the effective tangent's constant
+part, the norms, the line search's decisions) are `fem.step_formulas`', the functions the
+Python hooks call too, and the iteration is that of `fem.algorithms.Newton`: results agree to
+round-off (the dense assembly and LU add in another order). A step the compiled loop cannot
+finish (no convergence, an element that fails, a singular or non-finite system) is handed
+back, and `Newton.step` runs it again on the Python hooks, whose error names the DOF and the
+elements, or whose fallbacks take over.
 
 Element group protocol (docs/plugins.md): ``compiled_update() -> (kernel, args, force,
 stiffness, damping)`` or None, called once per step after ``begin_step``. ``kernel(u, v, args)``,
@@ -27,6 +30,7 @@ combination of kernels, into the kernel cache folder (`fem.jit`), and cached lik
 (its first compilation takes ~10 s, most of it LLVM optimizing the linked element kernels).
 The loop functions that receive the generated ones are inlined into the generated step: passed
 on to a function compiled on its own, a kernel becomes a run-time value that numba cannot cache.
+The step's data are named tuples (`Group`, `System`, `Step`, `Trial`, `Work`, `Settings`).
 """
 
 from __future__ import annotations
@@ -166,29 +170,41 @@ def lu_solve(a, b, scale, tol, x, last):
 
 
 # ---------------------------------------------------------------------- the step's data
-# Python builds these by name and hands them over as plain tuples (numba types a tuple in C, a
-# named tuple in Python: ~6 us more per call); the generated step names them again.
-Group = namedtuple("Group", "indptr indices coef u v args force stiffness damping")
-Group.__doc__ = """A nonlinear element group: the CSR map G (n d, nfree) from the reduced DOFs
-to its element DOFs, the elements' u, v (n, d), its kernel's args, and the arrays its kernel
-writes: force (n, d), stiffness and damping dF/dv (n, d, d; damping empty: none)."""
-System = namedtuple("System", "mass k_linear damping a0 t_indptr t_indices t_data")
-System.__doc__ = """Dense M and K of the linear groups, C (empty: no damping), the constant part
-A0 = c_m M + s (K_lin + c_c C) of the effective tangent, and T_f (CSR) to the full vectors."""
-Step = namedtuple("Step", "p p_n g_n q_n v_n a_n")
-Step.__doc__ = """The step's load P, and P_n, G_n = f_d + F and q, v, a of the committed state."""
-Trial = namedtuple("Trial", "q v a f_d f u_full v_full")
-Trial.__doc__ = """The trial state (the domain's arrays, from the predictor on) and what the step
-leaves of it: f_d = C v, F of the final state and, when it converged, U = T_f q, V = T_f v."""
-Work = namedtuple("Work", "k scale last f_el inertia r r_new r_trial dq norms")
-Work.__doc__ = """Work arrays: the effective tangent K (LU in place), the LU's column scales
-and row ends, f_el = G^T f, M a, the unbalances before, after and at a line-search trial, the
-increment, and each iteration's norm."""
-Settings = namedtuple("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
-                                  "ls_min_eta ls_max_eta ls_max_iter pivot_tolerance")
-Settings.__doc__ = """The integrator's dt, c_c, c_m, alpha; the convergence test (its norm's
-code in `fem.step_formulas`, tolerance, iteration limit); whether to search and the line
-search's settings; the pivot test of `fem.linsolve`."""
+def _record(name: str, fields: str, doc: str):
+    """A named tuple class for the compiled step, with ``plain(**fields)``: the same values as
+    a plain tuple in the class's order. Python hands plain tuples over (numba types a tuple in
+    C; a named one costs ~6 us more per call, and building one ~1 us more than ``plain``); the
+    generated step names them again (``System(*system)``)."""
+    cls = namedtuple(name, fields)
+    cls.__doc__ = doc
+    names = ", ".join(cls._fields)
+    namespace: dict = {}
+    exec(f"def plain(*, {names}):\n    return ({names},)\n", namespace)
+    cls.plain = staticmethod(namespace["plain"])
+    return cls
+
+
+Group = _record("Group", "indptr indices coef u v args force stiffness damping", """A nonlinear
+element group: the CSR map G (n d, nfree) from the reduced DOFs to its element DOFs, the
+elements' u, v (n, d), its kernel's args, and the arrays its kernel writes: force (n, d),
+stiffness and damping dF/dv (n, d, d; damping empty: none).""")
+System = _record("System", "mass k_linear damping a0 t_indptr t_indices t_data", """Dense M and
+K of the linear groups, C (empty: no damping), the constant part A0 = c_m M + s (K_lin + c_c C)
+of the effective tangent, and T_f (CSR) to the full vectors.""")
+Step = _record("Step", "p p_n g_n q_n v_n a_n", """The step's load P, and P_n, G_n = f_d + F and
+q, v, a of the committed state.""")
+Trial = _record("Trial", "q v a f_d f u_full v_full", """The trial state (the domain's arrays,
+from the predictor on) and what the step leaves of it: f_d = C v, F of the final state and,
+when it converged, U = T_f q, V = T_f v.""")
+Work = _record("Work", "k scale last f_el inertia r r_new r_trial dq norms", """Work arrays: the
+effective tangent K (LU in place), the LU's column scales and row ends, f_el = G^T f, M a, the
+unbalances before, after and at a line-search trial, the increment, and each iteration's
+norm.""")
+Settings = _record("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
+                   "ls_min_eta ls_max_eta ls_max_iter pivot_tolerance", """The integrator's dt,
+c_c, c_m, alpha; the convergence test (its norm's code in `fem.step_formulas`, tolerance,
+iteration limit); whether to search and the line search's settings; the pivot test of
+`fem.linsolve`.""")
 
 
 @inner
@@ -436,19 +452,19 @@ class DenseSystem:
                               "coef": g_map.data.astype(float), "u": np.empty(idx.shape),
                               "v": np.empty(idx.shape)})
         self.n = n
-        self._work = None
+        self._work = self.norms = None
         self._system_key = None
 
     def work(self, max_iter: int) -> tuple:
-        """The `Work` arrays, norms `max_iter` long, and the same as a plain tuple."""
-        if self._work is None or len(self._work.norms) != max_iter:
+        """The `Work` arrays (`Work.plain`), `norms` (the iterations' norms) `max_iter` long."""
+        if self._work is None or len(self.norms) != max_iter:
             n = self.n
-            self._work = Work(k=np.empty((n, n)), scale=np.empty(n), last=np.empty(n, np.int64),
-                              f_el=np.empty(n), inertia=np.empty(n), r=np.empty(n),
-                              r_new=np.empty(n), r_trial=np.empty(n), dq=np.empty(n),
-                              norms=np.empty(max_iter))
-            self._work_tuple = tuple(self._work)
-        return self._work, self._work_tuple
+            self.norms = np.empty(max_iter)
+            self._work = Work.plain(
+                k=np.empty((n, n)), scale=np.empty(n), last=np.empty(n, np.int64),
+                f_el=np.empty(n), inertia=np.empty(n), r=np.empty(n), r_new=np.empty(n),
+                r_trial=np.empty(n), dq=np.empty(n), norms=self.norms)
+        return self._work
 
     @staticmethod
     def for_domain(domain):
@@ -458,16 +474,16 @@ class DenseSystem:
         return cached.system
 
     def system(self, c_m: float, s: float, c_c: float, damping) -> tuple:
-        """The `System` (as a tuple) with A0 = c_m M + s (K_lin + c_c C), kept while the
+        """The `System` (`System.plain`) with A0 = c_m M + s (K_lin + c_c C), kept while the
         coefficients and the damping matrix object are unchanged."""
         key = (c_m, s, c_c)
         if self._system_key != key or self._damping is not damping:
             c = damping.toarray() if damping is not None else None
             a0 = effective_constant(self.mass, self.k_linear, c, c_m, s, c_c)
-            self._system = tuple(System(
+            self._system = System.plain(
                 mass=self.mass, k_linear=self.k_linear,
                 damping=c if c is not None else np.empty((0, 0)), a0=a0,
-                t_indptr=self.t_f[0], t_indices=self.t_f[1], t_data=self.t_f[2]))
+                t_indptr=self.t_f[0], t_indices=self.t_f[1], t_data=self.t_f[2])
             self._system_key, self._damping = key, damping
         return self._system
 
@@ -506,7 +522,7 @@ def run_step(newton, integrator, terms) -> int | None:
     """Newton's iterations of the step `integrator` has just predicted, compiled; the number
     of iterations, or None when the step must run on the Python path (`Newton.step`).
     `terms`: the integrator's ``compiled_terms()``; `newton.test` has a compiled norm
-    (``compiled_norm()``)."""
+    (``compiled_norm()``, checked by `Newton.step`)."""
     domain = integrator.domain
     system = DenseSystem.for_domain(domain)
     if system is None:
@@ -518,8 +534,8 @@ def run_step(newton, integrator, terms) -> int | None:
             return None
         kernel, args, force, stiffness, damping = update
         kernels.append(kernel)
-        groups.append(tuple(Group(**g_map, args=args, force=force, stiffness=stiffness,
-                                  damping=_NO_DAMPING if damping is None else damping)))
+        groups.append(Group.plain(**g_map, args=args, force=force, stiffness=stiffness,
+                                  damping=_NO_DAMPING if damping is None else damping))
     step = step_function(tuple(kernels))
     if step is None:
         return None
@@ -527,23 +543,23 @@ def run_step(newton, integrator, terms) -> int | None:
     tr, c = domain.trial, domain.committed
     test, search = newton.test, newton.line_search
     n = domain.nfree
-    trial = Trial(q=tr.q, v=tr.qd, a=tr.qdd, f_d=np.empty(n), f=np.empty(n),
-                  u_full=np.empty(domain.nall), v_full=np.empty(domain.nall))
-    work, work_tuple = system.work(test.max_iter)
+    f_d, f, u_full, v_full = np.empty(n), np.empty(n), np.empty(domain.nall), np.empty(domain.nall)
     ls = search or _NO_SEARCH
-    loads = Step(p=p, p_n=p_n, g_n=g_n, q_n=c.q, v_n=c.qd, a_n=c.qdd)
-    settings = Settings(dt, c_c, c_m, alpha, test=test.compiled_norm(), tol=test.tol,
-                        max_iter=test.max_iter, search=search is not None,
-                        ls_tolerance=ls.tolerance, ls_min_eta=ls.min_eta,
-                        ls_max_eta=ls.max_eta, ls_max_iter=ls.max_iter,
-                        pivot_tolerance=PIVOT_TOLERANCE)
-    status, its = step(tuple(groups), system.system(c_m, 1.0 + alpha, c_c, damping),
-                       tuple(loads), tuple(trial), work_tuple, tuple(settings))
+    status, its = step(
+        tuple(groups), system.system(c_m, 1.0 + alpha, c_c, damping),
+        Step.plain(p=p, p_n=p_n, g_n=g_n, q_n=c.q, v_n=c.qd, a_n=c.qdd),
+        Trial.plain(q=tr.q, v=tr.qd, a=tr.qdd, f_d=f_d, f=f, u_full=u_full, v_full=v_full),
+        system.work(test.max_iter),
+        Settings.plain(dt=dt, c_c=c_c, c_m=c_m, alpha=alpha, test=test.kind, tol=test.tol,
+                       max_iter=test.max_iter, search=search is not None,
+                       ls_tolerance=ls.tolerance, ls_min_eta=ls.min_eta,
+                       ls_max_eta=ls.max_eta, ls_max_iter=ls.max_iter,
+                       pivot_tolerance=PIVOT_TOLERANCE))
     if status != CONVERGED:
         return None
-    test.norms = work.norms[:its].tolist()
-    domain.set_full_trial(trial.u_full, trial.v_full)
-    integrator.set_trial_forces(trial.f_d, trial.f)
+    test.norms = system.norms[:its].tolist()
+    domain.set_full_trial(u_full, v_full)
+    integrator.set_trial_forces(f_d, f)
     return its
 
 
