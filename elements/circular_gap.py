@@ -25,7 +25,7 @@ from fem.elements.base import Param, non_negative, positive
 from fem.elements.gap import overrun_text
 from fem.elements.link import TwoNodeLink, basic_values, global_force, global_matrix
 
-from fem.jit import kernel
+from fem.jit import kernel, record
 
 
 @kernel
@@ -102,8 +102,9 @@ class CircularGap(TwoNodeLink):
     def compiled_update(self):
         """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         self.new_outputs(False)
-        args = (self.b, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb, self.closed,
-                self.radial, self.energy, self.force, self.stiffness)
+        args = UpdateArgs.plain(b=self.b, gap=self.p["gap"], k=self.p["k"], ub=self.ub,
+                                qb=self.qb, kb=self.kb, closed=self.closed, radial=self.radial,
+                                energy=self.energy, force=self.force, stiffness=self.stiffness)
         return _update_args, args, self.force, self.stiffness, None
 
     def update(self, u, v):
@@ -147,8 +148,15 @@ class CircularGap(TwoNodeLink):
         return super().get_response(name)
 
 
+UpdateArgs = record("UpdateArgs", "b gap k ub qb kb closed radial energy force stiffness",
+                    """The arguments of `circular_gap_update` but u
+(`CircularGap.compiled_update`).""")
+
+
 @kernel
-def _update_args(u, v, a):
-    """`circular_gap_update` with the arguments of `CircularGap.compiled_update`; always 0."""
-    circular_gap_update(a[0], u, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10])
+def _update_args(u, v, args):
+    """`circular_gap_update` with the `UpdateArgs` of `CircularGap.compiled_update`; always 0."""
+    a = UpdateArgs(*args)
+    circular_gap_update(a.b, u, a.gap, a.k, a.ub, a.qb, a.kb, a.closed, a.radial, a.energy,
+                        a.force, a.stiffness)
     return 0

@@ -96,7 +96,7 @@ from fem.materials.friction import VelocityDependent, velocity_dependent
 from fem.materials.plastic_friction import PlasticFriction, return_map, trial_direction
 
 from fem.errors import ElementError
-from fem.jit import kernel
+from fem.jit import kernel, record
 
 HYSTERESIS = ("bouc_wen", "plastic")
 
@@ -341,11 +341,13 @@ class FPLink(TwoNodeLink):
         """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         bw, pl, rated = self.bouc_wen, self.plastic, self.rate_dependent
         self.new_outputs(rated)
-        args = (self.b, self.constants, self.plastic_mask, self.row, rated, bw.max_iter, bw.tol,
-                bw.z_c, bw.u_c, bw.z, bw.u, pl.up_c, pl.up, self.ub, self.vb, self.qb, self.kb,
-                self.cb if rated else NO_MATRIX, self.z, self.f, self.N, self.sliding,
-                self.force, self.stiffness, self.damping_matrix if rated else NO_MATRIX,
-                self._status)
+        args = UpdateArgs.plain(
+            b=self.b, constants=self.constants, plastic=self.plastic_mask, row=self.row,
+            rate_dependent=rated, max_iter=bw.max_iter, tol=bw.tol, z_c=bw.z_c, u_c=bw.u_c,
+            z_t=bw.z, u_t=bw.u, up_c=pl.up_c, up_t=pl.up, ub=self.ub, vb=self.vb, qb=self.qb,
+            kb=self.kb, cb=self.cb if rated else NO_MATRIX, z=self.z, f=self.f, N=self.N,
+            sliding=self.sliding, force=self.force, stiffness=self.stiffness,
+            damping=self.damping_matrix if rated else NO_MATRIX, status=self._status)
         return _update_args, args, self.force, self.stiffness, self.damping_matrix
 
     def update(self, u, v):
@@ -441,9 +443,17 @@ class FPLink(TwoNodeLink):
         return super().get_response(name)
 
 
+UpdateArgs = record("UpdateArgs", "b constants plastic row rate_dependent max_iter tol z_c u_c "
+                    "z_t u_t up_c up_t ub vb qb kb cb z f N sliding force stiffness damping "
+                    "status", """The arguments of `fp_link_update` but u, v
+(`FPLink.compiled_update` builds them, `fem.jit.record`).""")
+
+
 @kernel
-def _update_args(u, v, a):
-    """`fp_link_update` with the arguments of `FPLink.compiled_update`."""
-    return fp_link_update(a[0], u, v, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9],
-                          a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19],
-                          a[20], a[21], a[22], a[23], a[24], a[25])
+def _update_args(u, v, args):
+    """`fp_link_update` with the `UpdateArgs` of `FPLink.compiled_update`."""
+    a = UpdateArgs(*args)
+    return fp_link_update(a.b, u, v, a.constants, a.plastic, a.row, a.rate_dependent,
+                          a.max_iter, a.tol, a.z_c, a.u_c, a.z_t, a.u_t, a.up_c, a.up_t, a.ub,
+                          a.vb, a.qb, a.kb, a.cb, a.z, a.f, a.N, a.sliding, a.force,
+                          a.stiffness, a.damping, a.status)

@@ -26,7 +26,7 @@ from fem.elements.link import (
     global_matrix,
 )
 
-from fem.jit import kernel
+from fem.jit import kernel, record
 
 
 @kernel
@@ -86,8 +86,10 @@ class Gap(TwoNodeLink):
     def compiled_update(self):
         """(kernel, args, force, stiffness, damping) of this step (`fem.compiled_newton`)."""
         self.new_outputs(False)
-        args = (self.b, self.sign, self.p["gap"], self.p["k"], self.ub, self.qb, self.kb,
-                self.closed, self._penetration, self.force, self.stiffness)
+        args = UpdateArgs.plain(b=self.b, sign=self.sign, gap=self.p["gap"], k=self.p["k"],
+                                ub=self.ub, qb=self.qb, kb=self.kb, closed=self.closed,
+                                penetration=self._penetration, force=self.force,
+                                stiffness=self.stiffness)
         return _update_args, args, self.force, self.stiffness, None
 
     def update(self, u, v):
@@ -140,8 +142,14 @@ def overrun_text(type_name, tags, over, penetration, gap, limit: int) -> str:
             f"{gap[worst]:.4g})")
 
 
+UpdateArgs = record("UpdateArgs", "b sign gap k ub qb kb closed penetration force stiffness",
+                    """The arguments of `gap_update` but u (`Gap.compiled_update`).""")
+
+
 @kernel
-def _update_args(u, v, a):
-    """`gap_update` with the arguments of `Gap.compiled_update`; always 0 (cannot fail)."""
-    gap_update(a[0], u, a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10])
+def _update_args(u, v, args):
+    """`gap_update` with the `UpdateArgs` of `Gap.compiled_update`; always 0 (cannot fail)."""
+    a = UpdateArgs(*args)
+    gap_update(a.b, u, a.sign, a.gap, a.k, a.ub, a.qb, a.kb, a.closed, a.penetration, a.force,
+               a.stiffness)
     return 0

@@ -41,7 +41,6 @@ import os
 import sys
 import tempfile
 import weakref
-from collections import namedtuple
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -51,7 +50,7 @@ import scipy.sparse as sp
 
 from fem import step_formulas as formulas
 from fem.assembler import csr_product, operator
-from fem.jit import cache_trouble, inner
+from fem.jit import cache_trouble, inner, record
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE
 from fem.step_formulas import (
     convergence_norm,
@@ -170,37 +169,24 @@ def lu_solve(a, b, scale, tol, x, last):
 
 
 # ---------------------------------------------------------------------- the step's data
-def _record(name: str, fields: str, doc: str):
-    """A named tuple class for the compiled step, with ``plain(**fields)``: the same values as
-    a plain tuple in the class's order. Python hands plain tuples over (numba types a tuple in
-    C; a named one costs ~6 us more per call, and building one ~1 us more than ``plain``); the
-    generated step names them again (``System(*system)``)."""
-    cls = namedtuple(name, fields)
-    cls.__doc__ = doc
-    names = ", ".join(cls._fields)
-    namespace: dict = {}
-    exec(f"def plain(*, {names}):\n    return ({names},)\n", namespace)
-    cls.plain = staticmethod(namespace["plain"])
-    return cls
-
-
-Group = _record("Group", "indptr indices coef u v args force stiffness damping", """A nonlinear
+# built by name (`fem.jit.record`'s plain()), named again in the generated step
+Group = record("Group", "indptr indices coef u v args force stiffness damping", """A nonlinear
 element group: the CSR map G (n d, nfree) from the reduced DOFs to its element DOFs, the
 elements' u, v (n, d), its kernel's args, and the arrays its kernel writes: force (n, d),
 stiffness and damping dF/dv (n, d, d; damping empty: none).""")
-System = _record("System", "mass k_linear damping a0 t_indptr t_indices t_data", """Dense M and
+System = record("System", "mass k_linear damping a0 t_indptr t_indices t_data", """Dense M and
 K of the linear groups, C (empty: no damping), the constant part A0 = c_m M + s (K_lin + c_c C)
 of the effective tangent, and T_f (CSR) to the full vectors.""")
-Step = _record("Step", "p p_n g_n q_n v_n a_n", """The step's load P, and P_n, G_n = f_d + F and
+Step = record("Step", "p p_n g_n q_n v_n a_n", """The step's load P, and P_n, G_n = f_d + F and
 q, v, a of the committed state.""")
-Trial = _record("Trial", "q v a f_d f u_full v_full", """The trial state (the domain's arrays,
+Trial = record("Trial", "q v a f_d f u_full v_full", """The trial state (the domain's arrays,
 from the predictor on) and what the step leaves of it: f_d = C v, F of the final state and,
 when it converged, U = T_f q, V = T_f v.""")
-Work = _record("Work", "k scale last f_el inertia r r_new r_trial dq norms", """Work arrays: the
+Work = record("Work", "k scale last f_el inertia r r_new r_trial dq norms", """Work arrays: the
 effective tangent K (LU in place), the LU's column scales and row ends, f_el = G^T f, M a, the
 unbalances before, after and at a line-search trial, the increment, and each iteration's
 norm.""")
-Settings = _record("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
+Settings = record("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
                    "ls_min_eta ls_max_eta ls_max_iter pivot_tolerance", """The integrator's dt,
 c_c, c_m, alpha; the convergence test (its norm's code in `fem.step_formulas`, tolerance,
 iteration limit); whether to search and the line search's settings; the pivot test of

@@ -29,6 +29,7 @@ import functools
 import hashlib
 import os
 import sys
+from collections import namedtuple
 from pathlib import Path
 
 import numba
@@ -181,3 +182,18 @@ def kernel(func=None, **options):
 
 
 inner = kernel  # a kernel that only other kernels call (a per-point material step, say)
+
+
+def record(name: str, fields: str, doc: str):
+    """A named tuple class for the data a kernel receives, with ``plain(**fields)``: the same
+    values as a plain tuple in the class's order (keywords only, each field once). Python hands
+    kernels plain tuples - numba types a tuple in C, a named one costs ~6 us more per call, and
+    building one ~1 us more than ``plain`` - and the kernel names them again, ``Cls(*values)``
+    (free: a compile-time repacking), then reads ``values.field``."""
+    cls = namedtuple(name, fields)
+    cls.__doc__ = doc
+    names = ", ".join(cls._fields)
+    namespace: dict = {}
+    exec(f"def plain(*, {names}):\n    return ({names},)\n", namespace)
+    cls.plain = staticmethod(namespace["plain"])
+    return cls
