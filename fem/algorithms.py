@@ -47,8 +47,12 @@ class LineSearch:
         """Called after the full step dq was applied, with the unbalance r0 before and r1
         after it; returns (eta now applied, unbalance there). The decisions are
         `fem.step_formulas`' (`search_start`, `search_trial`, `search_took`), which the
-        compiled Newton step takes too."""
-        dot = step_formulas.dot
+        compiled Newton step takes too; s is numpy's dot here (BLAS sums in another order than
+        the compiled loop: a chaotic response, past a physical limit, follows the order)."""
+
+        def dot(x, y):
+            return float(np.dot(x, y))
+
         search, state = step_formulas.search_start(dot(dq, r0), dot(dq, r1), self.tolerance)
         r = r1
         for _ in range(self.max_iter if search else 0):
