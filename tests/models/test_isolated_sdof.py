@@ -1,8 +1,13 @@
-"""Gravity, then 40 s of El Centro 180 x 2.15 on the Figure 4 assembly with velocity-dependent
-friction and uy = 0.01 mm (`models/scripts/isolated_sdof.py`): the run completes at every step
-size, its peak displacement has converged in dt, and it agrees with the paper's independent
-direct integration (Fenz & Constantinou 2008, spec section 7: 163.6 mm)."""
+"""Gravity, then El Centro 180 x 2.15 on the Figure 4 assembly with velocity-dependent friction
+and uy = 0.01 mm (`models/scripts/isolated_sdof.py`): the run completes at every step size, its
+peak displacement has converged in dt, and it agrees with the paper's independent direct
+integration (Fenz & Constantinou 2008, spec section 7: 163.6 mm).
 
+The coarsest step runs the whole 40 s record; the finer ones its first 8 s (every peak checked
+here falls at 6.1 s, and is the same to the last bit as over 40 s: measured at dt = 0.005 and
+0.002 s), or the whole record with FEM_SLOW=1 (README)."""
+
+import os
 from pathlib import Path
 
 import pytest
@@ -15,6 +20,11 @@ STEPS = (0.01, 0.005, 0.002, 0.001)
 # regression bounds on the relative error against 163.6 mm, 2-3x what each dt achieves
 # (0.19 %, 0.31 %, 0.34 %, 0.34 %), beside the paper's 3 %
 REGRESSION = {0.01: 0.005, 0.005: 0.008, 0.002: 0.008, 0.001: 0.008}
+RECORD, WINDOW = 40.0, 8.0  # s
+
+
+def duration(dt):
+    return RECORD if dt == max(STEPS) or os.environ.get("FEM_SLOW") else WINDOW
 
 
 @pytest.fixture(scope="module")
@@ -22,9 +32,9 @@ def peaks(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sdof")
     out = {}
     for dt in STEPS:
-        result = run_script(SCRIPT, folder / f"dt{dt}.h5", {"dt": dt})
+        result = run_script(SCRIPT, folder / f"dt{dt}.h5", {"dt": dt, "duration": duration(dt)})
         assert result.status == "complete", result.message
-        assert result.rows == round(40.0 / dt)
+        assert result.rows == round(duration(dt) / dt)
         with fem.results.open(result.path) as res:
             out[dt] = {name: p.value for name, p in res.peaks().items()}
     return out
