@@ -230,13 +230,16 @@ def test_run_failures_print_one_line_and_keep_the_file(tmp_path):
                    "no results file written")
 
 
-def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path):
-    """The 3D building; the first 8 s of the record hold the peaks (t = 6.1 s): the check
-    against the paper's direct integration and the ODE integration passes; at scale 1 (3 s
-    of it) the paper check must fail."""
+def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path, script_runs):
+    """The 3D building; the first 6.5 s of the record hold the peaks (t = 6.1 s): the check
+    against the paper's direct integration and the ODE integration passes; at scale 1 (1 s
+    of it) the paper check must fail. The two runs are those tests/models checks further
+    (tests/conftest.py: made once)."""
     out = tmp_path / "demo.h5"
-    result = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=8.0")
+    result = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=6.5")
     assert result.exit_code == 0, result.output + result.stderr
+    script_runs.add("shear_building.py", {"duration": 6.5}, out)
+    script_runs.add("shear_building_ode.py", {"duration": 6.5}, tmp_path / "demo_ode.h5")
     rows = {line.split("(")[0].strip(): line.split(")")[1].split() for line in
             result.output.splitlines() if line.startswith("peak")}
     assert set(rows) == {"peak isolation-system displacement", "peak roof absolute acceleration",
@@ -246,8 +249,8 @@ def test_demo_prints_peaks_beside_the_paper_and_the_ode_and_checks_them(tmp_path
     assert float(fem) == pytest.approx(float(ode), rel=0.03)
     assert [sap, direct] == ["160.5", "163.6"]
     assert (tmp_path / "demo_ode.h5").is_file()
-    failing = fem_cli("demo", "--check", "-q", "--out", out, "--set", "duration=3.0", "--set",
-                      "scale=1.0")
+    failing = fem_cli("demo", "--check", "-q", "--out", tmp_path / "scale1.h5", "--set",
+                      "duration=1.0", "--set", "scale=1.0")
     assert failing.exit_code == 1 and "--check" in failing.stderr
 
 

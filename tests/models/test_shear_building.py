@@ -1,8 +1,9 @@
 """The paper's building in 3D on four Figure 4 assemblies (`models/scripts/shear_building.py`):
 fixed-base period, gravity per bearing, equality with the one-bearing 2D reduction along X, the
 same peaks along X and Y (the building is square), and the octagon bounding FP elements 2 and 3
-in the bidirectional run. Runs use the first 8 s of El Centro (every peak of the full record
-falls at 6.1 s)."""
+in the bidirectional run. Runs use the first 6.5 s of El Centro (every peak of the full record
+falls at 6.1 s); the run along X is the one the demo and the ODE tests check as well
+(tests/conftest.py: made once)."""
 
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from fem.script import run_script
 from fem.transient import static_gravity
 
 SCRIPTS = Path(__file__).parents[2] / "models" / "scripts"
-WINDOW = 8.0  # s
+WINDOW = 6.5  # s
 PEAKS = ("isolator_displacement_x", "roof_acceleration_x", "drift_x", "isolator_force_ratio_x",
          "fp2_displacement_x", "fp3_displacement_x")
 
@@ -41,8 +42,8 @@ def folder(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def along_x(folder):
-    return run("shear_building.py", folder)
+def along_x(script_runs):
+    return script_runs("shear_building.py", duration=WINDOW)
 
 
 def test_fixed_base_period_of_the_superstructure_at_its_height():
