@@ -102,8 +102,11 @@ def alive(pid: int) -> bool:
 
 def test_a_second_study_into_the_same_file_refuses_and_the_first_completes(tmp_path):
     out = tmp_path / "s.h5"
-    first = study_process(SPRING, "--vary", "load=0.5,0.8", "--set", "steps=100",
-                          "--set", "pause=0.02", "--out", out, "--workers", 1)
+    # variant 1 takes 10 s (100 steps of 0.1 s): the second study starts while it runs, on a
+    # loaded machine too (with 2 s, it once found the first study finished)
+    (tmp_path / "v.json").write_text(json.dumps([{"load": 0.5}, {"load": 0.8, "pause": 0.1}]))
+    first = study_process(SPRING, "--variants", tmp_path / "v.json", "--set", "steps=100",
+                          "--out", out, "--workers", 1)
     try:
         wait_for_line(first, "variant 0")  # running, its first variant stored
         second = study(SPRING, "--vary", "load=0.6", "--set", "steps=5", "--out", out)
@@ -115,7 +118,7 @@ def test_a_second_study_into_the_same_file_refuses_and_the_first_completes(tmp_p
     assert first.returncode == 0, err
     with fem.results.open(out) as res:
         assert res.status == "complete" and res.names == ["0", "1"]
-        assert [r.parameters for r in res.rows] == [{"load": 0.5}, {"load": 0.8}]
+        assert [r.parameters for r in res.rows] == [{"load": 0.5}, {"load": 0.8, "pause": 0.1}]
         with res.variant("1") as run:
             assert run.response("tip").values[-1] == pytest.approx(tip(0.8), abs=1e-8)
     assert not temporary_path(out).exists()
@@ -123,7 +126,8 @@ def test_a_second_study_into_the_same_file_refuses_and_the_first_completes(tmp_p
 
 def test_a_failed_study_replaces_neither_a_complete_study_nor_a_complete_run(tmp_path):
     out = tmp_path / "s.h5"
-    assert study(SPRING, "--vary", "load=0.5,0.8", "--set", "steps=5",
+    # one worker process per study: the variants take milliseconds, a worker's start seconds
+    assert study(SPRING, "--vary", "load=0.5,0.8", "--set", "steps=5", "--workers", 1,
                  "--out", out).exit_code == 0
     r = study(SPRING, "--vary", "load=2.0", "--set", "steps=10", "--out", out)
     assert r.exit_code == 1
@@ -137,11 +141,12 @@ def test_a_failed_study_replaces_neither_a_complete_study_nor_a_complete_run(tmp
     with fem.results.open(part) as res:
         assert res.status == "failed" and [r.status for r in res.rows] == ["failed"]
     # the kept .part is not overwritten by the next study; --resume continues it
-    r = study(SPRING, "--vary", "load=0.5,0.8", "--set", "steps=5", "--out", out)
+    r = study(SPRING, "--vary", "load=0.5,0.8", "--set", "steps=5", "--workers", 1, "--out", out)
     assert r.exit_code == 1
     assert (f"{part} holds the variants of an earlier study into s.h5 that did not finish (1 "
             "variants stored, status failed): continue it with --resume") in r.output
-    r = study(SPRING, "--vary", "load=0.5,0.6", "--set", "steps=5", "--out", out, "--resume")
+    r = study(SPRING, "--vary", "load=0.5,0.6", "--set", "steps=5", "--workers", 1, "--out", out,
+              "--resume")
     assert r.exit_code == 0, r.output
     assert not part.exists()
     with fem.results.open(out) as res:
@@ -159,7 +164,8 @@ def test_a_failed_study_replaces_neither_a_complete_study_nor_a_complete_run(tmp
 
 def test_kill_9_of_the_client_kills_its_workers_and_resume_continues(tmp_path):
     out = tmp_path / "s.h5"
-    grid = ["--vary", "pause=0.0,0.05,0.05", "--set", "steps=400", "--out", out]
+    # variants 1 and 2 take 10 s (200 steps of 0.05 s): still running when variant 0 is done
+    grid = ["--vary", "pause=0.0,0.05,0.05", "--set", "steps=200", "--out", out]
     proc = study_process(SPRING, *grid, "--workers", 2)
     try:
         wait_for_line(proc, "variant 0 (pause=0.0): complete")
@@ -226,13 +232,15 @@ def test_a_file_size_limit_stops_the_study_and_keeps_the_finished_variants(tmp_p
 
 
 def test_the_file_grows_linearly_with_the_variants(tmp_path):
-    """2,000 variants of a trivial script: the file holds no more than the variants' own files
-    (and their summary rows), not 44 times that as when /summary was rewritten each time."""
+    """500 variants of a trivial script: the file holds no more than the variants' own files
+    (and their summary rows), not many times that as when /summary was rewritten each time
+    (44 times at 2,000 variants). Measured now: 0.74 of the variants' files at 250, 500, 1,000
+    and 2,000 variants alike (2,000 took 4x the time of 500)."""
     script = tmp_path / "trivial.py"
     script.write_text(TRIVIAL)
     run_script(script, tmp_path / "one.h5", {})
     data = (tmp_path / "one.h5").read_bytes()
-    n = 2000
+    n = 500
     writer = StudyWriter(tmp_path / "s.h5", {"script": str(script), "script_source": TRIVIAL})
     rows = [Row(str(i), {"x": float(i)}) for i in range(n)]
     writer.begin(rows)
@@ -241,10 +249,11 @@ def test_the_file_grows_linearly_with_the_variants(tmp_path):
         writer.store(row.variant, data, {"variant": row.variant}, row, rows)
     writer.close("complete", "", rows)
     size = (tmp_path / "s.h5").stat().st_size
-    assert size < 2.0 * n * len(data)  # measured: 0.75
+    assert size < 2.0 * n * len(data)
+    assert size < 0.85 * n * len(data)  # regression: measured 0.74
     with fem.results.open(tmp_path / "s.h5") as res:
         assert len(res.names) == n and res.rows[-1].values == {"peak_tip": 1.0}
-        assert res.rows[1234].parameters == {"x": 1234.0}
+        assert res.rows[345].parameters == {"x": 345.0}
 
 
 def test_a_grid_of_more_than_ten_thousand_variants_needs_yes(tmp_path):
