@@ -35,7 +35,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = "2x1,4x1,6x1,8x1,10x1,2x5,4x5,6x5,8x5,16x5"
 DT = 0.005
-NAMES = {"condensed": "default solver", "full": "full factorization"}
+NAMES = {"condensed": "fem, default solver", "full": "fem, full factorization",
+         "opensees": "OpenSees (UmfPack)"}
+OPENSEES_MAX = (8, 5)  # the largest k, S timed against OpenSees
+ALPHA = -0.1  # HHT
+BETA_K = 2 * 0.0025 / (2 * np.pi / 0.20)  # Rayleigh, stiffness-proportional: 0.25 % at 0.20 s
 
 
 def window_record(seconds: float):
@@ -54,6 +58,8 @@ def window_record(seconds: float):
 
 
 def worker(bays: int, storeys: int, window: float, solver_name: str) -> dict:
+    if solver_name == "opensees":
+        return opensees_worker(bays, storeys, window)
     from fem.integrators.hht import HHT
     from fem.models.buildings import G
     from fem.models.grid_building import PEAK, build_grid_building
@@ -69,9 +75,8 @@ def worker(bays: int, storeys: int, window: float, solver_name: str) -> dict:
     model.uniform_excitation("x", window_record(window).scaled(2.15), g=G)
     d = model.domain()
     solver = default_solver(d) if solver_name == "condensed" else LinearSolver(d.label)
-    beta_k = 2 * 0.0025 / (2 * np.pi / 0.20)
-    analysis = TransientAnalysis(model, HHT(-0.1), solver=solver,
-                                 damping=Rayleigh(beta_k=beta_k, groups=["elastic_beam_3d"]))
+    analysis = TransientAnalysis(model, HHT(ALPHA), solver=solver,
+                                 damping=Rayleigh(beta_k=BETA_K, groups=["elastic_beam_3d"]))
     first = building.levels[0][0]
     peak = 0.0
     steps = int(round(window / DT))
@@ -87,6 +92,88 @@ def worker(bays: int, storeys: int, window: float, solver_name: str) -> dict:
             "reason": settings.get("reason"), "peak": peak, "response": PEAK}
 
 
+def opensees_worker(bays: int, storeys: int, window: float) -> dict:
+    """The same case in OpenSees (`bench/opensees_grid.py`): CPU of the earthquake stage."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import opensees_grid as og
+
+    ops = og.import_opensees()
+    built = og.build(ops, bays, storeys)
+    og.gravity(ops, bays, storeys)
+    record = window_record(window)
+    steps = int(round(window / DT))
+    peak, stepper, cpu = og.earthquake(ops, built, np.asarray(record.values), record.dt, DT,
+                                       steps, alpha=ALPHA, beta_k=BETA_K)
+    equations = 6 * (bays + 1) ** 2 * (storeys + 1)
+    ops.wipe()
+    return {"bays": bays, "storeys": storeys, "bearings": (bays + 1) ** 2,
+            "equations": equations, "steps": steps, "iterations": stepper.iterations,
+            "cpu": cpu, "solver": "opensees", "path": "UmfPack", "reason": None,
+            "peak": peak, "response": "isolator_displacement", "failed": stepper.failed,
+            "fallbacks": {k: v for k, v in stepper.used.items() if v}, "opensees": ops.version()}
+
+
+def check_inputs(bays: int, storeys: int) -> dict:
+    """Input by input, the fem model against the OpenSees one: total mass per translation,
+    the ground nodes' vertical reactions after gravity, the fixed-base frame's three lowest
+    periods, the bearings' radii, capacities and friction (the OpenSees arguments mapped onto
+    the native element by `fem.opensees.triple_fp.triple_fp_params`), and the settings
+    (damping, integrator, convergence test) both runs use. Largest relative differences."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import opensees_grid as og
+    from fem.models.bearings import paper_bearing
+    from fem.models.grid_building import SHARE, build_grid_building
+    from fem.models.native_bearing import K_ROT, KV
+
+    from fem.modal import modal_analysis
+    from fem.opensees.triple_fp import triple_fp_params
+    from fem.transient import static_gravity
+
+    ops = og.import_opensees()
+    out = {"bays": bays, "storeys": storeys}
+    building = build_grid_building(bays, storeys)
+    model = building.model
+    fem_mass = np.sum([m[:3] for m in model.masses.values()], axis=0)
+    og.build(ops, bays, storeys)
+    ops_mass = np.array(og.total_mass(ops, bays, storeys))
+    out["mass"] = {"fem": fem_mass.tolist(), "opensees": ops_mass.tolist(),
+                   "rel": float(np.max(np.abs(fem_mass / ops_mass - 1)))}
+    ops_react = og.gravity(ops, bays, storeys)
+    static_gravity(model, steps=1, patterns=["gravity"])
+    d = model.domain()
+    fem_react = np.array([float(d.node_values("reaction", g, "uz")) for g in building.ground])
+    out["gravity_reactions"] = {"fem_total": float(fem_react.sum()),
+                                "opensees_total": float(ops_react.sum()),
+                                "rel": float(np.max(np.abs(fem_react / ops_react - 1)))}
+    params = model.elements[building.bearings[0]].params
+    bearing = paper_bearing("fast", W=SHARE * (1 / 3 + 2 / 3 * storeys))
+    R, dd, f = bearing.R_eff, bearing.d, bearing.friction
+    coulomb = [{"mu_slow": s.mu_slow, "mu_fast": s.mu_slow, "rate": 0.0}
+               for s in (f[1], f[0], f[3])]  # OpenSees's Coulomb models 1, 2, 3
+    mapped = triple_fp_params(coulomb, KV, K_ROT, (R[1], R[0], R[3]), (dd[1], dd[0], dd[3]),
+                              bearing.W, og.UY)
+    diffs = {}
+    for key in ("R_eff", "d", "mu_slow", "mu_fast", "uy", "kv", "k_rot", "k_stop"):
+        a, b = np.atleast_1d(np.asarray(params[key], float)), np.atleast_1d(mapped[key])
+        diffs[key] = float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
+    out["bearing"] = {"rel": max(diffs.values()), "per_parameter": diffs,
+                      "mu_fem": list(map(float, params["mu_slow"]))}
+    fixed = build_grid_building(bays, storeys).model
+    for j in fixed.nodes:
+        if 1000 <= j < 2000:
+            fixed.fix(j)
+    fem_t = np.array(modal_analysis(fixed, 3).periods)
+    ops_t = np.array(og.frame_periods(ops, bays, storeys))
+    out["frame_periods"] = {"fem": fem_t.tolist(), "opensees": ops_t.tolist(),
+                            "rel": float(np.max(np.abs(fem_t / ops_t - 1)))}
+    out["settings"] = {"damping": f"Rayleigh beta_k = {BETA_K:.6g} s on the frame members' "
+                       "initial stiffness, both", "integrator": f"HHT alpha = {ALPHA} "
+                       f"(OpenSees {1 + ALPHA})", "test": "NormDispIncr 1e-8, 25 iterations, both",
+                       "dt": DT}
+    ops.wipe()
+    return out
+
+
 def run_case(bays, storeys, window, solver) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", f"{bays}x{storeys}",
            "--window", repr(window), "--solvers", solver]
@@ -94,6 +181,22 @@ def run_case(bays, storeys, window, solver) -> dict:
     if out.returncode != 0:
         raise RuntimeError(f"case {bays}x{storeys} {solver} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def against_opensees(bays: int, storeys: int) -> bool:
+    return bays <= OPENSEES_MAX[0] and storeys <= OPENSEES_MAX[1]
+
+
+def opensees_missing() -> str | None:
+    """Why OpenSees cannot be timed here, or None."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from opensees_building import OpenSeesMissing, import_opensees
+
+    try:
+        import_opensees()
+    except OpenSeesMissing as exc:
+        return str(exc)
+    return None
 
 
 def power_law(x, y) -> tuple[float, float]:
@@ -150,7 +253,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", default=SIZES)
     ap.add_argument("--window", type=float, default=1.0)
     ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--solvers", default="condensed,full")
+    ap.add_argument("--solvers", default="condensed,opensees",
+                    help="of condensed (fem's default solver), full (fem, the whole system "
+                    "factorized), opensees (up to k, S = 8, 5, when openseespy is installed)")
+    ap.add_argument("--check", action="store_true", help="first compare the fem and OpenSees "
+                    "models input by input at each size timed against OpenSees")
     ap.add_argument("--worker")
     ap.add_argument("--no-plot", action="store_true")
     ap.add_argument("--replot", metavar="LOG", help="only the plot, from the JSON lines (one "
@@ -164,14 +271,26 @@ def main(argv=None) -> int:
         return 0
     if args.worker:
         bays, storeys = (int(v) for v in args.worker.split("x"))
-        print(json.dumps(worker(bays, storeys, args.window, args.solvers)))
+        if args.solvers == "check":
+            print(json.dumps(check_inputs(bays, storeys)))
+        else:
+            print(json.dumps(worker(bays, storeys, args.window, args.solvers)))
         return 0
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
     solvers = args.solvers.split(",")
+    if "opensees" in solvers and opensees_missing():
+        print(f"OpenSees not timed: {opensees_missing()}")
+        solvers.remove("opensees")
+    if args.check and "opensees" in solvers:
+        for bays, storeys in sizes:
+            if against_opensees(bays, storeys):
+                print(json.dumps(run_case(bays, storeys, args.window, "check")), flush=True)
     runs: dict = {}
     for _ in range(args.repeats):
         for bays, storeys in sizes:
             for solver in solvers:
+                if solver == "opensees" and not against_opensees(bays, storeys):
+                    continue
                 r = run_case(bays, storeys, args.window, solver)
                 print(json.dumps(r), flush=True)
                 runs.setdefault((bays, storeys, solver), []).append(r)
