@@ -70,19 +70,32 @@ def superlu_ordered_each(k, state, b):
     return lu.solve(b[perm])[inverse]
 
 
-def fem_solver():
-    from fem.linsolve import LinearSolver
+def fem_solver(c_library: bool = True, limit: int | None = None):
+    """fem.linsolve; `c_library` False: UMFPACK through kvxopt's Python API (before);
+    `limit`: its UMFPACK_LIMIT."""
+    import fem.linsolve as linsolve
 
-    def once(k):
-        solver = LinearSolver()
+    def run(fn, *args):
+        saved = linsolve._UMFPACK_C, linsolve.UMFPACK_LIMIT
+        if not c_library:
+            linsolve._UMFPACK_C = None
+        if limit is not None:
+            linsolve.UMFPACK_LIMIT = limit
+        try:
+            return fn(*args)
+        finally:
+            linsolve._UMFPACK_C, linsolve.UMFPACK_LIMIT = saved
+
+    def first(k):
+        solver = linsolve.LinearSolver()
         solver.solve(k.tocsr(), np.ones(k.shape[0]))
         return solver
 
-    def each(k, solver, b):
+    def again(k, solver, b):
         k = k.tocsr()
         solver.reset()  # forget the values: a numeric factorization, not the cached one
         return solver.solve(k, b)
-    return once, each
+    return (lambda k: run(first, k)), (lambda k, solver, b: run(again, k, solver, b))
 
 
 def kvxopt_candidate(module_name):
@@ -140,7 +153,10 @@ def pyklu_candidate():
 
 def candidates() -> dict:
     out = {
-        "fem.linsolve (this branch)": fem_solver(),
+        "fem.linsolve (this branch: UMFPACK's C library above 120 eq.)": fem_solver(),
+        "fem.linsolve, UMFPACK's C library above 500 eq.": fem_solver(limit=500),
+        "fem.linsolve, UMFPACK through kvxopt's API above 500 eq. (before)":
+            fem_solver(c_library=False, limit=500),
         "SuperLU MMD_AT_PLUS_A, each time": superlu(permc_spec="MMD_AT_PLUS_A", **SYMMETRIC),
         "SuperLU NATURAL (domain order)": superlu(permc_spec="NATURAL", **SYMMETRIC),
         "SuperLU COLAMD (scipy default)": superlu(),
@@ -183,7 +199,8 @@ def main(argv=None) -> int:
         bays, storeys = (int(v) for v in size.split("x"))
         k = tangent(bays, storeys)
         rows = measure(k, args.rounds)
-        base = statistics.median(rows[1]["times"])
+        base = statistics.median(next(r for r in rows if r["name"].startswith(
+            "SuperLU MMD"))["times"])
         print(f"\nk = {bays}, S = {storeys}: {k.shape[0]} equations, {k.nnz} nonzeros")
         print("| candidate | once CPU ms | per iteration CPU ms (median) | "
               "vs SuperLU MMD each time | rel. residual |")

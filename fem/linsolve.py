@@ -17,6 +17,7 @@ an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that ta
 
 from __future__ import annotations
 
+import ctypes
 import math
 import warnings
 
@@ -60,6 +61,44 @@ except ImportError:  # the optional extra fem[sparse]: SuperLU alone
     _umfpack = None
 
 
+def _umfpack_library():
+    """UMFPACK's C library as shipped in kvxopt's wheel (kvxopt.libs on Linux, .dylibs on
+    macOS), through ctypes, or None. Called directly, a numeric factorization costs UMFPACK's
+    own work only: kvxopt's Python API copies every factor out for the pivot test
+    (`get_numeric`) and converts each matrix and right-hand side."""
+    if _umfpack is None:
+        return None
+    from pathlib import Path
+
+    root = Path(_umfpack.__file__).resolve().parent
+    for path in sorted([*root.parent.glob("kvxopt.libs/libumfpack*"),
+                        *root.glob(".dylibs/libumfpack*")]):
+        try:
+            lib = ctypes.CDLL(str(path))
+            lib.umfpack_di_get_numeric  # noqa: B018 - the 32-bit-index API is there
+        except (OSError, AttributeError):
+            continue
+        c_int_p, c_dbl_p, vp = (ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double),
+                                ctypes.c_void_p)
+        lib.umfpack_di_symbolic.argtypes = [ctypes.c_int, ctypes.c_int, c_int_p, c_int_p,
+                                            c_dbl_p, ctypes.POINTER(vp), c_dbl_p, c_dbl_p]
+        lib.umfpack_di_numeric.argtypes = [c_int_p, c_int_p, c_dbl_p, vp, ctypes.POINTER(vp),
+                                           c_dbl_p, c_dbl_p]
+        lib.umfpack_di_solve.argtypes = [ctypes.c_int, c_int_p, c_int_p, c_dbl_p, c_dbl_p,
+                                         c_dbl_p, vp, c_dbl_p, c_dbl_p]
+        lib.umfpack_di_get_numeric.argtypes = [c_int_p, c_int_p, c_dbl_p, c_int_p, c_int_p,
+                                               c_dbl_p, c_int_p, c_int_p, c_dbl_p, c_int_p,
+                                               c_dbl_p, vp]
+        for name in ("umfpack_di_free_symbolic", "umfpack_di_free_numeric"):
+            getattr(lib, name).argtypes = [ctypes.POINTER(vp)]
+        lib.umfpack_di_defaults.argtypes = [c_dbl_p]
+        return lib
+    return None
+
+
+_UMFPACK_C = _umfpack_library()
+
+
 class _DenseLU:
     """LAPACK getrf/getrs called directly: scipy.linalg's lu_factor and lu_solve wrappers
     (argument checks, batching) cost several times the factorization of a small system."""
@@ -95,6 +134,17 @@ def _column_scale(indices, data, scale):
         if v > scale[indices[p]]:
             scale[indices[p]] = v
     return True
+
+
+@kernel
+def _scaled_column_scale(rows, cols, data, row_scale, scale):
+    """The largest |row_scale[i] K_ij| of each column j into `scale`; K as (rows, cols, data)
+    triplets."""
+    scale[:] = 0.0
+    for p in range(len(data)):
+        v = abs(data[p] * row_scale[rows[p]])
+        if v > scale[cols[p]]:
+            scale[cols[p]] = v
 
 
 @kernel
@@ -166,6 +216,103 @@ class _UmfpackPattern:
         return _UmfpackLU(self.matrix, numeric)
 
 
+class _UmfpackCPattern:
+    """`_UmfpackPattern` through UMFPACK's C library (`_umfpack_library`): the symbolic
+    analysis of one pattern, numeric factorizations with only the pivots, the column
+    permutation and the row scaling read back for the pivot test."""
+
+    CONTROL, INFO = 20, 90  # UMFPACK_CONTROL, UMFPACK_INFO
+    A = 0  # UMFPACK_A: solve A x = b
+
+    def __init__(self, k: sp.csr_matrix):
+        n = self.n = k.shape[0]
+        order = sp.csr_matrix((np.arange(k.nnz, dtype=float), k.indices, k.indptr),
+                              shape=k.shape).tocsc()
+        order.sort_indices()
+        self.order = order.data.astype(np.int64)
+        self.indices, self.indptr = k.indices, k.indptr
+        self.ap = np.ascontiguousarray(order.indptr, dtype=np.intc)
+        self.ai = np.ascontiguousarray(order.indices, dtype=np.intc)
+        self.rows = self.ai.astype(np.int64)
+        self.cols = np.repeat(np.arange(n), np.diff(order.indptr))
+        self.control = np.zeros(self.CONTROL)
+        self.info = np.zeros(self.INFO)
+        _UMFPACK_C.umfpack_di_defaults(self._p(self.control))
+        self.symbolic = ctypes.c_void_p()
+        values = np.ascontiguousarray(np.asarray(k.data, dtype=float)[self.order])
+        status = _UMFPACK_C.umfpack_di_symbolic(n, n, self._p(self.ap), self._p(self.ai),
+                                                self._p(values), ctypes.byref(self.symbolic),
+                                                self._p(self.control), self._p(self.info))
+        if status != 0:
+            raise RuntimeError(f"UMFPACK symbolic analysis failed (status {status})")
+
+    @staticmethod
+    def _p(a: np.ndarray):
+        kind = ctypes.c_int if a.dtype == np.intc else ctypes.c_double
+        return a.ctypes.data_as(ctypes.POINTER(kind))
+
+    matches = _UmfpackPattern.matches
+
+    def factorize(self, k: sp.csr_matrix):
+        """The factorization of K (this pattern), or None when UMFPACK finds it singular or a
+        pivot fails the test of `PIVOT_TOLERANCE` against its column of R K."""
+        values = np.ascontiguousarray(np.asarray(k.data, dtype=float)[self.order])
+        numeric = ctypes.c_void_p()
+        status = _UMFPACK_C.umfpack_di_numeric(self._p(self.ap), self._p(self.ai),
+                                               self._p(values), self.symbolic,
+                                               ctypes.byref(numeric), self._p(self.control),
+                                               self._p(self.info))
+        lu = _UmfpackCLU(self, values, numeric)  # frees `numeric` when dropped
+        if status != 0:  # 1: UMFPACK_WARNING_singular_matrix; < 0: an error
+            return None
+        n = self.n
+        q, pivot, rs = np.empty(n, np.intc), np.empty(n), np.empty(n)
+        recip = ctypes.c_int()
+        none_i, none_d = ctypes.POINTER(ctypes.c_int)(), ctypes.POINTER(ctypes.c_double)()
+        status = _UMFPACK_C.umfpack_di_get_numeric(
+            none_i, none_i, none_d, none_i, none_i, none_d, none_i, self._p(q),
+            self._p(pivot), ctypes.byref(recip), self._p(rs), numeric)
+        if status != 0:
+            return None
+        row_scale = rs if recip.value else 1.0 / rs  # R K: rows multiplied by rs or 1/rs
+        scale = np.empty(n)
+        _scaled_column_scale(self.rows, self.cols, values, row_scale, scale)
+        col = scale[q]  # pivot j is column q[j] of K
+        if not (col.min() > 0 and np.all(np.abs(pivot) > PIVOT_TOLERANCE * col)):
+            return None
+        return lu
+
+    def __del__(self):
+        if getattr(self, "symbolic", None) is not None and self.symbolic.value:
+            _UMFPACK_C.umfpack_di_free_symbolic(ctypes.byref(self.symbolic))
+
+
+class _UmfpackCLU:
+    """One numeric factorization of a `_UmfpackCPattern`'s pattern; solves one or several
+    right-hand sides (columns of b)."""
+
+    def __init__(self, pattern: _UmfpackCPattern, values: np.ndarray, numeric):
+        self.pattern, self.values, self.numeric = pattern, values, numeric
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        pat, p = self.pattern, self.pattern._p
+        b = np.asarray(b, dtype=float)
+        columns = b.reshape(len(b), -1)
+        x = np.empty((columns.shape[1], len(b)))
+        for j in range(columns.shape[1]):
+            rhs = np.ascontiguousarray(columns[:, j])
+            status = _UMFPACK_C.umfpack_di_solve(pat.A, p(pat.ap), p(pat.ai), p(self.values),
+                                                 p(x[j]), p(rhs), self.numeric,
+                                                 p(pat.control), p(pat.info))
+            if status < 0:
+                x[j] = np.nan  # the caller's finiteness check names the DOF
+        return x[0] if b.ndim == 1 else x.T
+
+    def __del__(self):
+        if getattr(self, "numeric", None) is not None and self.numeric.value:
+            _UMFPACK_C.umfpack_di_free_numeric(ctypes.byref(self.numeric))
+
+
 class _UmfpackLU:
     def __init__(self, matrix, numeric):
         self.matrix, self.numeric = matrix, numeric
@@ -231,7 +378,8 @@ class LinearSolver:
         if _umfpack is not None and k.shape[0] > UMFPACK_LIMIT:
             pattern = self._umfpack
             if pattern is None or not pattern.matches(k):
-                pattern = self._umfpack = _UmfpackPattern(k)
+                pattern = self._umfpack = (_UmfpackCPattern if _UMFPACK_C is not None
+                                           else _UmfpackPattern)(k)
                 self.analyses += 1
             lu = pattern.factorize(k)
             if lu is not None:

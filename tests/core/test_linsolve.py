@@ -84,11 +84,15 @@ def test_sparse_solve_matches_dense_and_analyses_the_pattern_once():
 
 @pytest.mark.parametrize("backend", [
     pytest.param("UMFPACK", marks=pytest.mark.skipif(
+        linsolve._UMFPACK_C is None, reason="kvxopt (fem[sparse]) not installed")),
+    pytest.param("UMFPACK through kvxopt's API", marks=pytest.mark.skipif(
         linsolve._umfpack is None, reason="kvxopt (fem[sparse]) not installed")),
     "SuperLU"])
 def test_each_sparse_backend_tells_a_mechanism(backend, monkeypatch):
     if backend == "SuperLU":
         monkeypatch.setattr(linsolve, "_umfpack", None)
+    if backend != "UMFPACK":
+        monkeypatch.setattr(linsolve, "_UMFPACK_C", None)
     n = 600
     k = sp.lil_matrix(chain(n, fixed=True))
     k[0, 0] += 1e15
@@ -96,6 +100,7 @@ def test_each_sparse_backend_tells_a_mechanism(backend, monkeypatch):
     solver = LinearSolver()
     x = solver.solve(k, np.ones(n))
     assert x[-1] == pytest.approx(n * (n - 1) / 2, rel=1e-9)
-    assert type(solver._lu).__name__ == ("_UmfpackLU" if backend == "UMFPACK" else "SuperLU")
+    assert type(solver._lu).__name__ == {"UMFPACK": "_UmfpackCLU", "SuperLU": "SuperLU"}.get(
+        backend, "_UmfpackLU")
     with pytest.raises(SingularMatrixError, match="a pivot vanishes|not finite"):
         LinearSolver().solve(chain(n, fixed=False), np.ones(n))
