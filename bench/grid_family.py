@@ -80,16 +80,25 @@ def worker(bays: int, storeys: int, window: float, solver_name: str) -> dict:
     first = building.levels[0][0]
     peak = 0.0
     steps = int(round(window / DT))
-    cpu = time.process_time()
+    cpu, wall = time.process_time(), time.perf_counter()
     for _ in range(steps):
         analysis.analyze(steps=1, dt=DT)
         peak = max(peak, float(np.hypot(*d.node_values("disp", first)[:2])))
-    cpu = time.process_time() - cpu
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     settings = solver.settings() if hasattr(solver, "settings") else {}
     return {"bays": bays, "storeys": storeys, "bearings": (bays + 1) ** 2,
             "equations": d.nfree, "steps": steps, "iterations": sum(analysis.iterations),
-            "cpu": cpu, "solver": solver_name, "path": settings.get("path", "full"),
-            "reason": settings.get("reason"), "peak": peak, "response": PEAK}
+            "cpu": cpu, "wall": wall, "solver": solver_name,
+            "path": settings.get("path", "full"), "reason": settings.get("reason"),
+            "peak": peak, "response": PEAK, "max_rss_mb": max_rss_mb()}
+
+
+def max_rss_mb() -> float:
+    """Peak resident set size of this process so far (MB; Linux reports kB, macOS bytes)."""
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return rss / 2**20 if sys.platform == "darwin" else rss / 2**10
 
 
 def opensees_worker(bays: int, storeys: int, window: float) -> dict:
@@ -248,6 +257,18 @@ def plot(rows: list[dict], path: Path, note: str) -> None:
     plt.close(fig)
 
 
+def memory(sizes, windows) -> int:
+    """Peak RSS of fem's default solver against the number of steps (one fresh process per
+    run): flat when nothing grows with the steps."""
+    print("| k, S | equations | solver path | steps | peak RSS MB |\n|---|---|---|---|---|")
+    for bays, storeys in sizes:
+        for window in windows:
+            r = run_case(bays, storeys, window, "condensed")
+            print(f"| {bays}, {storeys} | {r['equations']} | {r['path']} | {r['steps']} | "
+                  f"{r['max_rss_mb']:.0f} |", flush=True)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default=SIZES)
@@ -258,6 +279,8 @@ def main(argv=None) -> int:
                     "factorized), opensees (up to k, S = 8, 5, when openseespy is installed)")
     ap.add_argument("--check", action="store_true", help="first compare the fem and OpenSees "
                     "models input by input at each size timed against OpenSees")
+    ap.add_argument("--memory", metavar="WINDOWS", help="instead: peak resident memory of fem "
+                    "at each size against the number of steps, windows (s) e.g. 0.5,1,2,4")
     ap.add_argument("--worker")
     ap.add_argument("--no-plot", action="store_true")
     ap.add_argument("--replot", metavar="LOG", help="only the plot, from the JSON lines (one "
@@ -277,6 +300,8 @@ def main(argv=None) -> int:
             print(json.dumps(worker(bays, storeys, args.window, args.solvers)))
         return 0
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
+    if args.memory:
+        return memory(sizes, [float(w) for w in args.memory.split(",")])
     solvers = args.solvers.split(",")
     if "opensees" in solvers and opensees_missing():
         print(f"OpenSees not timed: {opensees_missing()}")

@@ -22,7 +22,8 @@ different integrator coefficient), K_bb and W are formed anew for them (the last
 kept, so a bisected step that grows back to dt finds its factors again). It hands the system
 to the full factorization (`fem.linsolve.LinearSolver`), and says why in `reason`, when there
 is nothing to condense (no nonlinear element, or one - e.g. a nonlinear frame element - whose
-DOFs are more than `MAX_FRACTION` of the model's, or an interface above `INTERFACE_LIMIT` DOFs
+DOFs are more than `MAX_FRACTION` of the model's (`SMALL_FRACTION` for an interface of up to
+`SMALL_INTERFACE` DOFs), or an interface above `INTERFACE_LIMIT` DOFs
 whose dense Schur complement would cost more than the sparse factorization), when K_bb is
 singular, and when the entries outside the interface keep changing between iterations.
 A pivot of S that fails `fem.linsolve`'s test also sends that system to the full
@@ -47,6 +48,12 @@ INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
 # at 1/6 (S = 5 storeys) condensation costs 0.25-0.33 of the full factorization per step, at
 # 1/2 (S = 1) the same at 972 equations and twice as much at 1,452
 MAX_FRACTION = 0.25
+# ... except that an interface of up to SMALL_INTERFACE DOFs is condensed up to half of the
+# equations: its dense Schur LU costs less than the sparse LU of the whole. Measured
+# (bench/grid_family.py, S = 1, CPU per step, full / condensed): 4 x 1 (150 of 300) 5.8 / 4.3
+# ms, 6 x 1 (294 of 588) 11.0 / 15.2 ms
+SMALL_INTERFACE = 200
+SMALL_FRACTION = 0.5
 CACHE = 3  # condensed linear parts kept (dt and its bisections)
 CHUNK = 256  # columns of K_bb^-1 K_bi formed at a time (memory ~ n_b x CHUNK)
 Z_BYTES = 64 * 2**20  # K_bb^-1 K_bi is kept (x_b = y - Z x_i) up to this size, else solved
@@ -72,7 +79,8 @@ def why_not(domain, interface: np.ndarray, max_fraction: float = MAX_FRACTION,
     nonlinear = sorted({g.type_name for g in domain.groups if not g.linear})
     if not nonlinear:
         return "no nonlinear element: the whole system is linear, one factorization serves"
-    if len(interface) > max_fraction * n:
+    small = len(interface) <= SMALL_INTERFACE and len(interface) <= SMALL_FRACTION * n
+    if len(interface) > max_fraction * n and not small:
         return (f"the nonlinear elements ({', '.join(nonlinear)}) touch {len(interface)} of "
                 f"{n} equations: nothing to condense")
     if len(interface) > limit:
