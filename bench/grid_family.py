@@ -105,8 +105,9 @@ def opensees_worker(bays: int, storeys: int, window: float) -> dict:
     """The same case in OpenSees (`bench/opensees_grid.py`): CPU of the earthquake stage."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import opensees_grid as og
+    from opensees_building import import_opensees
 
-    ops = og.import_opensees()
+    ops = import_opensees()
     built = og.build(ops, bays, storeys)
     og.gravity(ops, bays, storeys)
     record = window_record(window)
@@ -133,12 +134,13 @@ def check_inputs(bays: int, storeys: int) -> dict:
     from fem.models.bearings import paper_bearing
     from fem.models.grid_building import SHARE, build_grid_building
     from fem.models.native_bearing import K_ROT, KV
+    from opensees_building import import_opensees
 
     from fem.modal import modal_analysis
     from fem.opensees.triple_fp import triple_fp_params
     from fem.transient import static_gravity
 
-    ops = og.import_opensees()
+    ops = import_opensees()
     out = {"bays": bays, "storeys": storeys}
     building = build_grid_building(bays, storeys)
     model = building.model
