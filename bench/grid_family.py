@@ -226,6 +226,39 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def comparison(rows: list[dict]) -> str:
+    """fem's default solver against OpenSees at each size both ran: CPU per step and peaks."""
+    fem = {(r["bays"], r["storeys"]): r for r in rows if r["solver"] == "condensed"}
+    lines = ["| k, S (bearings) | equations | fem path | fem ms/step | OpenSees ms/step | "
+             "fem / OpenSees CPU | fem peak mm | OpenSees peak mm | difference |",
+             "|---" * 9 + "|"]
+    for o in rows:
+        r = fem.get((o["bays"], o["storeys"]))
+        if o["solver"] != "opensees" or r is None:
+            continue
+        a, b = 1e3 * r["cpu"] / r["steps"], 1e3 * o["cpu"] / o["steps"]
+        lines.append(f"| {r['bays']}, {r['storeys']} ({r['bearings']}) | {r['equations']} | "
+                     f"{r['path']} | {a:.2f} | {b:.2f} | {a / b:.2f} | {r['peak']:.2f} | "
+                     f"{o['peak']:.2f} | {100 * (r['peak'] / o['peak'] - 1):+.2f} % |")
+    return "\n".join(lines)
+
+
+def fits(rows: list[dict], solvers) -> list[str]:
+    out = []
+    for solver in solvers:
+        mine = [r for r in rows if r["solver"] == solver]
+        if len(mine) > 1:
+            c, p = power_law([r["equations"] for r in mine],
+                             [r["cpu"] / r["steps"] for r in mine])
+            out.append(f"{solver}: CPU per step ~ equations^{p:.2f} (all sizes)")
+        flat = [r for r in mine if r["storeys"] == 1 and 2 <= r["bays"] <= 10]
+        if len(flat) > 1:
+            c, p = power_law([r["bearings"] for r in flat], [r["cpu"] / r["steps"] for r in flat])
+            out.append(f"{solver}: at S = 1, CPU per step ~ bearings^{p:.2f} "
+                       f"(k = {min(r['bays'] for r in flat)} ... {max(r['bays'] for r in flat)})")
+    return out
+
+
 def plot(rows: list[dict], path: Path, note: str) -> None:
     import matplotlib
 
@@ -233,7 +266,7 @@ def plot(rows: list[dict], path: Path, note: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0))
-    for solver, marker in (("condensed", "o"), ("full", "s")):
+    for solver, marker in (("condensed", "o"), ("full", "s"), ("opensees", "^")):
         mine = [r for r in rows if r["solver"] == solver]
         if not mine:
             continue
@@ -290,7 +323,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.replot:
         lines = Path(args.replot).read_text().splitlines()
-        rows = [json.loads(line) for line in lines if line.startswith("{")]
+        rows = [r for r in map(json.loads, (line for line in lines if line.startswith("{")))
+                if "solver" in r]  # not the --check lines
+        print(table(rows))
+        print(comparison(rows))
+        print("\n".join(fits(rows, ("condensed", "full", "opensees"))))
         plot(rows, ROOT / "docs" / "grid_family.png", f"({rows[0]['steps'] * DT:g} s window, "
              f"dt {DT} s)")
         return 0
@@ -327,16 +364,8 @@ def main(argv=None) -> int:
         row["cpu"] = statistics.median(r["cpu"] for r in group)
         rows.append(row)
     print(table(rows))
-    for solver in solvers:
-        mine = [r for r in rows if r["solver"] == solver]
-        if len(mine) > 1:
-            c, p = power_law([r["equations"] for r in mine],
-                             [r["cpu"] / r["steps"] for r in mine])
-            print(f"{solver}: CPU per step ~ equations^{p:.2f} (all sizes)")
-        flat = [r for r in mine if r["storeys"] == 1 and 2 <= r["bays"] <= 10]
-        if len(flat) > 1:
-            c, p = power_law([r["bearings"] for r in flat], [r["cpu"] / r["steps"] for r in flat])
-            print(f"{solver}: at S = 1, CPU per step ~ bearings^{p:.2f} (k = 2 ... 10)")
+    print(comparison(rows))
+    print("\n".join(fits(rows, solvers)))
     if not args.no_plot:
         plot(rows, ROOT / "docs" / "grid_family.png",
              f"({args.window:g} s window, dt {DT} s; CPU median of {args.repeats})")
