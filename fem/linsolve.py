@@ -238,6 +238,8 @@ class _UmfpackCPattern:
         self.control = np.zeros(self.CONTROL)
         self.info = np.zeros(self.INFO)
         _UMFPACK_C.umfpack_di_defaults(self._p(self.control))
+        # pointers to the arrays every call passes, made once (each costs ~10 us)
+        self.args = tuple(self._p(a) for a in (self.ap, self.ai, self.control, self.info))
         self.symbolic = ctypes.c_void_p()
         values = np.ascontiguousarray(np.asarray(k.data, dtype=float)[self.order])
         status = _UMFPACK_C.umfpack_di_symbolic(n, n, self._p(self.ap), self._p(self.ai),
@@ -258,10 +260,9 @@ class _UmfpackCPattern:
         pivot fails the test of `PIVOT_TOLERANCE` against its column of R K."""
         values = np.ascontiguousarray(np.asarray(k.data, dtype=float)[self.order])
         numeric = ctypes.c_void_p()
-        status = _UMFPACK_C.umfpack_di_numeric(self._p(self.ap), self._p(self.ai),
-                                               self._p(values), self.symbolic,
-                                               ctypes.byref(numeric), self._p(self.control),
-                                               self._p(self.info))
+        ap, ai, control, info = self.args
+        status = _UMFPACK_C.umfpack_di_numeric(ap, ai, self._p(values), self.symbolic,
+                                               ctypes.byref(numeric), control, info)
         lu = _UmfpackCLU(self, values, numeric)  # frees `numeric` when dropped
         if status != 0:  # 1: UMFPACK_WARNING_singular_matrix; < 0: an error
             return None
@@ -296,14 +297,15 @@ class _UmfpackCLU:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         pat, p = self.pattern, self.pattern._p
+        ap, ai, control, info = pat.args
+        values = p(self.values)
         b = np.asarray(b, dtype=float)
         columns = b.reshape(len(b), -1)
         x = np.empty((columns.shape[1], len(b)))
         for j in range(columns.shape[1]):
             rhs = np.ascontiguousarray(columns[:, j])
-            status = _UMFPACK_C.umfpack_di_solve(pat.A, p(pat.ap), p(pat.ai), p(self.values),
-                                                 p(x[j]), p(rhs), self.numeric,
-                                                 p(pat.control), p(pat.info))
+            status = _UMFPACK_C.umfpack_di_solve(pat.A, ap, ai, values, p(x[j]), p(rhs),
+                                                 self.numeric, control, info)
             if status < 0:
                 x[j] = np.nan  # the caller's finiteness check names the DOF
         return x[0] if b.ndim == 1 else x.T
