@@ -1,7 +1,9 @@
-"""The k x k x S grid building family (by hand): CPU per step against equations and bearings.
+"""The k x k x S grid building family (by hand): CPU per step against equations and bearings,
+fem against OpenSees.
 
     .venv/bin/python bench/grid_family.py [--sizes 2x1,4x1,...] [--window 1.0] [--repeats 1]
-                                          [--solvers condensed,full] [--no-plot]
+        [--solvers condensed,full,opensees] [--check] [--no-plot] [--replot LOG]
+        [--memory 0.5,1,2,4]
 
 Each case is `fem.models.grid_building` (k x k bays, S storeys, a native triple_fp bearing,
 the paper's scaled to its column's load, under each of the (k+1)^2 columns; constant friction
@@ -12,12 +14,19 @@ case runs a WINDOW of the record, `--window` s centred on its peak ground accele
 starting from rest after gravity: the strong-motion cycles, where Newton iterates most.
 `--solvers`: "condensed" is the default solver of a transient analysis
 (`fem.condensation.default_solver`: the linear frame condensed onto the bearings' DOFs where
-that applies), "full" factorizes the whole system every iteration (`fem.linsolve`).
+that applies), "full" factorizes the whole system every iteration (`fem.linsolve`),
+"opensees" runs the same model built independently in OpenSees (`bench/opensees_grid.py`:
+elasticBeamColumn members, a TripleFrictionPendulum under each column, UmfPack) up to k, S =
+`OPENSEES_MAX`, when openseespy is installed. `--check` first compares the two models input
+by input at those sizes (`check_inputs`: masses, gravity reactions, fixed-base periods, the
+bearings' parameters, damping, integrator, convergence test). `--memory`: fem's peak resident
+memory against the number of steps instead.
 
-Each run is a fresh process; CPU is `time.process_time` of the earthquake stage (the one-time
-condensation included); the cases and solvers are interleaved within each repeat, medians
-over the repeats. Cost per step is fitted as a power law against equations and, at S = 1,
-against bearings (k = 2 ... 10). The plot goes to docs/grid_family.png.
+Each run is a fresh process; CPU is `time.process_time` of the earthquake stage (fem: the
+one-time condensation included; OpenSees: from its Path series to the last step, fallbacks
+included); the cases and solvers are interleaved within each repeat, medians over the
+repeats. Cost per step is fitted as a power law against equations and, at S = 1, against
+bearings (k = 2 ... 10). The plot goes to docs/grid_family.png.
 """
 
 from __future__ import annotations

@@ -33,7 +33,11 @@ from fem.models.buildings import BAY, COLUMN_E, STIFF, STORY_HEIGHT, G, column_i
 from fem.models.grid_building import SHARE
 from fem.models.isolated_building import BEARING_HEIGHT
 from fem.models.native_bearing import K_ROT, KV
-from opensees_building import KV_TENSION, MIN_FV, TEST, TOL, UY, Stepper
+
+try:  # as bench.opensees_grid (the tests) or from bench/ (python bench/grid_family.py)
+    from bench.opensees_building import KV_TENSION, MIN_FV, TEST, TOL, UY, Stepper
+except ImportError:
+    from opensees_building import KV_TENSION, MIN_FV, TEST, TOL, UY, Stepper
 
 BEAM_TRANSF, COLUMN_TRANSF = 1, 2
 BEARING_TAG = 100000  # bearing element tags start above the frame's
