@@ -2,13 +2,12 @@
 (`fem.models.grid_building`), input by input (bench/grid_family.py's `check_inputs`), and the
 peak isolation displacement of a short window of El Centro x 2.15 on the 2 x 2-bay,
 one-storey grid. Claim (the issue's): peaks within 1 %; measured +0.52 % on the bench's 1 s
-window (112.333 / 111.753 mm) and, on this test's 0.4 s (80 steps), the value asserted with
-a regression bound. The inputs agree to round-off (measured <= 3e-11: the periods, from two
-eigensolvers)."""
+window (112.333 / 111.753 mm), +0.27 % on this test's 0.4 s (80 steps: 140.346 / 139.973 mm),
+asserted with a regression bound of 0.4 %. The inputs agree to round-off (measured <= 3e-11:
+the periods, from two eigensolvers)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from bench import grid_family
@@ -31,4 +30,5 @@ def test_grid_building_peak_against_opensees(openseespy):
     assert fem["steps"] == theirs["steps"] == 80 and theirs["failed"] == 0
     error = fem["peak"] / theirs["peak"] - 1
     assert abs(error) <= 0.01, (fem["peak"], theirs["peak"])
-    assert np.isfinite(error)
+    assert abs(error) <= 0.004, (fem["peak"], theirs["peak"])
+    assert fem["peak"] == pytest.approx(140.346, abs=2e-3)
