@@ -32,6 +32,8 @@ factorization, which names the DOF of a mechanism.
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -135,6 +137,10 @@ class CondensingSolver:
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if self.reason is not None or k.shape[0] == 0:
             return self._full(k, b)
+        with _one_blas_thread():
+            return self._solve(k, b)
+
+    def _solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         data = self._data
         if self._lu is None or data is None or data.shape != k.data.shape or \
                 not (data == k.data).all():
@@ -233,15 +239,20 @@ class CondensingSolver:
         scale = np.max(np.abs(s), axis=0)
         if not np.isfinite(scale).all():
             return None
-        if _BLAS is not None:  # a second BLAS thread costs ~10x the CPU on a loaded machine
-            with _BLAS.limit(limits=1, user_api="blas"):
-                lu = _DenseLU(s)
-        else:
-            lu = _DenseLU(s)
+        lu = _DenseLU(s)
         return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
 
 
 _BLAS = ThreadpoolController() if ThreadpoolController is not None else None
+
+
+def _one_blas_thread():
+    """One BLAS thread for the dense LU of S and the products with K_bb^-1 K_bi: a second
+    thread costs ~10x the CPU of the LU on a loaded machine; at 8 x 5 bays (486 interface DOFs)
+    the whole condensed step cost 61 against 81 ms CPU with OpenBLAS's default threads."""
+    if _BLAS is None:
+        return contextlib.nullcontext()
+    return _BLAS.limit(limits=1, user_api="blas")
 
 
 def default_solver(domain):
