@@ -52,9 +52,10 @@ INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
 MAX_FRACTION = 0.25
 # ... except that an interface of up to SMALL_INTERFACE DOFs is condensed up to half of the
 # equations: its dense Schur LU costs less than the sparse LU of the whole. Measured
-# (bench/grid_family.py, S = 1, CPU per step, full / condensed): 4 x 1 (150 of 300) 5.8 / 4.3
-# ms, 6 x 1 (294 of 588) 11.0 / 15.2 ms
-SMALL_INTERFACE = 200
+# (bench/grid_family.py, S = 1, CPU per step, 0.5 s window, full / condensed, one BLAS
+# thread): 4 x 1 bays (150 of 300) 5.8 / 4.3 ms, 6 x 1 (294 of 588) 13.3 / 12.0 and 11.0 / 8.7
+# ms, 8 x 1 (486 of 972) 20.1 / 22.4 ms
+SMALL_INTERFACE = 300
 SMALL_FRACTION = 0.5
 CACHE = 3  # condensed linear parts kept (dt and its bisections)
 CHUNK = 256  # columns of K_bb^-1 K_bi formed at a time (memory ~ n_b x CHUNK)

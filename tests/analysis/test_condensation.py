@@ -114,12 +114,12 @@ def test_which_path_ran_is_recorded_and_why_not():
     assert note.startswith("; linear solver: condensed onto 54 of 108 equations")
     tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
     assert type(default_solver(tall)) is CondensingSolver
-    flat = default_solver(build_grid_building(6, 1, bearing="triple").model.domain())
-    assert type(flat) is LinearSolver and "touch 294 of 588 equations" in flat.reason
+    flat = default_solver(build_grid_building(8, 1, bearing="triple").model.domain())
+    assert type(flat) is LinearSolver and "touch 486 of 972 equations" in flat.reason
     assert _solver_note({"solver": {"base": flat.settings()}}).startswith(
-        "; linear solver: whole system (the nonlinear elements (triple_fp) touch 294 of 588")
+        "; linear solver: whole system (the nonlinear elements (triple_fp) touch 486 of 972")
     # a small interface is condensed up to half of the equations
-    assert type(default_solver(build_grid_building(4, 1).model.domain())) is CondensingSolver
+    assert type(default_solver(build_grid_building(6, 1).model.domain())) is CondensingSolver
     # a linear model: nothing to condense
     model = Model(ndm=3)
     model.node(1, 0.0, 0.0, 0.0)
