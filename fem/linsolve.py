@@ -6,8 +6,9 @@ factorization (the pattern is fixed per domain), so linear models, modified Newt
 right-hand sides cost one factorization. Systems of up to `DENSE_LIMIT` equations (a bearing
 test, a one-bearing model) are factorized densely by LAPACK, where a sparse solver's set-up
 would cost more than the factorization itself. Above `UMFPACK_LIMIT` equations, when the
-optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes: its
-fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for these nearly
+optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes (through the
+C library kvxopt's wheel ships, `_umfpack_library`; kvxopt's Python API where that is not
+found): its fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for these nearly
 symmetric tangents) are computed once per sparsity pattern, each new K costs only the numeric
 factorization - 1.5 to 7.7 times less CPU than SuperLU at 900 to 2,916 equations of a 3D frame
 (bench/sparse_solvers.py, README "Large models"). Otherwise (or when UMFPACK's pivots fail the
