@@ -8,12 +8,13 @@ test, a one-bearing model) are factorized densely by LAPACK, where a sparse solv
 would cost more than the factorization itself. Above `UMFPACK_LIMIT` equations, when the
 optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes (through the
 C library kvxopt's wheel ships, `_umfpack_library`; kvxopt's Python API where that is not
-found): its fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for these nearly
-symmetric tangents) are computed once per sparsity pattern, each new K costs only the numeric
-factorization - 1.5 to 7.7 times less CPU than SuperLU at 900 to 2,916 equations of a 3D frame
-(bench/sparse_solvers.py, README "Large models"). Otherwise (or when UMFPACK's pivots fail the
-test below) SuperLU factorizes, which has no symbolic reuse. A singular matrix - a mechanism or
-an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that take part in it.
+found): its fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for
+these nearly symmetric tangents) are computed once per sparsity pattern, each new K costs only
+the numeric factorization - 1.5 to 7.7 times less CPU than SuperLU at 900 to 2,916 equations of
+a 3D frame (bench/sparse_solvers.py, README "Large models"). Otherwise (or when UMFPACK's
+pivots fail the test below) SuperLU factorizes, which has no symbolic reuse. A singular matrix
+- a mechanism or an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that
+take part in it.
 """
 
 from __future__ import annotations
