@@ -70,21 +70,18 @@ def superlu_ordered_each(k, state, b):
     return lu.solve(b[perm])[inverse]
 
 
-def fem_solver(c_library: bool = True, limit: int | None = None):
-    """fem.linsolve; `c_library` False: UMFPACK through kvxopt's Python API (before);
-    `limit`: its UMFPACK_LIMIT."""
+def fem_solver(c_library: bool = True):
+    """fem.linsolve; `c_library` False: UMFPACK through kvxopt's Python API (before)."""
     import fem.linsolve as linsolve
 
     def run(fn, *args):
-        saved = linsolve._UMFPACK_C, linsolve.UMFPACK_LIMIT
+        saved = linsolve._UMFPACK_C
         if not c_library:
             linsolve._UMFPACK_C = None
-        if limit is not None:
-            linsolve.UMFPACK_LIMIT = limit
         try:
             return fn(*args)
         finally:
-            linsolve._UMFPACK_C, linsolve.UMFPACK_LIMIT = saved
+            linsolve._UMFPACK_C = saved
 
     def first(k):
         solver = linsolve.LinearSolver()
@@ -153,10 +150,9 @@ def pyklu_candidate():
 
 def candidates() -> dict:
     out = {
-        "fem.linsolve (this branch: UMFPACK's C library above 120 eq.)": fem_solver(),
-        "fem.linsolve, UMFPACK's C library above 500 eq.": fem_solver(limit=500),
+        "fem.linsolve (this branch: UMFPACK's C library above 500 eq.)": fem_solver(),
         "fem.linsolve, UMFPACK through kvxopt's API above 500 eq. (before)":
-            fem_solver(c_library=False, limit=500),
+            fem_solver(c_library=False),
         "SuperLU MMD_AT_PLUS_A, each time": superlu(permc_spec="MMD_AT_PLUS_A", **SYMMETRIC),
         "SuperLU NATURAL (domain order)": superlu(permc_spec="NATURAL", **SYMMETRIC),
         "SuperLU COLAMD (scipy default)": superlu(),
