@@ -283,17 +283,24 @@ class ElementGroup:
         """Names of the responses this type reports, each with its component names."""
         return {"force": tuple(f"f{i}" for i in range(self.nedof))}
 
+    #: response -> a function of the group giving its values (the group's own array or a view
+    #: of it, flags possibly bool), for responses that need no computing; `get_response` copies
+    response_readers: dict = {}
+
     def get_response(self, name: str) -> np.ndarray:
         """Response `name` of every element, shape ``(n, ncomp)``, for the committed state."""
+        read = self.response_readers.get(name)
+        if read is not None:
+            return np.array(read(self), float)
         if name == "force":
             return self.resisting_force()
         raise KeyError(f"element type {self.type_name!r} has no response {name!r}")
 
     def response_values(self, name: str) -> np.ndarray:
         """The values of `get_response(name)` for a caller that copies them at once (the
-        results writer, every step): possibly the group's own array or a view of it, flags
-        possibly bool. Types override it where that saves building a new array."""
-        return self.get_response(name)
+        results writer, every step): those of `response_readers` as they are, uncopied."""
+        read = self.response_readers.get(name)
+        return self.get_response(name) if read is None else read(self)
 
 
 def listed(tags, limit: int) -> str:

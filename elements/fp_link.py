@@ -430,23 +430,13 @@ class FPLink(TwoNodeLink):
                 "basic_deformation": names, "Z": z_names, "sliding": ("sliding",),
                 "axial_force": ("N",)}
 
-    def get_response(self, name):
-        read = _RESPONSE_VALUES.get(name)
-        return super().get_response(name) if read is None else np.array(read(self), float)
-
-    def response_values(self, name):
-        read = _RESPONSE_VALUES.get(name)
-        return super().response_values(name) if read is None else read(self)
-
-
-# response -> its values from the group (views of its arrays; get_response copies them)
-_RESPONSE_VALUES = {
-    "basic_force": lambda g: g.qb,
-    "basic_deformation": lambda g: g.ub,
-    "Z": lambda g: g.z,
-    "sliding": lambda g: g.sliding[:, None],
-    "axial_force": lambda g: g.N[:, None],
-}
+    response_readers = {
+        "basic_force": lambda g: g.qb,
+        "basic_deformation": lambda g: g.ub,
+        "Z": lambda g: g.z,
+        "sliding": lambda g: g.sliding[:, None],
+        "axial_force": lambda g: g.N[:, None],
+    }
 
 
 UpdateArgs = record("UpdateArgs", "b constants plastic row rate_dependent max_iter tol z_c u_c "

@@ -297,30 +297,20 @@ class TripleFP(TwoNodeLink):
                 "heat_flux": ("q1", "q2", "q3", "q4"), "heat": ("Q1", "Q2", "Q3", "Q4"),
                 "friction": ("mu1", "mu2", "mu3", "mu4")}
 
-    def get_response(self, name):
-        read = _RESPONSE_VALUES.get(name)
-        return super().get_response(name) if read is None else np.array(read(self), float)
-
-    def response_values(self, name):
-        read = _RESPONSE_VALUES.get(name)
-        return super().response_values(name) if read is None else read(self)
-
-
-# response -> its values from the group (views of its arrays; get_response copies them)
-_RESPONSE_VALUES = {
-    "basic_force": lambda g: g.qb,
-    "basic_deformation": lambda g: g.ub,
-    "axial_force": lambda g: g.N[:, None],
-    "surface_displacement": lambda g: g.surfaces.U.reshape(g.n, -1),
-    "Z": lambda g: g.surfaces.Z.reshape(g.n, -1),
-    "restrainer": lambda g: g.surfaces.touched,
-    "sliding": lambda g: g.surfaces.sliding,
-    "regime": lambda g: g.regime()[:, None],
-    "temperature": lambda g: g.surfaces.T,
-    "heat_flux": lambda g: g.surfaces.q,
-    "heat": lambda g: g.surfaces.heat,
-    "friction": lambda g: g.surfaces.friction(),
-}
+    response_readers = {
+        "basic_force": lambda g: g.qb,
+        "basic_deformation": lambda g: g.ub,
+        "axial_force": lambda g: g.N[:, None],
+        "surface_displacement": lambda g: g.surfaces.U.reshape(g.n, -1),
+        "Z": lambda g: g.surfaces.Z.reshape(g.n, -1),
+        "restrainer": lambda g: g.surfaces.touched,
+        "sliding": lambda g: g.surfaces.sliding,
+        "regime": lambda g: g.regime()[:, None],
+        "temperature": lambda g: g.surfaces.T,
+        "heat_flux": lambda g: g.surfaces.q,
+        "heat": lambda g: g.surfaces.heat,
+        "friction": lambda g: g.surfaces.friction(),
+    }
 
 
 def _per_surface(value, default) -> np.ndarray | float:
