@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from fem import compiled_newton, step_formulas
+from fem import compiled_newton, interface_newton, step_formulas
 from fem.convergence import ConvergenceTest, NormDispIncr
 from fem.damping import LowRankSolver
 from fem.errors import ConvergenceError
@@ -45,10 +45,18 @@ class LineSearch:
 
     def search(self, integrator, dq, r0, r1) -> tuple[float, np.ndarray]:
         """Called after the full step dq was applied, with the unbalance r0 before and r1
-        after it; returns (eta now applied, unbalance there). The decisions are
-        `fem.step_formulas`' (`search_start`, `search_trial`, `search_took`), which the
-        compiled Newton step takes too; s is numpy's dot here (BLAS sums in another order than
-        the compiled loop: a chaotic response, past a physical limit, follows the order)."""
+        after it; returns (eta now applied, unbalance there). The integrator moves the state
+        (`along`)."""
+        return self.along(dq, r0, r1, lambda step: integrator.update(step * dq),
+                          integrator.form_unbalance)
+
+    def along(self, dq, r0, r1, move, unbalance) -> tuple[float, np.ndarray]:
+        """`search` with the state moved by ``move(step)`` (by step dq) and its unbalance
+        given by ``unbalance()`` (how `fem.interface_newton` searches on the interface). The
+        decisions are `fem.step_formulas`' (`search_start`, `search_trial`, `search_took`),
+        which the compiled Newton step takes too; s is numpy's dot here (BLAS sums in another
+        order than the compiled loop: a chaotic response, past a physical limit, follows the
+        order)."""
 
         def dot(x, y):
             return float(np.dot(x, y))
@@ -59,12 +67,12 @@ class LineSearch:
             eta = step_formulas.search_trial(state, self.min_eta, self.max_eta)
             if math.isnan(eta):
                 break
-            integrator.update((eta - state.eta) * dq)
-            r_new = integrator.form_unbalance()
+            move(eta - state.eta)
+            r_new = unbalance()
             verdict, new = step_formulas.search_took(state, eta, dot(dq, r_new),
                                                      self.tolerance)
             if verdict == step_formulas.NOT_FINITE:
-                integrator.update((state.eta - eta) * dq)
+                move(state.eta - eta)
                 break
             state, r = new, r_new
             if verdict == step_formulas.ACCEPTED:
@@ -155,12 +163,14 @@ class Newton:
     initial stiffness (initial-tangent Newton, robust where the tangent misleads). `line_search`
     (True or a `LineSearch`) scales each increment. `compiled`: let `step` run a step as one
     compiled call where the model allows it (`fem.compiled_newton`; the same iterations, to
-    round-off); False: always the Python iterations on the integrator's hooks.
+    round-off); False: always the Python iterations on the integrator's hooks. `interface`:
+    let `step` iterate on the nonlinear elements' DOFs only where the solver condenses the
+    linear part (`fem.interface_newton`; the same iterations, to round-off).
     """
 
     def __init__(self, test: ConvergenceTest | None = None, modified: bool = False,
                  tangent: str = "tangent", line_search: LineSearch | bool | None = None,
-                 compiled: bool = True):
+                 compiled: bool = True, interface: bool = True):
         if tangent not in ("tangent", "initial"):
             raise ValueError(f"Newton tangent must be 'tangent' or 'initial', got {tangent!r}")
         self.test = test or NormDispIncr(1e-8, 25)
@@ -168,7 +178,9 @@ class Newton:
         self.tangent = tangent
         self.line_search = LineSearch() if line_search is True else (line_search or None)
         self.compiled = compiled
+        self.interface = interface
         self._compile_check = None  # (integrator, solver, ...) -> whether `step` compiles
+        self._interface_check = None  # (integrator, solver, ...) -> the InterfaceNewton or None
         self.iterations = 0  # of the last solve
         self.iterations_total = 0  # of every solve, failed ones included (benchmarks)
         self.failures = 0  # solves that raised (non-convergence, element or solver error)
@@ -196,8 +208,28 @@ class Newton:
                 self.iterations_total += its
                 return its
             integrator.revert()
+        system = self._on_interface(integrator, solver)
+        if system is not None:
+            its = system.step(self, integrator, dt)
+            if its is not None:
+                return its
+            integrator.revert()
         integrator.new_step(dt)
         return self.solve(integrator, solver)
+
+    def _on_interface(self, integrator, solver):
+        """The `fem.interface_newton.InterfaceNewton` that runs this Newton's steps, or None
+        (`fem.interface_newton.why_not`)."""
+        key = (integrator, solver, self.test, self.line_search, self.interface, self.modified,
+               self.tangent)
+        last = self._interface_check
+        if last is None or not all(a is b for a, b in zip(last[0], key, strict=True)):
+            system = None
+            if interface_newton.why_not(self, integrator, solver) is None:
+                system = interface_newton.for_solver(integrator.domain,
+                                                     getattr(solver, "base", solver))
+            self._interface_check = last = (key, system)
+        return last[1]
 
     def _compilable(self, integrator, solver) -> bool:
         key = (integrator, solver, self.test, self.line_search, self.compiled, self.modified,

@@ -138,7 +138,7 @@ class CondensingSolver:
     def solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if self.reason is not None or k.shape[0] == 0:
             return self._full(k, b)
-        with _one_blas_thread():
+        with one_blas_thread():
             return self._solve(k, b)
 
     def _solve(self, k: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
@@ -146,7 +146,7 @@ class CondensingSolver:
         if self._lu is None or data is None or data.shape != k.data.shape or \
                 not (data == k.data).all():
             self._lu = None
-            part = self._condensed(k)
+            part = self.condensed(k)
             if part is None:
                 return self._full(k, b)
             lu = self._schur_lu(k, part)
@@ -191,8 +191,10 @@ class CondensingSolver:
         self._cached.clear()
         return self._where
 
-    def _condensed(self, k: sp.csr_matrix) -> _Condensed | None:
-        """The condensed linear part for K's entries outside the interface block."""
+    def condensed(self, k: sp.csr_matrix) -> _Condensed | None:
+        """The condensed linear part for K's entries outside the interface block (cached; a
+        new one for new entries), or None when condensation has just switched itself off
+        (`reason`). `fem.interface_newton` iterates on it."""
         _, _, _, _, rest = self._positions(k)
         off = k.data[rest]
         for part in self._cached:
@@ -233,21 +235,33 @@ class CondensingSolver:
         self.condensations += 1
         return _Condensed(off.copy(), lu_bb, k_bb, k_bi, k_ib, minus_w, z_all)
 
-    def _schur_lu(self, k: sp.csr_matrix, part: _Condensed):
+    def interface_block(self, k: sp.csr_matrix):
+        """(positions in K's data of the interface block's entries, their rows, their
+        columns in S)."""
         _, pos, ri, ci, _ = self._positions(k)
+        return pos, ri, ci
+
+    def _schur_lu(self, k: sp.csr_matrix, part: _Condensed):
+        pos, ri, ci = self.interface_block(k)
         s = part.minus_w.copy(order="F")
         s[ri, ci] += k.data[pos]
-        scale = np.max(np.abs(s), axis=0)
-        if not np.isfinite(scale).all():
-            return None
-        lu = _DenseLU(s)
-        return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
+        return schur_lu(s)
+
+
+def schur_lu(s: np.ndarray) -> _DenseLU | None:
+    """The LU of the dense Schur complement `s` (overwritten), None when an entry is not
+    finite or a pivot fails `fem.linsolve`'s test."""
+    scale = np.max(np.abs(s), axis=0)
+    if not np.isfinite(scale).all():
+        return None
+    lu = _DenseLU(s)
+    return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
 
 
 _BLAS = ThreadpoolController() if ThreadpoolController is not None else None
 
 
-def _one_blas_thread():
+def one_blas_thread():
     """One BLAS thread for the dense LU of S and the products with K_bb^-1 K_bi: a second
     thread costs ~10x the CPU of the LU on a loaded machine; at 8 x 5 bays (486 interface DOFs)
     the whole condensed step cost 61 against 81 ms CPU with OpenBLAS's default threads."""

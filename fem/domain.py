@@ -114,6 +114,7 @@ class Domain:
         self.linear_groups = [g for g in self.groups if g.linear]
         self._all_updates = list(zip(self.groups, self.group_dofs, strict=True))
         self._linear_updates = [(g, idx) for g, idx in self._all_updates if g.linear]
+        self._nonlinear_updates = [(g, idx) for g, idx in self._all_updates if not g.linear]
         self._nonlinear_blocks = [(b, g) for b, g in enumerate(self.groups) if not g.linear]
         self._k_linear = self._f_linear_prescribed = None
 
@@ -252,11 +253,20 @@ class Domain:
         self.U, self.V = U, V
         self._update_groups(self._linear_updates)
 
-    def _update_groups(self, updates) -> None:
-        """Update each (group, DOF indices) of `updates` from U, V."""
+    def update_nonlinear(self) -> None:
+        """Update the nonlinear groups only from the trial q, qd (changed in place by
+        `fem.interface_newton`, which iterates on their DOFs); U, V and the linear groups stay
+        as they were until `set_full_trial`. No imposed displacements."""
+        u, v = self._t_f @ self.trial.q, self._t_f @ self.trial.qd
+        self._update_groups(self._nonlinear_updates, u, v)
+
+    def _update_groups(self, updates, u=None, v=None) -> None:
+        """Update each (group, DOF indices) of `updates` from U, V (or `u`, `v`)."""
+        u = self.U if u is None else u
+        v = self.V if v is None else v
         for group, idx in updates:
             try:
-                group.update(self.U[idx], self.V[idx])
+                group.update(u[idx], v[idx])
             except NUMERIC_ERRORS as exc:
                 raise _numeric_failure(group, "update", exc) from exc
 

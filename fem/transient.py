@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import math
 
+from fem import interface_newton
 from fem.algorithms import Newton, physical_text
 from fem.analysis import StaticAnalysis
 from fem.condensation import default_solver
@@ -106,6 +107,10 @@ class TransientAnalysis:
         else:
             self.integrator.attach(self.domain)
         self.integrator.set_solver(self.solver)
+        # which path Newton's iterations take (the results file and `fem info` say it)
+        self.newton_path = interface_newton.describe(self.algorithm, self.integrator,
+                                                     self.solver) \
+            if isinstance(self.algorithm, Newton) else None
         if energy is None:
             energy = records_energy(model)
         elif not energy and records_energy(model):

@@ -106,6 +106,11 @@ class DynamicIntegrator(Integrator):
         (`fem.compiled_newton`), so that `trial_forces` need not assemble them."""
         self._trial_forces = (f_d, f)
 
+    def forget_trial_forces(self) -> None:
+        """The trial state was changed in place (`fem.interface_newton`): `trial_forces`
+        assembles the forces anew."""
+        self._trial_forces = None
+
     def inertia(self, a: np.ndarray) -> np.ndarray:
         """M a (reduced)."""
         return self._mass_product @ a

@@ -623,13 +623,16 @@ class Results:
 
 def _solver_note(settings: dict) -> str:
     """"; linear solver: ..." for a stage whose settings record the solver's path (the whole
-    system factorized, or condensed onto the nonlinear elements' DOFs: `fem.condensation`)."""
+    system factorized, or condensed onto the nonlinear elements' DOFs: `fem.condensation`) and
+    the path of Newton's iterations (`fem.interface_newton.describe`)."""
     solver = settings.get("solver")
     solver = solver.get("base", solver) if isinstance(solver, dict) else None
+    newton = settings.get("newton_path")
+    newton = f"; Newton on the {newton}" if isinstance(newton, str) else ""
     if not isinstance(solver, dict) or "path" not in solver:
-        return ""
+        return newton
     if solver["path"] == "condensed":
         return (f"; linear solver: condensed onto {solver.get('interface')} of "
-                f"{solver.get('equations')} equations, {solver.get('backend')}")
+                f"{solver.get('equations')} equations, {solver.get('backend')}" + newton)
     why = f" ({solver['reason']})" if solver.get("reason") else ""
-    return f"; linear solver: whole system{why}"
+    return f"; linear solver: whole system{why}" + newton

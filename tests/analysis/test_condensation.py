@@ -1,22 +1,32 @@
 """Condensing the linear part onto the bearings' DOFs changes nothing but the cost.
 
 `fem.condensation.CondensingSolver` solves the same effective system as the full factorization
-(an exact Schur complement, no truncation): Newton must take the same iterations, and the
-histories agree to round-off, on the paper building and on a grid building, with the native
-triple_fp element and with the series assembly. The ground motion is a strong two-cycle sine
-(0.6 g at 1.25 Hz), so every bearing slides on several surfaces within the short run.
+(an exact Schur complement, no truncation), and with it Newton iterates on the interface only
+(`fem.interface_newton`: the interior recovered once per step): Newton must take the same
+iterations, and the histories agree to round-off, on the paper building and on a grid building,
+with the native triple_fp element and with the series assembly, with and without the line
+search, for each convergence test. The ground motion is a strong two-cycle sine (0.6 g at
+1.25 Hz), so every bearing slides on several surfaces within the short run.
 """
 
 import numpy as np
 import pytest
+from fem.integrators.hht import HHT
 from fem.integrators.newmark import Newmark
 from fem.models.buildings import G
 from fem.models.grid_building import build_grid_building
 from fem.models.isolated_building import build_isolated_building
 
-from fem import Model
+from fem import Model, interface_newton
 from fem.algorithms import Newton
 from fem.condensation import CondensingSolver, default_solver
+from fem.convergence import (
+    EnergyIncr,
+    NormDispIncr,
+    NormUnbalance,
+    RelativeNormDispIncr,
+    with_max_iter,
+)
 from fem.damping import Rayleigh
 from fem.groundmotion import GroundMotion
 from fem.linsolve import LinearSolver
@@ -32,15 +42,17 @@ def pulse() -> GroundMotion:
     return GroundMotion(0.6 * np.sin(2 * np.pi * 1.25 * t), DT, units="g", name="sine")
 
 
-def run(model, solver_of, steps, dts=(DT,), damping=None):
-    """Gravity, then `steps` steps of each dt in `dts`; (analysis, solver, q after each step)."""
+def run(model, solver_of, steps, dts=(DT,), damping=None, integrator=None, **newton):
+    """Gravity, then `steps` steps of each dt in `dts`; (analysis, solver, q after each step).
+    `newton`: keywords of the `Newton` algorithm (never compiled)."""
     static_gravity(model, steps=1, patterns=["gravity"])
     model.uniform_excitation("x", pulse(), g=G)
     model.uniform_excitation("y", pulse().scaled(0.5), g=G)
     d = model.domain()
     solver = solver_of(d)
-    analysis = TransientAnalysis(model, Newmark(), algorithm=Newton(compiled=False),
-                                 solver=solver, damping=damping)
+    analysis = TransientAnalysis(model, integrator or Newmark(),
+                                 algorithm=Newton(compiled=False, **newton), solver=solver,
+                                 damping=damping)
     history = []
     for dt in dts:
         for _ in range(steps):
@@ -76,6 +88,9 @@ def test_same_iterations_and_results_as_the_full_factorization(name):
     a_full, _, q_full = run(MODELS[name](), full, steps)
     a_cond, solver, q_cond = run(MODELS[name](), condensed, steps)
     assert solver.path == "condensed" and solver.reason is None
+    assert a_cond.newton_path.startswith("interface")
+    # every step on the interface (a sub-step whose Newton fails there is run on the hooks)
+    assert interface_newton.for_solver(a_cond.domain, solver).steps >= steps
     assert 0 < len(solver.interface) < solver.equations
     assert a_cond.iterations == a_full.iterations
     assert sum(a_full.iterations) > 2 * steps  # the bearings were nonlinear: Newton iterated
@@ -87,6 +102,29 @@ def test_same_iterations_and_results_as_the_full_factorization(name):
         assert solver.condensations == 1
     else:
         assert 1 < solver.condensations <= 1 + 2 * max(a_cond.substeps)
+
+
+@pytest.mark.parametrize("test", [NormDispIncr(1e-8, 25), NormUnbalance(1e-5, 25),
+                                  EnergyIncr(1e-9, 25), RelativeNormDispIncr(1e-6, 25)],
+                         ids=lambda t: type(t).__name__)
+def test_the_interface_newton_with_a_line_search_and_each_convergence_test(test):
+    """HHT with Rayleigh damping and a line search; iterations and histories as the full
+    Newton's, and as those of the condensing linear solver alone (``interface=False``)."""
+    def case(solver_of, **kw):
+        return run(MODELS["grid 2x2x2 triple_fp"](), solver_of, 60, integrator=HHT(-0.1),
+                   damping=Rayleigh(alpha_m=0.05, beta_k=0.002), line_search=True,
+                   test=with_max_iter(test, 25), **kw)
+
+    a_full, _, q_full = case(full)
+    a_cond, solver, q_cond = case(condensed)
+    a_solver, _, q_solver = case(condensed, interface=False)
+    assert a_cond.newton_path.startswith("interface (54 of 162 DOFs")
+    assert a_solver.newton_path == "whole system (switched off (Newton interface=False))"
+    assert a_cond.iterations == a_full.iterations == a_solver.iterations
+    assert sum(a_full.iterations) > 70  # Newton iterated
+    scale = np.max(np.abs(q_full))
+    assert np.max(np.abs(q_cond - q_full)) <= 1e-9 * scale
+    assert np.max(np.abs(q_solver - q_full)) <= 1e-9 * scale
 
 
 def test_a_new_dt_condenses_anew_and_a_return_finds_the_cached_one():
