@@ -99,6 +99,7 @@ def worker(bays: int, storeys: int, window: float, solver_name: str) -> dict:
             "equations": d.nfree, "steps": steps, "iterations": sum(analysis.iterations),
             "cpu": cpu, "wall": wall, "solver": solver_name,
             "path": settings.get("path", "full"), "reason": settings.get("reason"),
+            "newton": analysis.newton_path,
             "peak": peak, "response": PEAK, "max_rss_mb": max_rss_mb()}
 
 
@@ -225,12 +226,18 @@ def power_law(x, y) -> tuple[float, float]:
     return float(np.exp(logc)), float(p)
 
 
+def path(row: dict) -> str:
+    """The solver's path and, when Newton iterated on the interface, that."""
+    newton = row.get("newton") or ""
+    return row["path"] + (", Newton on the interface" if newton.startswith("interface") else "")
+
+
 def table(rows: list[dict]) -> str:
     lines = ["| k, S (bearings) | equations | solver path | steps | Newton its/step | "
              "CPU s | CPU ms/step | peak isolator displacement mm |", "|---" * 8 + "|"]
     for r in rows:
         lines.append(f"| {r['bays']}, {r['storeys']} ({r['bearings']}) | {r['equations']} | "
-                     f"{r['path']} | {r['steps']} | {r['iterations'] / r['steps']:.2f} | "
+                     f"{path(r)} | {r['steps']} | {r['iterations'] / r['steps']:.2f} | "
                      f"{r['cpu']:.2f} | {1e3 * r['cpu'] / r['steps']:.1f} | {r['peak']:.3f} |")
     return "\n".join(lines)
 
@@ -247,7 +254,7 @@ def comparison(rows: list[dict]) -> str:
             continue
         a, b = 1e3 * r["cpu"] / r["steps"], 1e3 * o["cpu"] / o["steps"]
         lines.append(f"| {r['bays']}, {r['storeys']} ({r['bearings']}) | {r['equations']} | "
-                     f"{r['path']} | {a:.2f} | {b:.2f} | {a / b:.2f} | {r['peak']:.2f} | "
+                     f"{path(r)} | {a:.2f} | {b:.2f} | {a / b:.2f} | {r['peak']:.2f} | "
                      f"{o['peak']:.2f} | {100 * (r['peak'] / o['peak'] - 1):+.2f} % |")
     return "\n".join(lines)
 

@@ -225,7 +225,7 @@ class Newton:
         last = self._interface_check
         if last is None or not all(a is b for a, b in zip(last[0], key, strict=True)):
             system = None
-            if interface_newton.why_not(self, integrator, solver) is None:
+            if self.interface_reason(integrator, solver) is None:
                 system = interface_newton.for_solver(integrator.domain,
                                                      getattr(solver, "base", solver))
             self._interface_check = last = (key, system)
@@ -248,6 +248,18 @@ class Newton:
                 and type(solver) is LowRankSolver and type(solver.base) is LinearSolver
                 and getattr(integrator, "compiles", lambda: False)()
                 and compiled_newton.DenseSystem.for_domain(integrator.domain) is not None)
+
+    def interface_reason(self, integrator, solver) -> str | None:
+        """Why `step` does not iterate on the interface (`fem.interface_newton`); None when
+        it does."""
+        search = self.line_search
+        if not self.interface:
+            return "switched off (Newton interface=False)"
+        if self.modified or self.tangent != "tangent":
+            return f"{self.name}: the interface path runs plain Newton"
+        if search is not None and type(search) is not LineSearch:
+            return f"a line search of its own ({type(search).__name__})"
+        return interface_newton.why_not(integrator, solver)
 
     def solve(self, integrator, solver) -> int:
         """Iterate until the test converges; returns the iterations used."""

@@ -40,18 +40,11 @@ from fem.errors import ElementError
 from fem.step_formulas import effective_constant, newmark_correct, newmark_predict
 
 
-def why_not(newton, integrator, solver) -> str | None:
-    """Why the steps of `newton` on `integrator` with `solver` (the driver's, possibly wrapped
-    in `fem.damping.LowRankSolver`) do not iterate on the interface; None when they do."""
-    from fem.algorithms import LineSearch
-
+def why_not(integrator, solver) -> str | None:
+    """Why the steps of `integrator` with `solver` (the driver's, possibly wrapped in
+    `fem.damping.LowRankSolver`) cannot iterate on the interface; None when they can (the
+    algorithm's own conditions: `fem.algorithms.Newton.interface_reason`)."""
     base = getattr(solver, "base", solver)
-    if not getattr(newton, "interface", False):
-        return "switched off (Newton interface=False)"
-    if newton.modified or newton.tangent != "tangent":
-        return f"{newton.name}: the interface path runs plain Newton"
-    if newton.line_search is not None and type(newton.line_search) is not LineSearch:
-        return f"a line search of its own ({type(newton.line_search).__name__})"
     if not isinstance(base, CondensingSolver):
         why = getattr(base, "reason", None)
         return "the linear solver does not condense" + (f" ({why})" if why else "")
@@ -69,7 +62,7 @@ def why_not(newton, integrator, solver) -> str | None:
 
 def describe(newton, integrator, solver) -> str:
     """Which path Newton's iterations take, for the results file and `fem info`."""
-    why = why_not(newton, integrator, solver)
+    why = newton.interface_reason(integrator, solver)
     if why is not None:
         return f"whole system ({why})"
     base = solver.base if hasattr(solver, "base") else solver

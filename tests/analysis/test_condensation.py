@@ -150,6 +150,8 @@ def test_which_path_ran_is_recorded_and_why_not():
     assert settings["interface"] == 9 * 6 and settings["equations"] == 108
     note = _solver_note(describe(analysis))  # what `fem info` prints for the stage
     assert note.startswith("; linear solver: condensed onto 54 of 108 equations")
+    assert note.endswith("; Newton on the interface (54 of 108 DOFs; the interior recovered "
+                         "once per step)")
     tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
     assert type(default_solver(tall)) is CondensingSolver
     flat = default_solver(build_grid_building(8, 1, bearing="triple").model.domain())
