@@ -38,6 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.errors import SingularMatrixError
+from fem.jit import kernel
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, LinearSolver, _DenseLU, _pivots_sound
 
 try:  # optional (fem[sparse]): one BLAS thread for the dense LU of S
@@ -251,23 +252,55 @@ class CondensingSolver:
 def schur_lu(s: np.ndarray) -> _DenseLU | None:
     """The LU of the dense Schur complement `s` (overwritten), None when an entry is not
     finite or a pivot fails `fem.linsolve`'s test."""
-    scale = np.max(np.abs(s), axis=0)
-    if not np.isfinite(scale).all():
+    scale = np.empty(s.shape[1])
+    if not _dense_column_scale(s, scale):
         return None
     lu = _DenseLU(s)
     return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
 
 
+@kernel
+def _dense_column_scale(a, scale):
+    """The largest |entry| of each column of the Fortran-ordered `a` into `scale`; False if
+    an entry is not finite."""
+    for j in range(a.shape[1]):
+        m = 0.0
+        for i in range(a.shape[0]):
+            v = abs(a[i, j])
+            if not v <= m:
+                if not np.isfinite(v):
+                    return False
+                m = v
+        scale[j] = m
+    return True
+
+
 _BLAS = ThreadpoolController() if ThreadpoolController is not None else None
 
 
+_depth = [0]  # one_blas_thread contexts entered
+
+
+@contextlib.contextmanager
 def one_blas_thread():
     """One BLAS thread for the dense LU of S and the products with K_bb^-1 K_bi: a second
     thread costs ~10x the CPU of the LU on a loaded machine; at 8 x 5 bays (486 interface DOFs)
-    the whole condensed step cost 61 against 81 ms CPU with OpenBLAS's default threads."""
-    if _BLAS is None:
-        return contextlib.nullcontext()
-    return _BLAS.limit(limits=1, user_api="blas")
+    the whole condensed step cost 61 against 81 ms CPU with OpenBLAS's default threads.
+    Re-entrant: inside another, nothing is done (threadpoolctl's limit costs ~0.5 ms, so a
+    condensed analysis takes it once, `fem.transient.TransientAnalysis.analyze`)."""
+    if _BLAS is None or _depth[0]:
+        _depth[0] += 1
+        try:
+            yield
+        finally:
+            _depth[0] -= 1
+        return
+    with _BLAS.limit(limits=1, user_api="blas"):
+        _depth[0] += 1
+        try:
+            yield
+        finally:
+            _depth[0] -= 1
 
 
 def default_solver(domain):

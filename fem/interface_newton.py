@@ -92,6 +92,7 @@ class InterfaceNewton:
         self.nonlinear = [g for g in domain.groups if not g.linear]
         self._parts: list = []  # (coefficients, damping data, condensed part, A_ii - W)
         self._block = None  # interface-block positions in K's data, their rows and columns
+        self._work = None  # S, factorized in place
         self.steps = 0
 
     def _linear(self, integrator, c_m: float, s: float, c_c: float):
@@ -122,9 +123,12 @@ class InterfaceNewton:
         pos, ri, ci = self._block
         data = np.zeros(self.domain.assembler.nnz)
         self.domain.add_tangent_data(data, "tangent", s, s * c_c, groups=self.nonlinear)
-        k = s0.copy(order="F")
+        k = self._work
+        if k is None or k.shape != s0.shape:
+            k = self._work = np.empty_like(s0, order="F")
+        np.copyto(k, s0)
         k[ri, ci] += data[pos]
-        return schur_lu(k)
+        return schur_lu(k)  # overwrites k: its LU is used before the next iteration
 
     def step(self, newton, integrator, dt: float) -> int | None:
         """Newton's iterations of a step of `dt` on the interface; the iterations, or None
@@ -134,19 +138,19 @@ class InterfaceNewton:
         integrator.new_step(dt, predict=False)
         dt, c_c, c_m, alpha = integrator.compiled_terms()[:4]
         s = 1.0 + alpha
-        linear = self._linear(integrator, c_m, s, c_c)
-        if linear is None:
-            return None
-        part, s0 = linear
-        tr, com = d.trial, d.committed
-        newmark_predict(com.q, com.qd, com.qdd, dt, tr.q, tr.qd, tr.qdd)
-        try:
-            with one_blas_thread():
+        with one_blas_thread():
+            linear = self._linear(integrator, c_m, s, c_c)
+            if linear is None:
+                return None
+            part, s0 = linear
+            tr, com = d.trial, d.committed
+            newmark_predict(com.q, com.qd, com.qdd, dt, tr.q, tr.qd, tr.qdd)
+            try:
                 return self._iterate(newton, integrator, part, s0, s, c_c, c_m)
-        except ElementError:
-            return None
-        finally:
-            integrator.forget_trial_forces()
+            except ElementError:
+                return None
+            finally:
+                integrator.forget_trial_forces()
 
     def _iterate(self, newton, integrator, part, s0, s, c_c, c_m) -> int | None:
         d, b, i = self.domain, self.interior, self.interface

@@ -23,13 +23,14 @@ dynamic integrators.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 
 from fem import interface_newton
 from fem.algorithms import Newton, physical_text
 from fem.analysis import StaticAnalysis
-from fem.condensation import default_solver
+from fem.condensation import CondensingSolver, default_solver, one_blas_thread
 from fem.convergence import with_max_iter
 from fem.damping import LowRankSolver
 from fem.energy import EnergyBalance, records_energy
@@ -155,10 +156,12 @@ class TransientAnalysis:
         if not self._started:
             self._start()
         t0 = self.domain.committed.time
-        for k in range(1, n + 1):
-            self._advance(dt, t0 + k * dt)
-            if progress is not None:
-                progress(k / n)
+        with one_blas_thread() if isinstance(self.solver.base, CondensingSolver) else \
+                contextlib.nullcontext():
+            for k in range(1, n + 1):
+                self._advance(dt, t0 + k * dt)
+                if progress is not None:
+                    progress(k / n)
         return n
 
     def _check_record_step(self, dt: float) -> None:
