@@ -55,8 +55,10 @@ MAX_FRACTION = 0.25
 # equations: its dense Schur LU costs less than the sparse LU of the whole. Measured
 # (bench/grid_family.py, S = 1, CPU per step, 0.5 s window, full / condensed, one BLAS
 # thread): 4 x 1 bays (150 of 300) 5.8 / 4.3 ms, 6 x 1 (294 of 588) 13.3 / 12.0 and 11.0 / 8.7
-# ms, 8 x 1 (486 of 972) 20.1 / 22.4 ms
-SMALL_INTERFACE = 300
+# ms, 8 x 1 (486 of 972) 20.1 / 22.4 ms. With Newton on the interface (fem.interface_newton;
+# 1 s window, load average ~3): 6 x 1 13.6-16.9 / 7.5-8.8 ms, 8 x 1 23.6 / 20.8 ms, 10 x 1
+# (726 of 1,452; 0.5 s) 36.9 / 63.6 ms
+SMALL_INTERFACE = 500
 SMALL_FRACTION = 0.5
 CACHE = 3  # condensed linear parts kept (dt and its bisections)
 CHUNK = 256  # columns of K_bb^-1 K_bi formed at a time (memory ~ n_b x CHUNK)

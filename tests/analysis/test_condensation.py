@@ -154,12 +154,12 @@ def test_which_path_ran_is_recorded_and_why_not():
                          "once per step)")
     tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
     assert type(default_solver(tall)) is CondensingSolver
-    flat = default_solver(build_grid_building(8, 1, bearing="triple").model.domain())
-    assert type(flat) is LinearSolver and "touch 486 of 972 equations" in flat.reason
+    flat = default_solver(build_grid_building(10, 1, bearing="triple").model.domain())
+    assert type(flat) is LinearSolver and "touch 726 of 1452 equations" in flat.reason
     assert _solver_note({"solver": {"base": flat.settings()}}).startswith(
-        "; linear solver: whole system (the nonlinear elements (triple_fp) touch 486 of 972")
+        "; linear solver: whole system (the nonlinear elements (triple_fp) touch 726 of 1452")
     # a small interface is condensed up to half of the equations
-    assert type(default_solver(build_grid_building(6, 1).model.domain())) is CondensingSolver
+    assert type(default_solver(build_grid_building(8, 1).model.domain())) is CondensingSolver
     # a linear model: nothing to condense
     model = Model(ndm=3)
     model.node(1, 0.0, 0.0, 0.0)
