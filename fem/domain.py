@@ -80,7 +80,7 @@ class Domain:
         # analyses switch it on; see ground_acceleration), and what the driver reports about
         # the last committed step for recorders (step, time, dt, iterations, ...)
         self.excitation_active = False
-        self._last_ground_acceleration = None  # (time, excitations, value)
+        self._last_ground_acceleration = None  # (key, excitations, value)
         self.step_info: dict = {}
         self.set_trial(self.trial.q, self.trial.qd, self.trial.qdd, 0.0)
 
@@ -411,12 +411,14 @@ class Domain:
     def ground_acceleration_at(self, time: float) -> np.ndarray:
         """`fem.groundmotion.ground_acceleration` at `time`; the last value is kept (a step
         asks for it for its load and again when its committed state is recorded)."""
-        excitations = tuple(self.model.excitations)
+        excitations = self.model.excitations
+        # the key names the excitations by id: they are the same objects while `last` holds
+        # them (an id is unique among live objects)
+        key = (time, *map(id, excitations))
         last = self._last_ground_acceleration
-        if last is None or last[0] != time or len(last[1]) != len(excitations) or not all(
-                a is b for a, b in zip(last[1], excitations, strict=True)):
+        if last is None or last[0] != key:
             last = self._last_ground_acceleration = (
-                time, excitations, ground_acceleration(self, time))
+                key, tuple(excitations), ground_acceleration(self, time))
         return last[2].copy()
 
     def _blocks(self, groups):

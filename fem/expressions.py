@@ -301,8 +301,7 @@ class BulkResponses:
                 name = reduced[q]
                 reads[name] = (d.nfree, lambda v, name=name: getattr(d.committed, name))
                 if q == "absolute_acceleration":
-                    reads["ag"] = (d.ndm, lambda v: v.shared(
-                        "ground_acceleration", lambda v: d.ground_acceleration))
+                    reads["ag"] = (d.ndm, lambda v: d.ground_acceleration)
                 if imposed and q in ("displacement", "velocity"):
                     k = q == "velocity"
                     reads["vp" if k else "up"] = (T_p.shape[1], lambda v, k=k:
@@ -391,10 +390,11 @@ class BulkResponses:
                 by_read.setdefault(key, (group, ch.dof[0], []))[2].append((row, col, ch))
         out = {}
         for key, (group, response, items) in by_read.items():
-            rows = np.array([r for r, _, _ in items], np.int64)
-            cols = np.array([c for _, c, _ in items], np.int64)
-            reads[key] = (len(items), lambda v, g=group, r=response, i=rows, j=cols:
-                          g.response_values(r)[i, j])
+            ncomp = group.response_values(response).shape[1]
+            # positions in the response's (n, ncomp) values raveled: one `take` a step
+            flat = np.array([r * ncomp + c for r, c, _ in items], np.int64)
+            reads[key] = (len(items), lambda v, g=group, r=response, i=flat:
+                          g.response_values(r).take(i))
             out.update({ch: (key, k) for k, (_, _, ch) in enumerate(items)})
         return out
 

@@ -20,6 +20,7 @@ static part, as ``Domain.reactions``); and element responses by element tag.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import weakref
@@ -169,8 +170,13 @@ class StateView:
         self.step_info = dict(domain.step_info)
         self._cache: dict = {}
         self._shared: dict = {}
-        self._lookup = _lookups.setdefault(domain, {})
         self._entries = 0  # single values computed from the reduced state (see nodal)
+
+    @functools.cached_property
+    def _lookup(self) -> dict:
+        """Where node DOFs and element components lie in `domain` (kept per domain; found on
+        a view's first use: a view that only copies the raw state needs none)."""
+        return _lookups.setdefault(self.domain, {})
 
     def shared(self, key, function: Callable):
         """``function(self)``, evaluated once per view under the hashable `key`: for named

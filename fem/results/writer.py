@@ -224,6 +224,7 @@ class _Table:
                 ds.attrs[k] = v
             self.datasets[name] = ds
             self.buffers[name] = np.zeros((capacity, *shape), dtype)
+        self._direct = [self.buffers[name] for name in self.direct]  # never replaced
         self.capacity, self.n, self.written = capacity, 0, 0
 
     @property
@@ -245,11 +246,11 @@ class _Table:
 
     def append_row(self, *values) -> None:
         """`append` of the values of the columns not filled in place, in their order."""
-        n, buffers = self.n, self.buffers
-        for name, value in zip(self.direct, values, strict=True):
-            buffers[name][n] = value
-        self.n = n + 1
-        if self.n == self.capacity:
+        n = self.n
+        for buffer, value in zip(self._direct, values, strict=True):
+            buffer[n] = value
+        self.n = n = n + 1
+        if n == self.capacity:
             self.write_out()
 
     def write_out(self, reserve: bool = True) -> None:
@@ -420,7 +421,11 @@ class ResultsWriter:
             "stage": ((), np.int32, None), "iterations": ((), np.int32, None),
             "dt": ((), np.float64, None), "substeps": ((), np.int32, None),
             "retries": ((), np.int32, None)}
-        self._main = _Table(f, columns, self.flush_every, self._make_room)
+        # a step's seven values go into one float64 row (one copy a step; counts and step
+        # numbers are exact in it), split into the typed columns at write-out
+        self._main = _Table(f, columns, self.flush_every, self._make_room,
+                            scratch={"_row": ((len(columns),), np.float64)},
+                            in_place=(*columns, "_row"), derive=_unpacker(list(columns)))
         group = f.create_group("responses", track_order=True)
         bulk = [r.name for r in self._bulk_responses]
         self._response_table = _Table(group, {
@@ -509,11 +514,11 @@ class ResultsWriter:
         elif type(rec) is ElementRecorder:
             domain, copies = self._element_plans.get(rec.name, (None, ()))
             if domain is not view.domain:
-                domain, copies = self._element_plans[rec.name] = _element_plan(rec,
-                                                                               view.domain)
-            n, buffers = table.n, table.buffers
-            for q, read, rows in copies:  # cast to the column's dtype here
-                buffers[q][n] = read(q) if rows is None else read(q)[rows]
+                domain, copies = self._element_plans[rec.name] = _element_plan(
+                    rec, view.domain, table.buffers)
+            n = table.n
+            for buffer, read, rows in copies:  # cast to the column's dtype here
+                buffer[n] = read() if rows is None else read()[rows]
         else:
             for q, values in rec._sample(view).items():
                 table.next_row(q)[...] = values
@@ -534,29 +539,36 @@ class ResultsWriter:
         if self._stage < 0:
             self.begin_stage("analysis")
         view = StateView(domain)
-        info = view.step_info
-        values = {r.name: r.evaluate(view) for r in self._step_responses}
+        info, time = view.step_info, view.time
+        table = self._response_table
         if self._bulk is not None:
             if self._bulk.domain is not domain:
-                self._bulk = _replan(self._response_table, lambda: self._bulk_plan(domain))
-            self._bulk.capture(view, self._response_table.next_row("_raw"))
-        values["_time"] = view.time
-        for r in self._limited:
-            if abs(values[r.name]) > r.limit and r.name not in self._warned:
-                self._limit_warning(r, values[r.name], view.time)
-        due = [rec for rec in self.recorders if rec.due()]
-        row = self.rows
+                self._bulk = _replan(table, lambda: self._bulk_plan(domain))
+            self._bulk.capture(view, table.next_row("_raw"))
+        if self._step_responses:
+            values = {r.name: r.evaluate(view) for r in self._step_responses}
+            values["_time"] = time
+            for r in self._limited:
+                if abs(values[r.name]) > r.limit and r.name not in self._warned:
+                    self._limit_warning(r, values[r.name], time)
+        due = [rec for rec in self.recorders if rec.every == 1 or rec.due()]
+        main = self._main
+        row = main.rows
         dt, step = info.get("dt"), info.get("step")
-        self._response_table.append(values)
+        if self._step_responses:
+            table.append(values)
+        else:
+            table.append_row(time)
         for rec in due:
             self._append_sample(rec, view, row)
-        self._main.append_row(view.time, row + 1 if step is None else step, self._stage,
-                              _count(info.get("iterations")), math.nan if dt is None else dt,
-                              _count(info.get("substeps")), _count(info.get("retries")))
-        self._last_view, self.last_time = view, view.time
-        now = _time.monotonic()
-        if (self.rows - self._rows_at_flush >= self.flush_every
-                or now - self._last_flush >= self.flush_seconds):
+        main.buffers["_row"][main.n] = (
+            time, row + 1 if step is None else step, self._stage, _count(info.get("iterations")),
+            math.nan if dt is None else dt, _count(info.get("substeps")),
+            _count(info.get("retries")))
+        main.append_row()
+        self._last_view, self.last_time = view, time
+        if (row + 1 - self._rows_at_flush >= self.flush_every
+                or _time.monotonic() - self._last_flush >= self.flush_seconds):
             self.flush()
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
@@ -706,6 +718,16 @@ def put_in_place(temp: Path, target: Path, complete: bool) -> Path:
     return target
 
 
+def _unpacker(names: list[str]):
+    """``derive(buffers, n)`` of a table whose columns `names` are buffered packed, as the
+    columns of its scratch ``_row``: each column from its own (cast to the column's dtype)."""
+    def derive(buffers: dict, n: int) -> None:
+        packed = buffers["_row"][:n]
+        for k, name in enumerate(names):
+            buffers[name][:n] = packed[:, k]
+    return derive
+
+
 def _replan(table: _Table, make_plan) -> BulkResponses:
     """The model changed (a new domain): the rows `table` buffered are written out with the
     plan that captured them, then the new plan ``make_plan()`` is made, the raw buffer fitted
@@ -724,14 +746,23 @@ def _node_plan(rec, layouts: dict, domain) -> BulkResponses:
     return BulkResponses(domain, channels, [f"node recorder {rec.name!r}"] * len(channels))
 
 
-def _element_plan(rec: ElementRecorder, domain) -> tuple:
-    """(domain, [(response, read, rows)]) of element recorder `rec`: each step copies
-    ``read(response)`` (the group's `response_values`) at `rows` (None: all, in order) into
-    the buffer of the response."""
+def _element_plan(rec: ElementRecorder, domain, buffers: dict) -> tuple:
+    """(domain, [(buffer, read, rows)]) of element recorder `rec`: each step copies ``read()``
+    (the group's `response_values` of one response) at `rows` (None: all, in order) into the
+    next row of `buffer`, that response's in `buffers`."""
     layouts = rec.layouts(domain)
     group = domain.group_by_type[rec.bound_type]
     rows = None if np.array_equal(rec._rows, np.arange(group.n)) else rec._rows
-    return domain, [(q, group.response_values, rows) for q in layouts]
+    return domain, [(buffers[q], _reader(group, q), rows) for q in layouts]
+
+
+def _reader(group, response: str):
+    """``read()``: the values of `response` of element `group` (``group.response_values``),
+    through the type's own reader when it has one (no lookup per step)."""
+    read = group.response_readers.get(response)
+    if read is None:
+        return lambda: group.response_values(response)
+    return lambda: read(group)
 
 
 def _holds_a_complete_run(path: Path) -> bool:
