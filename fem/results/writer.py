@@ -330,6 +330,9 @@ class ResultsWriter:
         self._check(model)
         self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
         self._element_plans: dict[str, tuple] = {}  # element recorder -> `_element_plan`
+        self._fast = None if not self._step_responses and all(  # (domain, `_fast_rows`)
+            rec.every == 1 and type(rec) in (NodeRecorder, ElementRecorder)
+            for rec in self.recorders) else False  # False: never
         self._t0 = _time.monotonic()
         self._last_flush = self._t0
         self._rows_at_flush = 0
@@ -540,6 +543,29 @@ class ResultsWriter:
             self.begin_stage("analysis")
         view = StateView(domain)
         info, time = view.step_info, view.time
+        fast = self._fast
+        if fast and fast[0] is domain:
+            row = fast[1](view)
+        else:
+            row = self._record_rows(view)
+            if self._fast is not False:
+                self._fast = (domain, self._fast_rows())
+        main = self._main
+        dt, step = info.get("dt"), info.get("step")
+        main.buffers["_row"][main.n] = (
+            time, row + 1 if step is None else step, self._stage, _count(info.get("iterations")),
+            math.nan if dt is None else dt, _count(info.get("substeps")),
+            _count(info.get("retries")))
+        main.append_row()
+        self._last_view, self.last_time = view, time
+        if (row + 1 - self._rows_at_flush >= self.flush_every
+                or _time.monotonic() - self._last_flush >= self.flush_seconds):
+            self.flush()
+
+    def _record_rows(self, view) -> int:
+        """The rows of the responses and recorders of one step (`record`), any kind of
+        either; returns the step's row."""
+        domain, time = view.domain, view.time
         table = self._response_table
         if self._bulk is not None:
             if self._bulk.domain is not domain:
@@ -552,24 +578,51 @@ class ResultsWriter:
                 if abs(values[r.name]) > r.limit and r.name not in self._warned:
                     self._limit_warning(r, values[r.name], time)
         due = [rec for rec in self.recorders if rec.every == 1 or rec.due()]
-        main = self._main
-        row = main.rows
-        dt, step = info.get("dt"), info.get("step")
+        row = self._main.rows
         if self._step_responses:
             table.append(values)
         else:
             table.append_row(time)
         for rec in due:
             self._append_sample(rec, view, row)
-        main.buffers["_row"][main.n] = (
-            time, row + 1 if step is None else step, self._stage, _count(info.get("iterations")),
-            math.nan if dt is None else dt, _count(info.get("substeps")),
-            _count(info.get("retries")))
-        main.append_row()
-        self._last_view, self.last_time = view, time
-        if (row + 1 - self._rows_at_flush >= self.flush_every
-                or _time.monotonic() - self._last_flush >= self.flush_seconds):
-            self.flush()
+        return row
+
+    def _fast_rows(self):
+        """``rows(view)``: what `_record_rows` does for the domain it last recorded, as one
+        generated straight-line function (the per-step cost of a results file is these
+        copies), when every response is an expression and every recorder a node or element
+        recorder of every step (`__init__` sets ``_fast`` False otherwise: `_record_rows`
+        then records every step)."""
+        main = self._main
+        names = {"main": main, "resp": self._response_table, "bulk": self._bulk}
+        lines = ["def rows(view):", "    time = view.time",
+                 "    row = main.written + main.n"]
+
+        def table(k: int, fill: list[str], columns: str) -> None:
+            lines.extend([f"    n = t{k}.n", f"    b = t{k}.buffers", *fill,
+                          f"    {columns} = time{', row' if k else ''}",
+                          f"    t{k}.n = n = n + 1", f"    if n == t{k}.capacity:",
+                          f"        t{k}.write_out()"])
+
+        names["t0"] = self._response_table
+        table(0, ['    bulk.capture(view, b["_raw"][n])'] if self._bulk is not None else [],
+              'b["_time"][n]')
+        for k, rec in enumerate(self.recorders, 1):
+            names[f"t{k}"] = self._tables[rec.name]
+            if type(rec) is NodeRecorder:
+                names[f"plan{k}"] = self._node_plans[rec.name]
+                fill = [f'    plan{k}.capture(view, b["_raw"][n])']
+            else:
+                fill = []
+                for j, (buffer, read, rows) in enumerate(self._element_plans[rec.name][1]):
+                    names[f"buf{k}_{j}"], names[f"read{k}_{j}"] = buffer, read
+                    names[f"rows{k}_{j}"] = rows
+                    fill.append(f"    buf{k}_{j}[n] = read{k}_{j}()"
+                                + ("" if rows is None else f"[rows{k}_{j}]"))
+            table(k, fill, 'b["time"][n], b["row"][n]')
+        lines.append("    return row")
+        exec("\n".join(lines), names)  # noqa: S102 - our own text: names and slices above
+        return names["rows"]
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
         """The expression responses of the `n` buffered rows, from their raw state; the first

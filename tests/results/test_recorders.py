@@ -203,3 +203,40 @@ def test_named_response_errors_name_the_response(tmp_path):
             ResponseError, match="named response 'late' at time 0.5: KeyError"):
         StaticAnalysis(m2, LoadControl(0.25), recorders=[w]).analyze(4)
     assert m.domain() is m.domain()  # declaring responses does not rebuild the domain
+
+
+def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path):
+    """The writer's per-step copies (one generated function per domain) follow a new domain:
+    a second load pattern after two steps rebuilds the domain, and every row of the file -
+    an expression response, a node recorder, an element recorder - equals what in-memory
+    recorders (`StateView`'s full vectors, the group's `get_response`) saw at that step."""
+    import fem.results
+    from fem.expressions import disp, element
+
+    m = frame_and_truss()
+    m.response("tip_ux", 2.0 * disp(2, "ux") - disp(2, "uy"), units="mm")
+    m.response("brace", element(2, "axial_force", "N"), units="kN")
+    nodes = NodeRecorder("tip", ("displacement", "reaction"), nodes=[1, 2])
+    truss = ElementRecorder("brace", type_name="truss")
+    mem_nodes = NodeRecorder("tip_mem", ("displacement", "reaction"), nodes=[1, 2])
+    mem_truss = ElementRecorder("brace_mem", type_name="truss")
+    path = tmp_path / "two_domains.h5"
+    with ResultsWriter(path, m, [nodes, truss]) as w:
+        StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem_nodes, mem_truss]).analyze(2)
+        first = m.domain()
+        m.pattern("down", series=Linear()).load(2, fy=-3.0 * P)
+        StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem_nodes, mem_truss]).analyze(2)
+        assert m.domain() is not first
+    with fem.results.open(path) as res:
+        assert res.rows == 4
+        got = {q: res.get("tip", q) for q in ("displacement", "reaction")}
+        brace = res.get("brace", "axial_force")
+        tip_ux = res.response("tip_ux").values
+        axial = res.response("brace").values
+    for q in ("displacement", "reaction"):
+        np.testing.assert_allclose(got[q], mem_nodes.data[q], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(brace, mem_truss.data["axial_force"], rtol=1e-12)
+    u = mem_nodes.data["displacement"][:, 1]  # node 2: ux, uy, rz
+    np.testing.assert_allclose(tip_ux, 2.0 * u[:, 0] - u[:, 1], rtol=1e-12)
+    np.testing.assert_allclose(axial, mem_truss.data["axial_force"][:, 0, 0], rtol=1e-12)
+    assert np.ptp(u[2:, 1]) > 0 and abs(u[3, 1]) > abs(u[1, 1])  # the new load acts
