@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import math
 import os
 import sys
 import tempfile
@@ -175,11 +176,13 @@ GroupMap = record("GroupMap", "indptr indices coef u v", """A nonlinear element 
 Group = record("Group", "map args force stiffness damping", """A nonlinear element group: its
 `GroupMap`, its kernel's args, and the arrays its kernel writes: force (n, d), stiffness and
 damping dF/dv (n, d, d; damping empty: none).""")
-System = record("System", "mass k_linear damping a0 t_indptr t_indices t_data", """Dense M and
-K of the linear groups, C (empty: no damping), the constant part A0 = c_m M + s (K_lin + c_c C)
-of the effective tangent, and T_f (CSR) to the full vectors.""")
-Step = record("Step", "p p_n g_n q_n v_n a_n", """The step's load P, and P_n, G_n = f_d + F and
-q, v, a of the committed state.""")
+System = record("System", "mass k_linear damping a0 t_indptr t_indices t_data gtg", """Dense M
+and K of the linear groups, C (empty: no damping), the constant part A0 = c_m M + s (K_lin +
+c_c C) of the effective tangent, T_f (CSR) to the full vectors, and on a condensed interface
+(`InterfaceSystem`) G^T G, G = K_bb^-1 K_bi (empty: the whole system).""")
+Step = record("Step", "p p_n g_n q_n v_n a_n zz zr gz", """The step's load P, and P_n, G_n =
+f_d + F and q, v, a of the committed state; on a condensed interface z.z, z.r_b0 and G^T z, z =
+K_bb^-1 r_b0 (`interior_norm`).""")
 Trial = record("Trial", "q v a f_d f u_full v_full", """The trial state (the domain's arrays,
 from the predictor on) and what the step leaves of it: f_d = C v, F of the final state and,
 when it converged, U = T_f q, V = T_f v.""")
@@ -272,6 +275,31 @@ def _line_search(evaluate, groups, system, step, trial, work, settings):
     return state.eta
 
 
+@inner
+def interior_norm(kind, norm, dq, r, it, gtg, step):
+    """The test's norm of the whole system's increment and unbalance, from `norm`, that of the
+    interface's dq and r, when plain Newton iterates on a condensed interface
+    (`fem.interface_newton`: with eta = 1 the interior increment is dq_b = z - G dq at the
+    first iteration and -G dq after it, the interior unbalance r_b0 before the first increment
+    and 0 after any; the interface's r is the whole's less h = K_ib z, and G^T r_b0 = h, the
+    linear part being symmetric). `norm` itself when `gtg` is empty (the whole system)."""
+    if gtg.shape[0] == 0:
+        return norm
+    if kind == formulas.NORM_DISP_INCR:
+        sq = norm * norm
+        for i in range(len(dq)):
+            s = 0.0
+            for j in range(len(dq)):
+                s += gtg[i, j] * dq[j]
+            sq += dq[i] * s
+        if it == 1:
+            sq += step.zz - 2.0 * dot(step.gz, dq)
+        return math.sqrt(max(sq, 0.0))
+    if kind == formulas.ENERGY_INCR and it == 1:
+        return 0.5 * abs(dot(dq, r) + step.zr)
+    return norm
+
+
 @inner(inline="always")  # takes kernels: inlined, so they are not run-time values
 def newton_hht(evaluate, assemble, groups, system, step, trial, work, settings):
     """Newton iterations of a Newmark/HHT step (`System`, `Step`, `Trial`, `Work`, `Settings`):
@@ -297,7 +325,8 @@ def newton_hht(evaluate, assemble, groups, system, step, trial, work, settings):
                 dq[i] *= eta
         if not _finite(r_new):
             return NOT_FINITE, it
-        norm = convergence_norm(settings.test, dq, r, r_new)
+        norm = interior_norm(settings.test, convergence_norm(settings.test, dq, r, r_new), dq,
+                             r, it, system.gtg, step)
         work.norms[it - 1] = norm
         if norm <= tol:
             csr_product(system.t_indptr, system.t_indices, system.t_data, trial.q,
@@ -430,15 +459,7 @@ class DenseSystem:
         self.k_linear = domain.matrix(domain.linear_stiffness_data()).toarray()
         full = operator(sp.csr_matrix(domain.dofmap.T_f))
         self.t_f = (full.indptr, full.indices, full.data)
-        t_f = sp.csr_matrix(domain.dofmap.T_f)
-        self.maps = []
-        for g in groups:
-            idx = domain.group_dofs[domain.groups.index(g)]
-            g_map = t_f[idx.ravel()].tocsr()
-            g_map.sort_indices()
-            self.maps.append(GroupMap.plain(
-                indptr=g_map.indptr.astype(np.int64), indices=g_map.indices.astype(np.int64),
-                coef=g_map.data.astype(float), u=np.empty(idx.shape), v=np.empty(idx.shape)))
+        self.maps = group_maps(domain, groups, None)
         self.n = n
         self._work = self.norms = None
         self._system_key = self._settings_key = None
@@ -486,9 +507,60 @@ class DenseSystem:
             self._system = System.plain(
                 mass=self.mass, k_linear=self.k_linear,
                 damping=c if c is not None else np.empty((0, 0)), a0=a0,
-                t_indptr=self.t_f[0], t_indices=self.t_f[1], t_data=self.t_f[2])
+                t_indptr=self.t_f[0], t_indices=self.t_f[1], t_data=self.t_f[2],
+                gtg=_EMPTY_MATRIX)
             self._system_key, self._damping = key, damping
         return self._system
+
+
+def group_maps(domain, groups, columns) -> list:
+    """The `GroupMap` of each of `groups`: the CSR map from the reduced DOFs (or those of
+    `columns`, in their order) to the group's element DOFs."""
+    t_f = sp.csr_matrix(domain.dofmap.T_f)
+    if columns is not None:
+        t_f = t_f[:, columns]
+    maps = []
+    for g in groups:
+        idx = domain.group_dofs[domain.groups.index(g)]
+        g_map = t_f[idx.ravel()].tocsr()
+        g_map.sort_indices()
+        maps.append(GroupMap.plain(
+            indptr=g_map.indptr.astype(np.int64), indices=g_map.indices.astype(np.int64),
+            coef=g_map.data.astype(float), u=np.empty(idx.shape), v=np.empty(idx.shape)))
+    return maps
+
+
+class InterfaceSystem(DenseSystem):
+    """The compiled step's data for plain Newton on a condensed interface
+    (`fem.interface_newton`, at most `DENSE_LIMIT` DOFs): the nonlinear groups' maps from the
+    interface DOFs and, per condensed part, the interface problem as a `System` with no mass
+    or damping of its own. With the step's interior solve z = K_bb^-1 r_b0 and h = K_ib z,
+    an iteration on the interface solves for the root of r(q) = R - S0 q - s f_nl(q), S0 =
+    A_ii - W, R = r_i0 - h + S0 q_0 + s f_nl(q_0), from the predictor q_0: the iterations of
+    `InterfaceNewton._iterate` without a line search (c = 0 after the first increment), so
+    K_lin = S0 / s, A0 = S0, P = R / s and P_n = G_n = 0; `interior_norm` adds the interior's
+    share to the test's norm."""
+
+    def __init__(self, domain, groups, interface):
+        self.groups = groups
+        self.maps = group_maps(domain, groups, interface)
+        self.n = len(interface)
+        self._work = self.norms = None
+        self._settings_key = None
+        self._zero = np.zeros((self.n, self.n))
+        self._parts: list = []  # (S0, s, System), the last few
+
+    def system(self, s0: np.ndarray, s: float, g: np.ndarray) -> tuple:
+        """The `System` of interface matrix S0 (kept as the same array object while its
+        condensed part is) and scale s; `g` is G = K_bb^-1 K_bi."""
+        for a, scale, system in self._parts:
+            if a is s0 and scale == s:
+                return system
+        system = System.plain(
+            mass=self._zero, k_linear=s0 / s, damping=_EMPTY_MATRIX, a0=s0,
+            t_indptr=_NO_ROWS, t_indices=_NO_INDICES, t_data=_NO_DATA, gtg=g.T @ g)
+        self._parts = [(s0, s, system), *self._parts[:2]]
+        return system
 
 
 class _Qualification:
@@ -530,8 +602,29 @@ def run_step(newton, integrator, terms) -> int | None:
     system = DenseSystem.for_domain(domain)
     if system is None:
         return None
+    dt, c_c, c_m, alpha, p, p_n, g_n, damping = terms
+    tr, c = domain.trial, domain.committed
+    n = domain.nfree
+    f_d, f, u_full, v_full = np.empty(n), np.empty(n), np.empty(domain.nall), np.empty(domain.nall)
+    its = run(newton, system, system.system(c_m, 1.0 + alpha, c_c, damping),
+              Step.plain(p=p, p_n=p_n, g_n=g_n, q_n=c.q, v_n=c.qd, a_n=c.qdd, zz=0.0, zr=0.0,
+                         gz=_NO_DATA),
+              Trial.plain(q=tr.q, v=tr.qd, a=tr.qdd, f_d=f_d, f=f, u_full=u_full,
+                          v_full=v_full), (dt, c_c, c_m, alpha))
+    if its is not None:
+        domain.set_full_trial(u_full, v_full)
+        integrator.set_trial_forces(f_d, f)
+    return its
+
+
+def run(newton, dense: DenseSystem, system: tuple, step: tuple, trial: tuple,
+        coefficients: tuple) -> int | None:
+    """The compiled step of `dense`'s groups on `system`, `step` and `trial` (plain tuples of
+    the records), `coefficients` (dt, c_c, c_m, alpha): the iterations, the norms in
+    `newton.test`; None when a group has no compiled update now, when the step module cannot
+    be made or when the step does not converge."""
     groups, kernels = [], []
-    for g, g_map in zip(system.groups, system.maps, strict=True):
+    for g, g_map in zip(dense.groups, dense.maps, strict=True):
         update = g.compiled_update()
         if update is None:
             return None
@@ -539,27 +632,19 @@ def run_step(newton, integrator, terms) -> int | None:
         kernels.append(kernel)
         groups.append(Group.plain(map=g_map, args=args, force=force, stiffness=stiffness,
                                   damping=_NO_DAMPING if damping is None else damping))
-    step = step_function(tuple(kernels))
-    if step is None:
+    function = step_function(tuple(kernels))
+    if function is None:
         return None
-    dt, c_c, c_m, alpha, p, p_n, g_n, damping = terms
-    tr, c = domain.trial, domain.committed
-    test, search = newton.test, newton.line_search
-    n = domain.nfree
-    f_d, f, u_full, v_full = np.empty(n), np.empty(n), np.empty(domain.nall), np.empty(domain.nall)
-    status, its = step(
-        tuple(groups), system.system(c_m, 1.0 + alpha, c_c, damping),
-        Step.plain(p=p, p_n=p_n, g_n=g_n, q_n=c.q, v_n=c.qd, a_n=c.qdd),
-        Trial.plain(q=tr.q, v=tr.qd, a=tr.qdd, f_d=f_d, f=f, u_full=u_full, v_full=v_full),
-        system.work(test.max_iter),
-        system.settings(dt, c_c, c_m, alpha, test, search))
+    test = newton.test
+    status, its = function(tuple(groups), system, step, trial, dense.work(test.max_iter),
+                           dense.settings(*coefficients, test, newton.line_search))
     if status != CONVERGED:
         return None
-    test.norms = system.norms[:its].tolist()
-    domain.set_full_trial(u_full, v_full)
-    integrator.set_trial_forces(f_d, f)
+    test.norms = dense.norms[:its].tolist()
     return its
 
 
 _NO_DAMPING = np.empty((0, 0, 0))
+_EMPTY_MATRIX = np.empty((0, 0))
+_NO_ROWS, _NO_INDICES, _NO_DATA = np.zeros(1, np.int64), np.empty(0, np.int64), np.empty(0)
 _NO_SEARCH = SimpleNamespace(tolerance=0.8, min_eta=0.1, max_eta=10.0, max_iter=0)  # unused

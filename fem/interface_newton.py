@@ -27,6 +27,14 @@ r = (c r_b0, r_i) (vectors, no matrix work), so every test and `LineSearch` deci
 step this path cannot finish (no convergence, an element failure, a pivot of S that fails) is
 handed back and `Newton.step` runs it on the integrator's hooks, whose error says where.
 `why_not` says when the path does not apply; `describe` what the results file records.
+
+On an interface of at most `fem.linsolve.DENSE_LIMIT` DOFs, under plain Newton with a compiled
+norm (`compiles`), the iterations run as one compiled call (`fem.compiled_newton`'s step on an
+`InterfaceSystem`): without a line search c = 0 after the first increment, so the interface
+rows are the root of r(q_i) = R - (A_ii - W) q_i - (1 + alpha) f_nl(q_i) with R constant in
+the step, a small dense model of its own, and the interior's share of the test's norm follows
+from z, G^T z and G^T G (`fem.compiled_newton.interior_norm`). A step the compiled call does
+not finish runs on the Python iterations above, from the predictor.
 """
 
 from __future__ import annotations
@@ -35,8 +43,10 @@ import weakref
 
 import numpy as np
 
+from fem import compiled_newton
 from fem.condensation import CACHE, CondensingSolver, one_blas_thread, schur_lu
 from fem.errors import ElementError
+from fem.linsolve import DENSE_LIMIT
 from fem.step_formulas import effective_constant, newmark_correct, newmark_predict
 
 
@@ -66,11 +76,24 @@ def describe(newton, integrator, solver) -> str:
     if why is not None:
         return f"whole system ({why})"
     base = solver.base if hasattr(solver, "base") else solver
+    nonlinear = [g for g in integrator.domain.groups if not g.linear]
+    how = "; its iterations compiled" if compiles(newton, nonlinear, len(base.interface)) else ""
     return (f"interface ({len(base.interface)} of {base.equations} DOFs; the interior "
-            "recovered once per step)")
+            f"recovered once per step{how})")
+
+
+def compiles(newton, nonlinear: list, n: int) -> bool:
+    """Whether `newton`'s iterations on an interface of `n` DOFs touched by the element groups
+    `nonlinear` run as one compiled call (`fem.compiled_newton.InterfaceSystem`): plain
+    Newton with a compiled norm, at most `fem.linsolve.DENSE_LIMIT` DOFs, every group with a
+    compiled update."""
+    return (newton.compiled and newton.line_search is None and n <= DENSE_LIMIT
+            and newton.test.compiled_norm() is not None
+            and all(callable(getattr(g, "compiled_update", None)) for g in nonlinear))
 
 
 _systems: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_NONE = np.empty(0)
 
 
 def for_solver(domain, solver: CondensingSolver) -> InterfaceNewton:
@@ -84,19 +107,24 @@ def for_solver(domain, solver: CondensingSolver) -> InterfaceNewton:
 
 class InterfaceNewton:
     """The interface system of a domain whose linear part `solver` condenses: runs Newton's
-    iterations of a step on the interface (module docstring). `steps`: steps it finished."""
+    iterations of a step on the interface (module docstring). `steps`: steps it finished,
+    `compiled_steps` those of them in one compiled call."""
 
     def __init__(self, domain, solver: CondensingSolver):
         self.domain, self.solver = domain, solver
         self.interface, self.interior = solver.interface, solver.interior
         self.nonlinear = [g for g in domain.groups if not g.linear]
-        self._parts: list = []  # (coefficients, damping data, condensed part, A_ii - W)
+        # (coefficients, damping data, condensed part, A_ii - W in Fortran and in C order)
+        self._parts: list = []
         self._block = None  # interface-block positions in K's data, their rows and columns
         self._work = None  # S, factorized in place
-        self.steps = 0
+        self._interface_system = None  # `fem.compiled_newton.InterfaceSystem`, made on use
+        self._zeros = np.zeros(len(self.interface))
+        self.steps = self.compiled_steps = 0
 
     def _linear(self, integrator, c_m: float, s: float, c_c: float):
-        """(condensed part, A_ii - W) for the step's coefficients, or None."""
+        """(condensed part, A_ii - W (Fortran order, C order)) for the step's coefficients, or
+        None."""
         c = integrator.damping.data if integrator.damping is not None else None
         for coefficients, data, part, s0 in self._parts:
             if coefficients == (c_m, s, c_c) and data is c:
@@ -110,6 +138,7 @@ class InterfaceNewton:
         pos, ri, ci = self._block = self.solver.interface_block(k)
         s0 = part.minus_w.copy(order="F")
         s0[ri, ci] += a[pos]
+        s0 = s0, np.ascontiguousarray(s0)
         self._parts.insert(0, ((c_m, s, c_c), c, part, s0))
         del self._parts[CACHE:]
         return part, s0
@@ -142,32 +171,85 @@ class InterfaceNewton:
             linear = self._linear(integrator, c_m, s, c_c)
             if linear is None:
                 return None
-            part, s0 = linear
+            part, (s0, s0_c) = linear
             tr, com = d.trial, d.committed
             newmark_predict(com.q, com.qd, com.qdd, dt, tr.q, tr.qd, tr.qdd)
             try:
-                return self._iterate(newton, integrator, part, s0, s, c_c, c_m)
+                d.update_nonlinear()
+                r = integrator.form_unbalance()
+                f0 = self._force()
+                r_b0 = r[self.interior]
+                z = part.lu_bb.solve(part.k_bb, r_b0)
+
+                def interior(c: float, x_i: np.ndarray) -> np.ndarray:
+                    """c z - G x_i: (2) and (5)."""
+                    if part.z is not None:
+                        return c * z - part.z @ x_i
+                    return part.lu_bb.solve(part.k_bb, c * r_b0 - part.k_bi @ x_i)
+
+                start = r, f0, z, part.k_ib @ z, interior
+                its = self._compiled(newton, (dt, c_c, c_m, alpha), part, s0_c, start)
+                if its is None:
+                    its = self._iterate(newton, integrator, part, s0, s, c_c, c_m, start)
+                return its
             except ElementError:
                 return None
             finally:
                 integrator.forget_trial_forces()
 
-    def _iterate(self, newton, integrator, part, s0, s, c_c, c_m) -> int | None:
+    def _compiled(self, newton, coefficients, part, a0, start) -> int | None:
+        """The step's iterations as one compiled call (`fem.compiled_newton.InterfaceSystem`)
+        where plain Newton with a compiled norm runs on an interface of at most
+        `fem.linsolve.DENSE_LIMIT` DOFs whose nonlinear groups have compiled updates and G
+        is kept; None otherwise, or when the compiled loop does not finish the step (the
+        trial state is then still the predictor's: `_iterate` runs it). `coefficients`: the
+        integrator's dt, c_c, c_m, alpha; `a0`: A_ii - W in C order."""
+        dense = self._dense(newton, part)
+        if dense is None:
+            return None
+        d, b, i = self.domain, self.interior, self.interface
+        r, f0, z, h, interior = start
+        c_c, c_m, alpha = coefficients[1:]
+        s = 1.0 + alpha
+        tr, com = d.trial, d.committed
+        q_i0 = tr.q[i]
+        load = (r[i] - h + a0 @ q_i0 + s * f0) / s
+        n = len(i)
+        q, v, a = q_i0.copy(), tr.qd[i], tr.qdd[i]
+        g = part.z
+        its = compiled_newton.run(
+            newton, dense, dense.system(a0, s, g),
+            compiled_newton.Step.plain(p=load, p_n=self._zeros, g_n=self._zeros, q_n=com.q[i],
+                                       v_n=com.qd[i], a_n=com.qdd[i], zz=float(z @ z),
+                                       zr=float(z @ r[b]), gz=g.T @ z),
+            compiled_newton.Trial.plain(q=q, v=v, a=a, f_d=np.empty(n), f=np.empty(n),
+                                        u_full=_NONE, v_full=_NONE), coefficients)
+        if its is None:
+            d.update_nonlinear()  # the groups' trial state back at the predictor
+            return None
+        newton.iterations = its
+        newton.iterations_total += its
+        tr.q[i], tr.qd[i], tr.qdd[i] = q, v, a
+        self._recover(part, z, 0.0, q - q_i0, c_c, c_m, interior)
+        self.steps += 1
+        self.compiled_steps += 1
+        return its
+
+    def _dense(self, newton, part):
+        """The `InterfaceSystem` when this step may run compiled (`_compiled`), else None."""
+        if part.z is None or not compiles(newton, self.nonlinear, len(self.interface)):
+            return None
+        if self._interface_system is None:
+            self._interface_system = compiled_newton.InterfaceSystem(
+                self.domain, self.nonlinear, self.interface)
+        return self._interface_system
+
+    def _iterate(self, newton, integrator, part, s0, s, c_c, c_m, start) -> int | None:
         d, b, i = self.domain, self.interior, self.interface
         tr = d.trial
         q_i0 = tr.q[i]
-        d.update_nonlinear()
-        r = integrator.form_unbalance()
-        f0 = self._force()
+        r, f0, z, h, interior = start
         r_b0, r_i0 = r[b], r[i]
-        z = part.lu_bb.solve(part.k_bb, r_b0)
-        h = part.k_ib @ z
-
-        def interior(c: float, x_i: np.ndarray) -> np.ndarray:
-            """c z - G x_i: (2) and (5)."""
-            if part.z is not None:
-                return c * z - part.z @ x_i
-            return part.lu_bb.solve(part.k_bb, c * r_b0 - part.k_bi @ x_i)
 
         now = [1.0, 0.0]  # c before this iteration's increment, the eta taken of it
 

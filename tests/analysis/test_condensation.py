@@ -44,14 +44,14 @@ def pulse() -> GroundMotion:
 
 def run(model, solver_of, steps, dts=(DT,), damping=None, integrator=None, **newton):
     """Gravity, then `steps` steps of each dt in `dts`; (analysis, solver, q after each step).
-    `newton`: keywords of the `Newton` algorithm (never compiled)."""
+    `newton`: keywords of the `Newton` algorithm (not compiled unless they say so)."""
     static_gravity(model, steps=1, patterns=["gravity"])
     model.uniform_excitation("x", pulse(), g=G)
     model.uniform_excitation("y", pulse().scaled(0.5), g=G)
     d = model.domain()
     solver = solver_of(d)
     analysis = TransientAnalysis(model, integrator or Newmark(),
-                                 algorithm=Newton(compiled=False, **newton), solver=solver,
+                                 algorithm=Newton(**{"compiled": False} | newton), solver=solver,
                                  damping=damping)
     history = []
     for dt in dts:
@@ -127,6 +127,60 @@ def test_the_interface_newton_with_a_line_search_and_each_convergence_test(test)
     assert np.max(np.abs(q_solver - q_full)) <= 1e-9 * scale
 
 
+# steps of 60 run compiled: the series grid's hardest steps (11-14 iterations through its
+# stick-slip switches) do not converge within 25 compiled iterations, on the whole system's
+# compiled step too (the same 7 steps, measured); the Python iterations finish them
+COMPILED_STEPS = {"grid 2x2x2 triple_fp": 60, "grid 1x1x1 series": 53}
+
+
+@pytest.mark.parametrize(("name", "test"), [
+    ("grid 2x2x2 triple_fp", NormDispIncr(1e-8, 25)),
+    ("grid 2x2x2 triple_fp", NormUnbalance(1e-5, 25)),
+    ("grid 2x2x2 triple_fp", EnergyIncr(1e-9, 25)),
+    ("grid 1x1x1 series", NormDispIncr(1e-8, 25))], ids=lambda v: getattr(v, "name", v))
+def test_the_compiled_interface_iterations(name, test):
+    """Plain Newton on an interface of at most DENSE_LIMIT DOFs runs each step as one compiled
+    call (`fem.compiled_newton.InterfaceSystem`, the interior's share added to each norm):
+    HHT with Rayleigh damping; the iterations and histories of the full Newton's."""
+    def case(solver_of, **kw):
+        return run(MODELS[name](), solver_of, 60, integrator=HHT(-0.1),
+                   damping=Rayleigh(alpha_m=0.05, beta_k=0.002), test=with_max_iter(test, 25),
+                   **kw)
+
+    a_full, _, q_full = case(full)
+    a_comp, solver, q_comp = case(condensed, compiled=True)
+    system = interface_newton.for_solver(a_comp.domain, solver)
+    assert len(solver.interface) <= 120
+    assert system.steps >= 60 and system.compiled_steps >= COMPILED_STEPS[name]
+    assert a_comp.newton_path.endswith("; its iterations compiled)")
+    assert a_comp.iterations == a_full.iterations
+    assert sum(a_full.iterations) > 70  # Newton iterated
+    scale = np.max(np.abs(q_full))
+    assert np.max(np.abs(q_comp - q_full)) <= TOLERANCE.get(name, 1e-9) * scale
+
+
+def test_a_compiled_interface_step_that_fails_runs_again_on_the_python_path(monkeypatch):
+    """When the compiled call does not finish a step (here: it ran, and is then reported as
+    not converged), the elements' trial state goes back to the predictor and the Python
+    iterations on the interface give the step as if the compiled call had not been tried."""
+    from fem import compiled_newton
+
+    real = compiled_newton.run
+    tries = []
+
+    def fails(*args):
+        tries.append(real(*args))
+        return None
+
+    _, _, q_python = run(MODELS["grid 2x2x2 triple_fp"](), condensed, 30)
+    monkeypatch.setattr(compiled_newton, "run", fails)
+    a, solver, q = run(MODELS["grid 2x2x2 triple_fp"](), condensed, 30, compiled=True)
+    system = interface_newton.for_solver(a.domain, solver)
+    assert len(tries) == system.steps >= 30 and all(t is not None for t in tries)
+    assert system.compiled_steps == 0
+    np.testing.assert_allclose(q, q_python, rtol=0, atol=1e-12 * np.max(np.abs(q_python)))
+
+
 def test_a_new_dt_condenses_anew_and_a_return_finds_the_cached_one():
     """dt, then dt/2 (as a bisected step takes), then dt again; Rayleigh damping."""
     def rayleigh():
@@ -151,7 +205,7 @@ def test_which_path_ran_is_recorded_and_why_not():
     note = _solver_note(describe(analysis))  # what `fem info` prints for the stage
     assert note.startswith("; linear solver: condensed onto 54 of 108 equations")
     assert note.endswith("; Newton on the interface (54 of 108 DOFs; the interior recovered "
-                         "once per step)")
+                         "once per step; its iterations compiled)")
     tall = build_grid_building(2, 5, bearing="triple").model.domain()  # 324 equations
     assert type(default_solver(tall)) is CondensingSolver
     flat = default_solver(build_grid_building(10, 1, bearing="triple").model.domain())
