@@ -223,20 +223,24 @@ class CondensingSolver:
         k_ib = sp.csr_matrix(k[i][:, b])
         lu_bb = LinearSolver(self.label.subset(b) if hasattr(self.label, "subset") else None)
         minus_w = np.zeros((len(i), len(i)), order="F")
-        keep = len(b) * len(i) * 8 <= Z_BYTES
-        z_all = np.empty((len(b), len(i))) if keep else None
+        z_all = np.empty((len(b), len(i))) if self.keeps_g else None
         try:
             for start in range(0, len(i), CHUNK):
                 cols = slice(start, min(start + CHUNK, len(i)))
                 z = lu_bb.solve(k_bb, k_bi[:, cols].toarray())
                 minus_w[:, cols] = -(k_ib @ z)
-                if keep:
+                if z_all is not None:
                     z_all[:, cols] = z
         except SingularMatrixError as exc:
             self.reason = f"the linear part alone is singular ({exc})"
             return None
         self.condensations += 1
         return _Condensed(off.copy(), lu_bb, k_bb, k_bi, k_ib, minus_w, z_all)
+
+    @property
+    def keeps_g(self) -> bool:
+        """Whether K_bb^-1 K_bi is kept (up to `Z_BYTES`), else solved for when needed."""
+        return len(self.interior) * len(self.interface) * 8 <= Z_BYTES
 
     def interface_block(self, k: sp.csr_matrix):
         """(positions in K's data of the interface block's entries, their rows, their

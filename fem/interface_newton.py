@@ -77,17 +77,18 @@ def describe(newton, integrator, solver) -> str:
         return f"whole system ({why})"
     base = solver.base if hasattr(solver, "base") else solver
     nonlinear = [g for g in integrator.domain.groups if not g.linear]
-    how = "; its iterations compiled" if compiles(newton, nonlinear, len(base.interface)) else ""
+    how = "; its iterations compiled" if compiles(newton, nonlinear, base) else ""
     return (f"interface ({len(base.interface)} of {base.equations} DOFs; the interior "
             f"recovered once per step{how})")
 
 
-def compiles(newton, nonlinear: list, n: int) -> bool:
-    """Whether `newton`'s iterations on an interface of `n` DOFs touched by the element groups
-    `nonlinear` run as one compiled call (`fem.compiled_newton.InterfaceSystem`): plain
-    Newton with a compiled norm, at most `fem.linsolve.DENSE_LIMIT` DOFs, every group with a
-    compiled update."""
-    return (newton.compiled and newton.line_search is None and n <= DENSE_LIMIT
+def compiles(newton, nonlinear: list, solver: CondensingSolver) -> bool:
+    """Whether `newton`'s iterations on the interface of `solver`, touched by the element
+    groups `nonlinear`, run as one compiled call (`fem.compiled_newton.InterfaceSystem`):
+    plain Newton with a compiled norm, at most `fem.linsolve.DENSE_LIMIT` DOFs, K_bb^-1 K_bi
+    kept, every group with a compiled update."""
+    return (newton.compiled and newton.line_search is None
+            and len(solver.interface) <= DENSE_LIMIT and solver.keeps_g
             and newton.test.compiled_norm() is not None
             and all(callable(getattr(g, "compiled_update", None)) for g in nonlinear))
 
@@ -204,7 +205,7 @@ class InterfaceNewton:
         is kept; None otherwise, or when the compiled loop does not finish the step (the
         trial state is then still the predictor's: `_iterate` runs it). `coefficients`: the
         integrator's dt, c_c, c_m, alpha; `a0`: A_ii - W in C order."""
-        dense = self._dense(newton, part)
+        dense = self._dense(newton)
         if dense is None:
             return None
         d, b, i = self.domain, self.interior, self.interface
@@ -235,9 +236,9 @@ class InterfaceNewton:
         self.compiled_steps += 1
         return its
 
-    def _dense(self, newton, part):
+    def _dense(self, newton):
         """The `InterfaceSystem` when this step may run compiled (`_compiled`), else None."""
-        if part.z is None or not compiles(newton, self.nonlinear, len(self.interface)):
+        if not compiles(newton, self.nonlinear, self.solver):
             return None
         if self._interface_system is None:
             self._interface_system = compiled_newton.InterfaceSystem(

@@ -181,6 +181,18 @@ def test_a_compiled_interface_step_that_fails_runs_again_on_the_python_path(monk
     np.testing.assert_allclose(q, q_python, rtol=0, atol=1e-12 * np.max(np.abs(q_python)))
 
 
+def test_without_k_bb_inverse_k_bi_kept_the_interface_iterations_run_in_python(monkeypatch):
+    """Above `Z_BYTES` K_bb^-1 K_bi is not kept, and the compiled iterations need it: the
+    steps run on the Python interface iterations, and `fem info`'s path says so."""
+    from fem import condensation
+
+    monkeypatch.setattr(condensation, "Z_BYTES", 0)
+    a, solver, _ = run(MODELS["grid 2x2x2 triple_fp"](), condensed, 10, compiled=True)
+    system = interface_newton.for_solver(a.domain, solver)
+    assert not solver.keeps_g and system.steps >= 10 and system.compiled_steps == 0
+    assert a.newton_path.endswith("the interior recovered once per step)")
+
+
 def test_a_new_dt_condenses_anew_and_a_return_finds_the_cached_one():
     """dt, then dt/2 (as a bisected step takes), then dt again; Rayleigh damping."""
     def rayleigh():
