@@ -49,5 +49,6 @@ def test_velocity_dependent_friction_runs_under_fem():
 
 @slow  # OpenSees takes minutes through its fallbacks before it gives up
 def test_velocity_dependent_friction_fails_in_opensees(openseespy):
-    with pytest.raises(building.NotConverged, match=r"t = 1\.0\d+ s"):
+    # measured: "no convergence at t = 1.1050 s with every fallback and dt / 8" (README)
+    with pytest.raises(building.NotConverged, match=r"t = 1\.10\d* s"):
         _run(openseespy, "velocity", 1.5)
