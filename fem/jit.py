@@ -41,16 +41,17 @@ OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 # what a compilation is, and roughly how long it takes (CPU on the project's 2-core machine, cold
-# cache: `fem compile` 136 s in all, its building entries, element kernels and Newton step,
-# 44.9 s on the series bearings and 42.4 s on the native one, the native 2D bearing 45.7 s, the
-# others then at most 1 s; the portal frame's kernels alone 1.2 s; a Newton step alone 17-23 s,
-# measured last round). At exit the process says how long it compiled (measured).
+# cache, idle: `fem compile` 105 s in all, its building entries, element kernels and Newton
+# step, 28.3 s on the series bearings and 40.1 s on the native one, the native 2D bearing 36.7 s,
+# the others then at most 1 s; a Newton step alone 17-18 s, so the building's kernels 11 s
+# (series) and 22 s (native); at load average 15 all of it about 1.3 times more). At exit the
+# process says how long it compiled (measured).
 NOTICES = {
     "kernels": "fem: compiling the element kernels of this model into the cache {folder} (once "
-               "per installation and element type; about 40 s of CPU for the paper's building, "
+               "per installation and element type; about 10-25 s of CPU for the paper's building, "
                "a few seconds for a frame; `fem compile` does every shipped script's ahead) ...",
     "step": "fem: compiling the Newton step of this model's combination of element types (once "
-            "per combination; about 15-25 s of CPU; `fem compile` does every shipped one "
+            "per combination; about 15-20 s of CPU; `fem compile` does every shipped one "
             "ahead) ...",
 }
 
