@@ -15,8 +15,8 @@ from fem.script import run_script
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "opensees"
 
-TRANSIENT = '''import openseespy.opensees as ops
-ops.wipe()
+# a truss of one bar with a mass at its free end, the model of both scripts below
+TRUSS = '''ops.wipe()
 ops.model("basic", "-ndm", 2, "-ndf", 2)
 ops.node(1, 0.0, 0.0)
 ops.node(2, 100.0, 0.0, "-mass", 0.01, 0.01)
@@ -24,7 +24,10 @@ ops.fix(1, 1, 1)
 ops.fix(2, 0, 1)
 ops.uniaxialMaterial("Elastic", 1, 300.0)
 ops.element("truss", 1, 1, 2, 1.0, 1)
-ops.timeSeries("Linear", 1)
+'''
+
+TRANSIENT = '''import openseespy.opensees as ops
+''' + TRUSS + '''ops.timeSeries("Linear", 1)
 ops.pattern("Plain", 1, 1)
 ops.load(2, 5.0, 0.0)
 ops.test("NormDispIncr", 1e-12, 10)
@@ -108,15 +111,7 @@ def test_hdf5_recorder_writes_a_results_file(tmp_path):
 
 PARAMETRIZED = '''import openseespy.opensees as ops
 PARAMETERS = {"load": 5.0, "steps": 20, "label": "base"}
-ops.wipe()
-ops.model("basic", "-ndm", 2, "-ndf", 2)
-ops.node(1, 0.0, 0.0)
-ops.node(2, 100.0, 0.0, "-mass", 0.01, 0.01)
-ops.fix(1, 1, 1)
-ops.fix(2, 0, 1)
-ops.uniaxialMaterial("Elastic", 1, 300.0)
-ops.element("truss", 1, 1, 2, 1.0, 1)
-ops.timeSeries("Constant", 1)
+''' + TRUSS + '''ops.timeSeries("Constant", 1)
 ops.pattern("Plain", 1, 1)
 ops.load(2, PARAMETERS["load"], 0.0)
 ops.test("NormDispIncr", 1e-12, 10)
