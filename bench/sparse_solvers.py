@@ -74,6 +74,8 @@ def fem_solver(c_library: bool = True):
     """fem.linsolve; `c_library` False: UMFPACK through kvxopt's Python API (before)."""
     import fem.linsolve as linsolve
 
+    linsolve.load_umfpack()
+
     def run(fn, *args):
         saved = linsolve._UMFPACK_C
         if not c_library:

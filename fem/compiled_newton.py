@@ -52,7 +52,7 @@ import scipy.sparse as sp
 from fem import step_formulas as formulas
 from fem.assembler import csr_product, operator
 from fem.jit import cache_trouble, inner, record
-from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE
+from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, lu_factor, lu_substitute
 from fem.step_formulas import (
     convergence_norm,
     dot,
@@ -117,53 +117,16 @@ def scatter_matrix(indptr, indices, coef, k, c, c_k, c_c, out):
 
 
 @inner
-def lu_solve(a, b, scale, tol, x, last):
-    """x = a^-1 b by LU with partial pivoting (a overwritten), skipping the zeros right of
-    each row's last nonzero (`last`, int64 work array): structural tangents in a banded
-    numbering stay banded. 0: solved; 1: an entry of a is not finite; 2: a pivot |U_jj| is not
-    above `tol` times the largest |entry| of column j (the test of `fem.linsolve`); 3: x is
-    not finite."""
-    n = a.shape[0]
-    scale[:] = 0.0
-    nan = 0.0  # v - v is nan for v = inf or nan: one test after the branch-free scan
-    for i in range(n):
-        end = i
-        for j in range(n):
-            v = abs(a[i, j])
-            nan += v - v
-            scale[j] = max(scale[j], v)
-            end = j if v != 0.0 else end
-        last[i] = max(end, i)
-    if nan != 0.0:
-        return 1
+def lu_solve(a, b, scale, tol, x, last, piv):
+    """x = a^-1 b by `fem.linsolve.lu_factor` (a overwritten; `scale`, and `last` and `piv`
+    (int64), work arrays) and `lu_substitute`. 0: solved; 1: an entry of a is not finite; 2: a
+    pivot fails the test of `fem.linsolve`; 3: x is not finite."""
+    status = lu_factor(a, scale, tol, piv, last)
+    if status != 0:
+        return status
     x[:] = b
-    for k in range(n):
-        p, m = k, abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > m:
-                p, m = i, abs(a[i, k])
-        if not (scale[k] > 0.0 and m > tol * scale[k]):
-            return 2
-        if p != k:
-            for j in range(k, max(last[k], last[p]) + 1):
-                a[k, j], a[p, j] = a[p, j], a[k, j]
-            x[k], x[p] = x[p], x[k]
-            last[k], last[p] = last[p], last[k]
-        inverse, end = 1.0 / a[k, k], last[k] + 1  # LAPACK's getf2 scales by 1 / pivot too
-        for i in range(k + 1, n):
-            if a[i, k] != 0.0:
-                f = a[i, k] * inverse
-                for j in range(k + 1, end):
-                    a[i, j] -= f * a[k, j]
-                x[i] -= f * x[k]
-                if end - 1 > last[i]:
-                    last[i] = end - 1
-    for k in range(n - 1, -1, -1):
-        s = x[k]
-        for j in range(k + 1, last[k] + 1):
-            s -= a[k, j] * x[j]
-        x[k] = s / a[k, k]
-    for k in range(n):
+    lu_substitute(a, piv, last, x)
+    for k in range(len(x)):
         if not np.isfinite(x[k]):
             return 3
     return 0
@@ -186,10 +149,10 @@ K_bb^-1 r_b0 (`interior_norm`).""")
 Trial = record("Trial", "q v a f_d f u_full v_full", """The trial state (the domain's arrays,
 from the predictor on) and what the step leaves of it: f_d = C v, F of the final state and,
 when it converged, U = T_f q, V = T_f v.""")
-Work = record("Work", "k scale last f_el inertia r r_new r_trial dq norms", """Work arrays: the
-effective tangent K (LU in place), the LU's column scales and row ends, f_el = G^T f, M a, the
-unbalances before, after and at a line-search trial, the increment, and each iteration's
-norm.""")
+Work = record("Work", "k scale last piv f_el inertia r r_new r_trial dq norms", """Work arrays:
+the effective tangent K (LU in place), the LU's column scales, row ends and pivots, f_el = G^T f,
+M a, the unbalances before, after and at a line-search trial, the increment, and each
+iteration's norm.""")
 Settings = record("Settings", "dt c_c c_m alpha test tol max_iter search ls_tolerance "
                    "ls_min_eta ls_max_eta ls_max_iter pivot_tolerance", """The integrator's dt,
 c_c, c_m, alpha; the convergence test (its norm's code in `fem.step_formulas`, tolerance,
@@ -314,7 +277,7 @@ def newton_hht(evaluate, assemble, groups, system, step, trial, work, settings):
     for it in range(1, settings.max_iter + 1):
         k[:, :] = system.a0
         assemble(groups, s, s * c_c, k)
-        if lu_solve(k, r, work.scale, settings.pivot_tolerance, dq, work.last) != 0:
+        if lu_solve(k, r, work.scale, settings.pivot_tolerance, dq, work.last, work.piv) != 0:
             return SINGULAR, it
         _move(trial, dq, 1.0, settings)
         if _evaluate(evaluate, groups, system, step, trial, work, settings, r_new) != 0:
@@ -471,8 +434,9 @@ class DenseSystem:
             self.norms = np.empty(max_iter)
             self._work = Work.plain(
                 k=np.empty((n, n)), scale=np.empty(n), last=np.empty(n, np.int64),
-                f_el=np.empty(n), inertia=np.empty(n), r=np.empty(n), r_new=np.empty(n),
-                r_trial=np.empty(n), dq=np.empty(n), norms=self.norms)
+                piv=np.empty(n, np.int64), f_el=np.empty(n), inertia=np.empty(n),
+                r=np.empty(n), r_new=np.empty(n), r_trial=np.empty(n), dq=np.empty(n),
+                norms=self.norms)
         return self._work
 
     def settings(self, dt: float, c_c: float, c_m: float, alpha: float, test, search) -> tuple:

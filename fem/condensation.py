@@ -33,18 +33,14 @@ factorization, which names the DOF of a mechanism.
 from __future__ import annotations
 
 import contextlib
+import functools
 
 import numpy as np
 import scipy.sparse as sp
 
 from fem.errors import SingularMatrixError
 from fem.jit import kernel
-from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, LinearSolver, _DenseLU, _pivots_sound
-
-try:  # optional (fem[sparse]): one BLAS thread for the dense LU of S
-    from threadpoolctl import ThreadpoolController
-except ImportError:
-    ThreadpoolController = None
+from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, LapackLU, LinearSolver, _pivots_sound
 
 INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
 # interface / equations above this: nothing worth condensing. Measured (bench/grid_family.py):
@@ -255,13 +251,13 @@ class CondensingSolver:
         return schur_lu(s)
 
 
-def schur_lu(s: np.ndarray) -> _DenseLU | None:
+def schur_lu(s: np.ndarray) -> LapackLU | None:
     """The LU of the dense Schur complement `s` (overwritten), None when an entry is not
     finite or a pivot fails `fem.linsolve`'s test."""
     scale = np.empty(s.shape[1])
     if not _dense_column_scale(s, scale):
         return None
-    lu = _DenseLU(s)
+    lu = LapackLU(s)
     return lu if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE) else None
 
 
@@ -281,7 +277,15 @@ def _dense_column_scale(a, scale):
     return True
 
 
-_BLAS = ThreadpoolController() if ThreadpoolController is not None else None
+@functools.cache
+def _blas():
+    """threadpoolctl's controller of the loaded BLAS (the optional fem[sparse]), or None;
+    made when a condensed analysis first needs it (it inspects every loaded library)."""
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    return ThreadpoolController()
 
 
 _depth = [0]  # one_blas_thread contexts entered
@@ -294,14 +298,14 @@ def one_blas_thread():
     the whole condensed step cost 61 against 81 ms CPU with OpenBLAS's default threads.
     Re-entrant: inside another, nothing is done (threadpoolctl's limit costs ~0.5 ms, so a
     condensed analysis takes it once, `fem.transient.TransientAnalysis.analyze`)."""
-    if _BLAS is None or _depth[0]:
+    if _depth[0] or _blas() is None:
         _depth[0] += 1
         try:
             yield
         finally:
             _depth[0] -= 1
         return
-    with _BLAS.limit(limits=1, user_api="blas"):
+    with _blas().limit(limits=1, user_api="blas"):
         _depth[0] += 1
         try:
             yield

@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from fem.constraints import EqualDOF, RigidDiaphragm
 from fem.errors import ModelError
+from fem.jit import kernel
 
 
 def constraint_rows(model, node_index: dict[int, int]) -> dict[int, list[tuple[int, float]]]:
@@ -118,5 +118,49 @@ def bandwidth_order(nfree: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarra
     if nfree == 0:
         return np.zeros(0, dtype=np.int64)
     graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(nfree, nfree))
-    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=np.int64)
+    indptr, indices = graph.indptr.astype(np.int64), graph.indices.astype(np.int64)
+    # scipy's degrees (a row's entries, its diagonal counted twice) and its start order, so
+    # that the numbering is scipy's reverse_cuthill_mckee's, whose import (scipy.sparse.csgraph,
+    # scipy.sparse.linalg, scipy.linalg) costs a small run 0.12 s of CPU
+    degree = np.diff(graph.indptr) + (graph.diagonal() != 0)
+    order = np.empty(nfree, dtype=np.int64)
+    _cuthill_mckee(indptr, indices, degree.astype(np.int64),
+                   np.argsort(degree.astype(np.int32)).astype(np.int64), order,
+                   np.zeros(nfree, dtype=np.bool_))
+    return order[::-1].copy()
+
+
+@kernel
+def _cuthill_mckee(indptr, indices, degree, by_degree, order, visited):
+    """Cuthill-McKee order of a symmetric graph (CSR) into `order`: each connected component
+    from its first node in `by_degree` (nodes by increasing degree), breadth first, each node's
+    unvisited neighbours by increasing degree (stable). `visited`: False for every node."""
+    n = len(degree)
+    count = 0
+    for s in range(n):
+        seed = by_degree[s]
+        if visited[seed]:
+            continue
+        visited[seed] = True
+        order[count] = seed
+        count += 1
+        head = count - 1
+        while head < count:
+            node = order[head]
+            head += 1
+            first = count
+            for p in range(indptr[node], indptr[node + 1]):
+                j = indices[p]
+                if not visited[j]:
+                    visited[j] = True
+                    order[count] = j
+                    count += 1
+            for a in range(first + 1, count):  # insertion sort of the new ones by degree
+                j, b = order[a], a
+                while b > first and degree[j] < degree[order[b - 1]]:
+                    order[b] = order[b - 1]
+                    b -= 1
+                order[b] = j
+        if count == n:
+            break
 

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numba
 from numba.core import caching, event
+from numba.core.runtime import rtsys
 
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -189,8 +190,15 @@ class SafeCache(caching.FunctionCache):
     _impl_class = _Impl
 
     def load_overload(self, sig, target_context):
+        # numba's own load refreshes the target's registries of typing and lowering
+        # implementations first: importing most of numba.np and numba.cpython, 0.15 s of CPU at
+        # a run's first kernel. A loaded kernel is machine code and needs only the runtime (NRT)
+        # it allocates arrays with; a compilation refreshes the registries itself
+        # (numba.core.compiler.CompilerBase).
         try:
-            return super().load_overload(sig, target_context)
+            rtsys.initialize(target_context)
+            with self._guard_against_spurious_io_errors():
+                return self._load_overload(sig, target_context)
         except Exception as exc:  # noqa: BLE001 - unpickling raises many kinds
             cache_trouble("cannot be read", exc)
             return None

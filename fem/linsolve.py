@@ -4,29 +4,29 @@ SuperLU when sparse).
 `LinearSolver.solve(K, b)` refactorizes only when K's values differ from those of the last
 factorization (the pattern is fixed per domain), so linear models, modified Newton and repeated
 right-hand sides cost one factorization. Systems of up to `DENSE_LIMIT` equations (a bearing
-test, a one-bearing model) are factorized densely by LAPACK, where a sparse solver's set-up
-would cost more than the factorization itself. Above `UMFPACK_LIMIT` equations, when the
-optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK factorizes (through the
-C library kvxopt's wheel ships, `_umfpack_library`; kvxopt's Python API where that is not
-found): its fill-reducing ordering and symbolic analysis (AMD on the pattern of A + A^T for
-these nearly symmetric tangents) are computed once per sparsity pattern, each new K costs only
-the numeric factorization - 1.5 to 7.7 times less CPU than SuperLU at 900 to 2,916 equations of
-a 3D frame (bench/sparse_solvers.py, README "Large models"). Otherwise (or when UMFPACK's
-pivots fail the test below) SuperLU factorizes, which has no symbolic reuse. A singular matrix
-- a mechanism or an unrestrained DOF - raises `SingularMatrixError` naming a node and DOF that
-take part in it.
+test, the paper's building) are factorized densely by a compiled LU (`lu_factor`), where a
+sparse solver's set-up would cost more than the factorization itself. Above `UMFPACK_LIMIT`
+equations, when the optional ``kvxopt`` is installed (``pip install fem[sparse]``), UMFPACK
+factorizes (through the C library kvxopt's wheel ships, `_umfpack_library`; kvxopt's Python
+API where that is not found): its fill-reducing ordering and symbolic analysis (AMD on the
+pattern of A + A^T for these nearly symmetric tangents) are computed once per sparsity pattern,
+each new K costs only the numeric factorization - 1.5 to 7.7 times less CPU than SuperLU at
+900 to 2,916 equations of a 3D frame (bench/sparse_solvers.py, README "Large models").
+Otherwise (or when UMFPACK's pivots fail the test below) SuperLU factorizes, which has no
+symbolic reuse. A singular matrix - a mechanism or an unrestrained DOF - raises
+`SingularMatrixError` naming a node and DOF that take part in it.
 """
 
 from __future__ import annotations
 
 import ctypes
+import functools
+import importlib.util
 import math
 import warnings
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from fem.errors import SingularMatrixError
 from fem.jit import kernel
@@ -55,12 +55,24 @@ NATURAL_OPTIONS = dict(permc_spec="NATURAL", diag_pivot_thresh=0.01,
 # UMFPACK 0.7x, at 1,764 0.5x SuperLU in that order, at 2,916 0.13x SuperLU's MMD order.
 UMFPACK_LIMIT = 500
 
-try:
-    from kvxopt import matrix as _kvx_matrix
-    from kvxopt import spmatrix as _kvx_spmatrix
-    from kvxopt import umfpack as _umfpack
-except ImportError:  # the optional extra fem[sparse]: SuperLU alone
-    _umfpack = None
+# kvxopt's UMFPACK (the optional extra fem[sparse]; without it SuperLU alone), imported by
+# `load_umfpack` when a system first needs it: 20 ms of CPU that a small model's run never uses
+_umfpack = _UMFPACK_C = _kvx_matrix = _kvx_spmatrix = None
+_umfpack_loaded = False
+
+
+def load_umfpack() -> bool:
+    """Import kvxopt's UMFPACK and its C library if not done yet; whether it is there."""
+    global _umfpack, _UMFPACK_C, _kvx_matrix, _kvx_spmatrix, _umfpack_loaded
+    if not _umfpack_loaded:
+        _umfpack_loaded = True
+        try:
+            from kvxopt import matrix, spmatrix, umfpack
+        except ImportError:
+            return False
+        _kvx_matrix, _kvx_spmatrix, _umfpack = matrix, spmatrix, umfpack
+        _UMFPACK_C = _umfpack_library()
+    return _umfpack is not None
 
 
 def _umfpack_library():
@@ -98,21 +110,104 @@ def _umfpack_library():
     return None
 
 
-_UMFPACK_C = _umfpack_library()
+class LapackLU:
+    """LAPACK getrf/getrs on a large dense matrix (a Schur complement, `fem.condensation`),
+    called directly: scipy.linalg's lu_factor and lu_solve wrappers (argument checks,
+    batching) cost several times the factorization of a small system."""
+
+    def __init__(self, a: np.ndarray):
+        self.lu, self.piv, _ = _lapack()[0](a, overwrite_a=True)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return _lapack()[1](self.lu, self.piv, b)[0]
+
+
+@functools.cache
+def _lapack():
+    """(getrf, getrs), scipy.linalg imported when first needed (0.08 s of CPU)."""
+    import scipy.linalg
+
+    return scipy.linalg.get_lapack_funcs(("getrf", "getrs"), dtype=np.float64)
 
 
 class _DenseLU:
-    """LAPACK getrf/getrs called directly: scipy.linalg's lu_factor and lu_solve wrappers
-    (argument checks, batching) cost several times the factorization of a small system."""
+    """The compiled LU (`lu_factor`, `lu_substitute`) of a small dense K (`a`, overwritten);
+    `status` as `lu_factor` returns it."""
 
     def __init__(self, a: np.ndarray):
-        self.lu, self.piv, _ = _GETRF(a, overwrite_a=True)
+        n = a.shape[0]
+        self.lu, self.scale = a, np.empty(n)
+        self.piv, self.last = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        self.status = lu_factor(a, self.scale, PIVOT_TOLERANCE, self.piv, self.last)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        return _GETRS(self.lu, self.piv, b)[0]
+        x = np.array(b, dtype=float, order="F")
+        for column in x.T if x.ndim == 2 else (x,):  # each a contiguous view
+            lu_substitute(self.lu, self.piv, self.last, column)
+        return x
 
 
-_GETRF, _GETRS = sla.get_lapack_funcs(("getrf", "getrs"), dtype=np.float64)
+@kernel
+def lu_factor(a, scale, tol, piv, last):
+    """LU with partial pivoting of the square `a` in place: U on and above the diagonal, the
+    multipliers below, row k exchanged with row piv[k] at step k (for the columns from k on);
+    the zeros right of each row's last nonzero (`last`, int64, kept for `lu_substitute`) are
+    skipped, so that a tangent in a banded numbering stays banded. The largest |entry| of each
+    column into `scale`. 0: factorized; 1: an entry of a is not finite; 2: a pivot |U_kk| is
+    not above `tol` times the largest |entry| of column k (a mechanism)."""
+    n = a.shape[0]
+    scale[:] = 0.0
+    nan = 0.0  # v - v is nan for v = inf or nan: one test after the branch-free scan
+    for i in range(n):
+        end = i
+        for j in range(n):
+            v = abs(a[i, j])
+            nan += v - v
+            scale[j] = max(scale[j], v)
+            end = j if v != 0.0 else end
+        last[i] = max(end, i)
+    if nan != 0.0:
+        return 1
+    for k in range(n):
+        p, m = k, abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > m:
+                p, m = i, abs(a[i, k])
+        if not (scale[k] > 0.0 and m > tol * scale[k]):
+            return 2
+        piv[k] = p
+        if p != k:
+            for j in range(k, max(last[k], last[p]) + 1):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+            last[k], last[p] = last[p], last[k]
+        inverse, end = 1.0 / a[k, k], last[k] + 1  # LAPACK's getf2 scales by 1 / pivot too
+        for i in range(k + 1, n):
+            if a[i, k] != 0.0:
+                f = a[i, k] * inverse
+                a[i, k] = f
+                for j in range(k + 1, end):
+                    a[i, j] -= f * a[k, j]
+                if end - 1 > last[i]:
+                    last[i] = end - 1
+    return 0
+
+
+@kernel
+def lu_substitute(a, piv, last, x):
+    """x = A^-1 x in place from `lu_factor`'s a, piv and last (x: one contiguous vector)."""
+    n = a.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            if a[i, k] != 0.0:
+                x[i] -= a[i, k] * x[k]
+    for k in range(n - 1, -1, -1):
+        s = x[k]
+        for j in range(k + 1, last[k] + 1):
+            s -= a[k, j] * x[j]
+        x[k] = s / a[k, k]
 
 
 @kernel
@@ -150,21 +245,11 @@ def _scaled_column_scale(rows, cols, data, row_scale, scale):
 
 
 @kernel
-def _to_dense(indptr, indices, data, a, scale):
-    """CSR (indptr, indices, data) into the zeroed Fortran-ordered square `a`, and the largest
-    |entry| of each column into `scale`; False if an entry is not finite."""
-    finite = True
-    scale[:] = 0.0
+def _to_dense(indptr, indices, data, a):
+    """CSR (indptr, indices, data) added into the square `a`."""
     for i in range(len(indptr) - 1):
         for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            v = data[p]
-            a[i, j] += v
-            if not np.isfinite(v):
-                finite = False
-            elif abs(v) > scale[j]:
-                scale[j] = abs(v)
-    return finite
+            a[i, indices[p]] += data[p]
 
 
 class _UmfpackPattern:
@@ -344,7 +429,9 @@ class LinearSolver:
     def backend(self) -> str:
         """Which library factorizes K above `UMFPACK_LIMIT` equations: "UMFPACK" (kvxopt
         installed) or "SuperLU" (also between `DENSE_LIMIT` and `UMFPACK_LIMIT`)."""
-        return "UMFPACK" if _umfpack is not None else "SuperLU"
+        if _umfpack_loaded:
+            return "UMFPACK" if _umfpack is not None else "SuperLU"
+        return "UMFPACK" if importlib.util.find_spec("kvxopt") is not None else "SuperLU"
 
     def settings(self) -> dict:
         """What the results file records (`fem.results.writer.describe`): the whole system is
@@ -370,16 +457,17 @@ class LinearSolver:
     def _factorize(self, k: sp.csr_matrix) -> None:
         self.reset()
         if k.shape[0] <= DENSE_LIMIT:
-            a, scale = self._dense(k)  # scale: per column, before getrf overwrites a
-            lu = _DenseLU(a)
-            if _pivots_sound(lu.lu, scale, PIVOT_TOLERANCE):
+            lu = _DenseLU(self._dense(k))
+            if lu.status == 0:
                 self._accept(lu, k)
                 return
+            if lu.status == 1:
+                self._raise_not_finite(k)
             self._raise_singular(k, "a pivot vanishes")
         scale = np.empty(k.shape[0])
         if not _column_scale(k.indices, np.asarray(k.data, dtype=float), scale):
             self._raise_not_finite(k)
-        if _umfpack is not None and k.shape[0] > UMFPACK_LIMIT:
+        if k.shape[0] > UMFPACK_LIMIT and load_umfpack():
             pattern = self._umfpack
             if pattern is None or not pattern.matches(k):
                 pattern = self._umfpack = (_UmfpackCPattern if _UMFPACK_C is not None
@@ -389,6 +477,8 @@ class LinearSolver:
             if lu is not None:
                 self._accept(lu, k)
                 return
+        import scipy.sparse.linalg as spla  # 0.1 s of CPU (with scipy.linalg): when needed
+
         kc = k.tocsc()
         first = (NATURAL_OPTIONS,) if k.shape[0] <= NATURAL_LIMIT else ()
         for options in first + FACTOR_OPTIONS:
@@ -404,20 +494,16 @@ class LinearSolver:
                 return
         self._raise_singular(k, "a pivot vanishes")
 
-    def _dense(self, k: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
-        """K as a Fortran-ordered dense array (LAPACK's order) and its per-column largest
-        |entry|. The int64 index arrays are kept per pattern (the assembler's matrices share
-        theirs)."""
+    def _dense(self, k: sp.csr_matrix) -> np.ndarray:
+        """K as a dense array. The int64 index arrays are kept per pattern (the assembler's
+        matrices share theirs)."""
         source, indptr, indices = self._pattern
         if source is not k.indices:
             indptr, indices = k.indptr.astype(np.int64), k.indices.astype(np.int64)
             self._pattern = (k.indices, indptr, indices)
-        n = k.shape[0]
-        a = np.zeros((n, n), order="F")
-        scale = np.empty(n)
-        if not _to_dense(indptr, indices, np.asarray(k.data, dtype=float), a, scale):
-            self._raise_not_finite(k)
-        return a, scale
+        a = np.zeros(k.shape)
+        _to_dense(indptr, indices, np.asarray(k.data, dtype=float), a)
+        return a
 
     def _raise_not_finite(self, k: sp.csr_matrix):
         bad = np.flatnonzero(~np.isfinite(k.diagonal()))
@@ -456,6 +542,8 @@ def mechanism_dof(k: sp.csr_matrix) -> int:
     zero = np.flatnonzero(np.abs(diag) <= PIVOT_TOLERANCE * max(scale, 1e-300))
     if len(zero):
         return int(zero[0])
+    import scipy.sparse.linalg as spla
+
     n = k.shape[0]
     shifted = (k + sp.identity(n) * (1e-10 * scale)).tocsc()
     try:

@@ -10,8 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse.linalg as spla
 
 from fem.errors import FEMError
 from fem.linsolve import LinearSolver
@@ -46,6 +44,8 @@ def _lowest_modes(kc: np.ndarray, mc: np.ndarray, n_modes: int):
     mc's factor, which loses the low modes' digits when some masses are tiny (an OpenSees
     model's 1e-10 placeholder masses: relative error eps * omega_max^2 / omega_1^2). A
     stiffness that is not positive definite (a mechanism) falls back to mc's factor."""
+    import scipy.linalg as sla  # here: its import costs every run 0.08 s of CPU
+
     n = len(mc)
     try:
         mu, phi = sla.eigh(mc, kc, subset_by_index=(n - n_modes, n - 1))
@@ -84,6 +84,8 @@ def modal_analysis(model, n_modes: int = 3) -> ModalResult:
     if len(massive) <= DENSE_LIMIT:
         w2, phi = _lowest_modes(0.5 * (kc + kc.T), mc, n_modes)
     else:
+        import scipy.sparse.linalg as spla
+
         w2, phi = spla.eigsh(kc, n_modes, mc, sigma=0.0, which="LM")
         order = np.argsort(w2)
         w2, phi = w2[order], phi[:, order]

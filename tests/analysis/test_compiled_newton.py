@@ -113,18 +113,18 @@ def test_lu_solve_and_its_pivot_test():
     zeros right of each row's last nonzero must follow the rows)."""
     rng = np.random.default_rng(3)
     n = 12
-    x, scale, last = np.empty(n), np.empty(n), np.empty(n, np.int64)
+    x, scale, last, piv = np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64)
     b = rng.standard_normal(n)
     dense = rng.standard_normal((n, n)) + n * np.eye(n)
     band = np.triu(np.tril(rng.standard_normal((n, n)), 2), -2) + 0.01 * np.eye(n)
     for a in (dense, band):
-        assert compiled_newton.lu_solve(a.copy(), b, scale, PIVOT_TOLERANCE, x, last) == 0
+        assert compiled_newton.lu_solve(a.copy(), b, scale, PIVOT_TOLERANCE, x, last, piv) == 0
         np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
     singular = dense.copy()
     singular[:, 5] = singular[:, 2]  # a mechanism: two equal columns
-    assert compiled_newton.lu_solve(singular, b, scale, PIVOT_TOLERANCE, x, last) == 2
+    assert compiled_newton.lu_solve(singular, b, scale, PIVOT_TOLERANCE, x, last, piv) == 2
     dense[3, 4] = np.nan
-    assert compiled_newton.lu_solve(dense, b, scale, PIVOT_TOLERANCE, x, last) == 1
+    assert compiled_newton.lu_solve(dense, b, scale, PIVOT_TOLERANCE, x, last, piv) == 1
 
 
 def test_gather_and_scatter_are_the_map_and_its_transpose():

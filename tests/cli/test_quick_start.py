@@ -2,7 +2,9 @@
 
 Each command runs in a fresh interpreter; afterwards the modules it loaded are listed. numba
 (the kernels, the compiled step), scipy, matplotlib and dask must not be among them; `fem info`
-may load numpy and h5py, which it reads the file with."""
+may load numpy and h5py, which it reads the file with. A run of the paper's building loads
+neither numba's registries of typing and lowering implementations (it compiles nothing) nor the
+parts of scipy it does not use."""
 
 import json
 import subprocess
@@ -83,6 +85,36 @@ LOADED_KERNELS = textwrap.dedent("""
                     if isinstance(value, CPUDispatcher) and value.signatures)
     print(json.dumps(loaded))
 """)
+
+
+RUN = textwrap.dedent("""
+    import json, sys
+    from fem.cli import main
+    try:
+        main(sys.argv[1:], prog_name="fem")
+    except SystemExit as exc:
+        assert not exc.code, exc.code
+    print(json.dumps(sorted(sys.modules)))
+""")
+NOT_FOR_A_SMALL_RUN = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph", "kvxopt",
+                       "threadpoolctl", "numba.np.linalg", "numba.np.npyimpl", "numba.typed.typedlist",
+                       "matplotlib", "dask")  # numba's: what its registries' refresh imports
+
+
+def test_a_run_of_the_building_imports_only_what_it_uses(tmp_path):
+    from fem.models import scripts
+
+    args = ["run", f"{scripts.__path__[0]}/shear_building.py", "--set", "bearing=triple",
+            "--set", "duration=0.02", "--out", str(tmp_path / "b.h5"), "-q"]
+    cold = subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
+                          timeout=600)  # compiles into the cache on a first run
+    assert cold.returncode == 0, cold.stderr
+    out = subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    modules = json.loads(out.stdout.strip().splitlines()[-1])
+    assert "fem.compiled_newton" in modules  # the run did load its kernels
+    assert [m for m in modules if m.startswith(NOT_FOR_A_SMALL_RUN)] == []
 
 
 def test_a_run_loads_only_the_kernels_of_its_element_types(tmp_path):

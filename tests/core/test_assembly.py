@@ -6,8 +6,10 @@ import scipy.sparse as sp
 from fem.elements.base import ElementGroup, Param, positive
 from fem.integrators.load_control import LoadControl
 from fem.models.buildings import add_superstructure
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from fem import Linear, Model, StaticAnalysis, registry
+from fem.dofs import bandwidth_order
 from fem.linsolve import LinearSolver
 
 SECTION = dict(E=200.0, G=80.0, A=1e4, Iy=1e8, Iz=2e8, J=2e8)
@@ -103,6 +105,22 @@ def test_reverse_cuthill_mckee_reduces_bandwidth():
     assert band <= 5  # 3 DOFs per node, neighbours only: at most 2 nodes apart
     natural = [d.node_index[tag_at[p]] for p in range(n)]
     assert max(abs(a - b) for a, b in zip(natural, natural[1:], strict=False)) > n // 2
+
+
+def test_the_bandwidth_order_is_scipys_reverse_cuthill_mckee():
+    """fem.dofs numbers as scipy.sparse.csgraph.reverse_cuthill_mckee does (without importing
+    it), on random graphs with and without diagonals and several components."""
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        n = int(rng.integers(1, 150))
+        m = int(rng.integers(0, 3 * n + 1))
+        r, c = rng.integers(0, n, m), rng.integers(0, n, m)
+        if trial % 2:
+            r, c = np.r_[r, np.arange(n)], np.r_[c, np.arange(n)]
+        rows, cols = np.r_[r, c], np.r_[c, r]
+        graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        expected = reverse_cuthill_mckee(graph, symmetric_mode=True)
+        np.testing.assert_array_equal(bandwidth_order(n, rows, cols), expected)
 
 
 def test_factorization_is_reused_for_an_unchanged_tangent():

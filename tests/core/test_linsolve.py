@@ -13,6 +13,8 @@ from fem import linsolve
 from fem.errors import SingularMatrixError
 from fem.linsolve import DENSE_LIMIT, LinearSolver
 
+linsolve.load_umfpack()  # imported on first need: loaded here for the tests that read it
+
 
 def chain(n: int, fixed: bool, stiff: float = 1.0) -> sp.csr_matrix:
     """Springs of stiffness 1 in a chain of n DOFs, DOF 0 tied to the ground by `stiff`
@@ -104,3 +106,26 @@ def test_each_sparse_backend_tells_a_mechanism(backend, monkeypatch):
         backend, "_UmfpackLU")
     with pytest.raises(SingularMatrixError, match="a pivot vanishes|not finite"):
         LinearSolver().solve(chain(n, fixed=False), np.ones(n))
+
+
+@pytest.mark.parametrize("n", [1, 7, DENSE_LIMIT])
+def test_the_compiled_dense_lu_solves_as_numpy(n):
+    """lu_factor / lu_substitute (the dense path) against numpy's LAPACK solve, on a banded
+    matrix that needs row exchanges and on a full one, with one and several right-hand sides."""
+    rng = np.random.default_rng(n)
+    band = np.triu(np.tril(rng.standard_normal((n, n)), 3), -2)  # pivots below the diagonal
+    for a in (band + 0.1 * np.eye(n), rng.standard_normal((n, n)) + n * np.eye(n)):
+        b = rng.standard_normal((n, 3))
+        solver = LinearSolver()
+        x = solver.solve(sp.csr_matrix(a), b)
+        exact = np.linalg.solve(a, b)
+        assert np.max(np.abs(x - exact)) <= 1e-11 * np.max(np.abs(exact))
+        np.testing.assert_array_equal(solver.solve(sp.csr_matrix(a), b[:, 1]), x[:, 1])
+    assert solver.factorizations == 1  # the same values: factorized once
+
+
+def test_the_dense_path_names_a_non_finite_entry():
+    k = sp.lil_matrix(chain(6, fixed=True))
+    k[2, 2] = np.inf
+    with pytest.raises(SingularMatrixError, match="non-finite entries"):
+        LinearSolver().solve(sp.csr_matrix(k), np.ones(6))
