@@ -314,6 +314,7 @@ class BulkResponses:
         weights = self._reaction_weights(reads, full_index)
         element_column = self._element_reads(view, reads)
         self._reads, start, offset = [], 0, {}
+        self._keys = list(reads)
         for key, (size, read) in reads.items():
             offset[key] = start
             self._reads.append((start, start + size, read))
@@ -342,6 +343,17 @@ class BulkResponses:
                     M[offset["ag"] + a % d.ndf, j] = 1.0
         self._channel_matrix = _sparse(M)
         self._compile_expressions()
+
+    def reads_leading(self, other: BulkResponses) -> bool:
+        """Whether this raw row is the first part of `other`'s: the same segments of nodal
+        state (reduced vectors, ground acceleration, prescribed values, element forces, load
+        factors: none that depends on which channels asked for it), in the same places."""
+        n = len(self._keys)
+        return n <= len(other._keys) and all(
+            key == k and (a, b) == (a2, b2)
+            and (key in ("q", "qd", "qdd", "ag", "up", "vp") or key[0] in ("force", "load"))
+            for key, k, (a, b, _), (a2, b2, _) in zip(self._keys, other._keys, self._reads,
+                                                        other._reads, strict=False))
 
     def _reaction_weights(self, reads: dict, full_index: dict) -> list:
         """Reactions as weights of raw segments: the forces of the element groups that touch

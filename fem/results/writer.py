@@ -330,6 +330,7 @@ class ResultsWriter:
         self._check(model)
         self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
         self._element_plans: dict[str, tuple] = {}  # element recorder -> `_element_plan`
+        self._shared_raw: set[str] = set()  # node recorders reading the responses' raw rows
         self._fast = None if not self._step_responses and all(  # (domain, `_fast_rows`)
             rec.every == 1 and type(rec) in (NodeRecorder, ElementRecorder)
             for rec in self.recorders) else False  # False: never
@@ -496,6 +497,7 @@ class ResultsWriter:
     def end_stage(self) -> None:
         """Give every recorder that skipped the stage's last step (``every`` > 1) that step."""
         self._require_open()
+        self._unshare_raw()
         view = self._last_view  # the state and time of the last recorded step
         if view is None or self.rows == 0:
             return
@@ -520,8 +522,8 @@ class ResultsWriter:
                 domain, copies = self._element_plans[rec.name] = _element_plan(
                     rec, view.domain, table.buffers)
             n = table.n
-            for buffer, read, rows in copies:  # cast to the column's dtype here
-                buffer[n] = read() if rows is None else read()[rows]
+            for buffer, read, arg, rows in copies:  # cast to the column's dtype here
+                buffer[n] = read(arg) if rows is None else read(arg)[rows]
         else:
             for q, values in rec._sample(view).items():
                 table.next_row(q)[...] = values
@@ -567,6 +569,7 @@ class ResultsWriter:
         either; returns the step's row."""
         domain, time = view.domain, view.time
         table = self._response_table
+        self._unshare_raw()
         if self._bulk is not None:
             if self._bulk.domain is not domain:
                 self._bulk = _replan(table, lambda: self._bulk_plan(domain))
@@ -605,24 +608,48 @@ class ResultsWriter:
                           f"        t{k}.write_out()"])
 
         names["t0"] = self._response_table
+        shared = self._share_raw()
         table(0, ['    bulk.capture(view, b["_raw"][n])'] if self._bulk is not None else [],
               'b["_time"][n]')
         for k, rec in enumerate(self.recorders, 1):
             names[f"t{k}"] = self._tables[rec.name]
             if type(rec) is NodeRecorder:
                 names[f"plan{k}"] = self._node_plans[rec.name]
-                fill = [f'    plan{k}.capture(view, b["_raw"][n])']
+                fill = [] if rec.name in shared else [f'    plan{k}.capture(view, b["_raw"][n])']
             else:
                 fill = []
-                for j, (buffer, read, rows) in enumerate(self._element_plans[rec.name][1]):
+                for j, (buffer, read, arg, rows) in enumerate(
+                        self._element_plans[rec.name][1]):
                     names[f"buf{k}_{j}"], names[f"read{k}_{j}"] = buffer, read
-                    names[f"rows{k}_{j}"] = rows
-                    fill.append(f"    buf{k}_{j}[n] = read{k}_{j}()"
+                    names[f"arg{k}_{j}"], names[f"rows{k}_{j}"] = arg, rows
+                    fill.append(f"    buf{k}_{j}[n] = read{k}_{j}(arg{k}_{j})"
                                 + ("" if rows is None else f"[rows{k}_{j}]"))
             table(k, fill, 'b["time"][n], b["row"][n]')
         lines.append("    return row")
         exec("\n".join(lines), names)  # noqa: S102 - our own text: names and slices above
         return names["rows"]
+
+    def _share_raw(self) -> set[str]:
+        """The node recorders whose raw row is a leading part of the named responses' (the
+        same state, read alike: q, qdd, the ground acceleration, ...): their raw buffer becomes
+        a view of the responses', so that a step copies that state once (`_fast_rows`). Only
+        for tables filled in lock step (one row each step, the same capacity, as many rows
+        buffered); `_record_rows` gives each its own buffer back (`_unshare_raw`)."""
+        bulk, t0 = self._bulk, self._response_table
+        for rec in self.recorders:
+            plan, table = self._node_plans.get(rec.name), self._tables[rec.name]
+            if (bulk is not None and plan is not None and plan.domain is bulk.domain
+                    and table.capacity == t0.capacity and table.n == t0.n
+                    and plan.reads_leading(bulk)):
+                table.buffers["_raw"] = t0.buffers["_raw"][:, :plan.width]
+                self._shared_raw.add(rec.name)
+        return self._shared_raw
+
+    def _unshare_raw(self) -> None:
+        for name in self._shared_raw:
+            table = self._tables[name]
+            table.buffers["_raw"] = table.buffers["_raw"].copy()
+        self._shared_raw.clear()
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
         """The expression responses of the `n` buffered rows, from their raw state; the first
@@ -800,22 +827,21 @@ def _node_plan(rec, layouts: dict, domain) -> BulkResponses:
 
 
 def _element_plan(rec: ElementRecorder, domain, buffers: dict) -> tuple:
-    """(domain, [(buffer, read, rows)]) of element recorder `rec`: each step copies ``read()``
-    (the group's `response_values` of one response) at `rows` (None: all, in order) into the
+    """(domain, [(buffer, read, arg, rows)]) of element recorder `rec`: each step copies
+    ``read(arg)`` (the group's values of one response) at `rows` (None: all, in order) into the
     next row of `buffer`, that response's in `buffers`."""
     layouts = rec.layouts(domain)
     group = domain.group_by_type[rec.bound_type]
     rows = None if np.array_equal(rec._rows, np.arange(group.n)) else rec._rows
-    return domain, [(buffers[q], _reader(group, q), rows) for q in layouts]
+    return domain, [(buffers[q], *_reader(group, q), rows) for q in layouts]
 
 
-def _reader(group, response: str):
-    """``read()``: the values of `response` of element `group` (``group.response_values``),
-    through the type's own reader when it has one (no lookup per step)."""
+def _reader(group, response: str) -> tuple:
+    """(read, arg): ``read(arg)`` are the values of `response` of element `group`
+    (``group.response_values``), through the type's own reader when it has one (no lookup
+    per step)."""
     read = group.response_readers.get(response)
-    if read is None:
-        return lambda: group.response_values(response)
-    return lambda: read(group)
+    return (group.response_values, response) if read is None else (read, group)
 
 
 def _holds_a_complete_run(path: Path) -> bool:

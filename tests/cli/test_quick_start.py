@@ -96,9 +96,10 @@ RUN = textwrap.dedent("""
         assert not exc.code, exc.code
     print(json.dumps(sorted(sys.modules)))
 """)
+# numba's: modules that only the refresh of its registries imports
 NOT_FOR_A_SMALL_RUN = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph", "kvxopt",
-                       "threadpoolctl", "numba.np.linalg", "numba.np.npyimpl", "numba.typed.typedlist",
-                       "matplotlib", "dask")  # numba's: what its registries' refresh imports
+                       "threadpoolctl", "numba.np.linalg", "numba.np.npyimpl",
+                       "numba.typed.typedlist", "matplotlib", "dask")
 
 
 def test_a_run_of_the_building_imports_only_what_it_uses(tmp_path):

@@ -205,20 +205,23 @@ def test_named_response_errors_name_the_response(tmp_path):
     assert m.domain() is m.domain()  # declaring responses does not rebuild the domain
 
 
-def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path):
+@pytest.mark.parametrize("quantities", [("displacement", "reaction"), ("displacement",)])
+def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path, quantities):
     """The writer's per-step copies (one generated function per domain) follow a new domain:
     a second load pattern after two steps rebuilds the domain, and every row of the file -
     an expression response, a node recorder, an element recorder - equals what in-memory
-    recorders (`StateView`'s full vectors, the group's `get_response`) saw at that step."""
+    recorders (`StateView`'s full vectors, the group's `get_response`) saw at that step. A node
+    recorder of displacements reads the responses' raw rows (both start with q), one of
+    reactions too its own."""
     import fem.results
     from fem.expressions import disp, element
 
     m = frame_and_truss()
     m.response("tip_ux", 2.0 * disp(2, "ux") - disp(2, "uy"), units="mm")
     m.response("brace", element(2, "axial_force", "N"), units="kN")
-    nodes = NodeRecorder("tip", ("displacement", "reaction"), nodes=[1, 2])
+    nodes = NodeRecorder("tip", quantities, nodes=[1, 2])
     truss = ElementRecorder("brace", type_name="truss")
-    mem_nodes = NodeRecorder("tip_mem", ("displacement", "reaction"), nodes=[1, 2])
+    mem_nodes = NodeRecorder("tip_mem", quantities, nodes=[1, 2])
     mem_truss = ElementRecorder("brace_mem", type_name="truss")
     path = tmp_path / "two_domains.h5"
     with ResultsWriter(path, m, [nodes, truss]) as w:
@@ -227,13 +230,14 @@ def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path):
         m.pattern("down", series=Linear()).load(2, fy=-3.0 * P)
         StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem_nodes, mem_truss]).analyze(2)
         assert m.domain() is not first
+        assert w._shared_raw == ({"tip"} if quantities == ("displacement",) else set())
     with fem.results.open(path) as res:
         assert res.rows == 4
-        got = {q: res.get("tip", q) for q in ("displacement", "reaction")}
+        got = {q: res.get("tip", q) for q in quantities}
         brace = res.get("brace", "axial_force")
         tip_ux = res.response("tip_ux").values
         axial = res.response("brace").values
-    for q in ("displacement", "reaction"):
+    for q in quantities:
         np.testing.assert_allclose(got[q], mem_nodes.data[q], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(brace, mem_truss.data["axial_force"], rtol=1e-12)
     u = mem_nodes.data["displacement"][:, 1]  # node 2: ux, uy, rz
