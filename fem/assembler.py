@@ -13,9 +13,9 @@ and a dense product of a large map wastes its zeros; this costs ~1 us plus the n
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from fem.jit import kernel
+from fem.scipy_sparse import sp
 
 
 @kernel

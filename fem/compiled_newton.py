@@ -47,12 +47,12 @@ from types import SimpleNamespace
 
 import numba
 import numpy as np
-import scipy.sparse as sp
 
 from fem import step_formulas as formulas
 from fem.assembler import csr_product, operator
 from fem.jit import cache_trouble, inner, record
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, lu_factor, lu_substitute
+from fem.scipy_sparse import sp
 from fem.step_formulas import (
     convergence_norm,
     dot,

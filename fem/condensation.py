@@ -36,11 +36,11 @@ import contextlib
 import functools
 
 import numpy as np
-import scipy.sparse as sp
 
 from fem.errors import SingularMatrixError
 from fem.jit import kernel
 from fem.linsolve import DENSE_LIMIT, PIVOT_TOLERANCE, LapackLU, LinearSolver, _pivots_sound
+from fem.scipy_sparse import sp
 
 INTERFACE_LIMIT = 1500  # DOFs: S is dense (18 MB at this size), its LU ~2 GFlop
 # interface / equations above this: nothing worth condensing. Measured (bench/grid_family.py):

@@ -15,11 +15,11 @@ them. The transformation is exact: constraints are never approximated by stiff s
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from fem.constraints import EqualDOF, RigidDiaphragm
 from fem.errors import ModelError
 from fem.jit import kernel
+from fem.scipy_sparse import sp
 
 
 def constraint_rows(model, node_index: dict[int, int]) -> dict[int, list[tuple[int, float]]]:

@@ -252,9 +252,9 @@ def _sparse(matrix: np.ndarray):
     """`matrix` (a few nonzeros a column) as CSR: a block times it is a loop over its nonzeros,
     not a BLAS product, which on a loaded machine waits for BLAS's threads (measured on the
     building's block, 1000 x 79 by 79 x 22 at load average 4: 16 ms dense, 0.15 ms sparse)."""
-    import scipy.sparse
+    from fem.scipy_sparse import sp
 
-    return scipy.sparse.csr_matrix(matrix)
+    return sp.csr_matrix(matrix)
 
 
 class BulkResponses:

@@ -26,10 +26,10 @@ import math
 import warnings
 
 import numpy as np
-import scipy.sparse as sp
 
 from fem.errors import SingularMatrixError
 from fem.jit import kernel
+from fem.scipy_sparse import sp
 
 # |pivot| / (largest |entry| of the pivot's column) below this is taken as a mechanism. Scaled
 # per column, not by the largest entry of K: a stiff DOF (a basemat's rotation, kv r^2) must

@@ -94,7 +94,8 @@ RUN = textwrap.dedent("""
         main(sys.argv[1:], prog_name="fem")
     except SystemExit as exc:
         assert not exc.code, exc.code
-    print(json.dumps(sorted(sys.modules)))
+    print(json.dumps({"modules": sorted(sys.modules), "deferred": sorted(
+        name for name, module in sys.modules.items() if type(module).__name__ == "_LazyModule")}))
 """)
 # numba's: modules that only the refresh of its registries imports
 NOT_FOR_A_SMALL_RUN = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph", "kvxopt",
@@ -113,9 +114,30 @@ def test_a_run_of_the_building_imports_only_what_it_uses(tmp_path):
     out = subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr
-    modules = json.loads(out.stdout.strip().splitlines()[-1])
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    modules = report["modules"]
     assert "fem.compiled_newton" in modules  # the run did load its kernels
     assert [m for m in modules if m.startswith(NOT_FOR_A_SMALL_RUN)] == []
+    assert report["deferred"] == ["numpy.f2py", "numpy.testing"]  # never run
+
+
+def test_the_deferred_numpy_modules_work_when_used():
+    """fem.scipy_sparse defers numpy.testing and numpy.f2py; a script that uses them gets them
+    whole (in a fresh interpreter: the test process has them already)."""
+    probe = textwrap.dedent("""
+        import sys
+        import fem.scipy_sparse
+        import numpy as np
+        assert type(sys.modules["numpy.testing"]).__name__ == "_LazyModule"
+        from numpy.testing import assert_allclose
+        assert_allclose(np.ones(2), [1.0, 1.0])
+        import numpy.f2py as f2py
+        assert callable(np.f2py.run_main) and np.f2py is f2py
+        print("ok")
+    """)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
 
 
 def test_a_run_loads_only_the_kernels_of_its_element_types(tmp_path):
