@@ -136,9 +136,8 @@ class _DenseLU:
 
     def __init__(self, a: np.ndarray):
         n = a.shape[0]
-        self.lu, self.scale = a, np.empty(n)
-        self.piv, self.last = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-        self.status = lu_factor(a, self.scale, PIVOT_TOLERANCE, self.piv, self.last)
+        self.lu, self.piv, self.last = a, np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        self.status = lu_factor(a, np.empty(n), PIVOT_TOLERANCE, self.piv, self.last)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         x = np.array(b, dtype=float, order="F")
