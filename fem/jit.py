@@ -29,14 +29,18 @@ import atexit
 import functools
 import hashlib
 import os
+import pickle
 import sys
 import time
 from collections import namedtuple
 from pathlib import Path
 
 import numba
-from numba.core import caching, event
-from numba.core.runtime import rtsys
+from llvmlite import binding as llvm
+from numba.core import caching, compiler, event
+from numba.core.codegen import JITCodeLibrary
+from numba.core.environment import Environment, lookup_environment
+from numba.core.runtime import nrtdynmod, rtsys
 
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -178,8 +182,133 @@ class _ReadableLocator(caching.UserProvidedCacheLocator):
         return self
 
 
+_LAZY_OBJECT = "fem-object"  # a cache entry's library: machine code, symbols, lazy bitcode
+
+
+class _CachedLibrary(JITCodeLibrary):
+    """A kernel's machine code loaded from the cache. numba's own load also parses the
+    library's LLVM bitcode - kept only to link the kernel into a new kernel that calls it - and
+    lists the symbols it defines from it: two thirds of a cached kernel's load (0.06-0.1 s of
+    CPU for a run's eight). Here the names are stored in the cache entry (`_Impl.reduce`) and the
+    bitcode is parsed when a compilation first links the library."""
+
+    _bitcode = None
+
+    @classmethod
+    def load(cls, codegen, libdata):
+        name, _, (object_code, bitcode, symbols) = libdata
+        self = cls(codegen, name)
+        self.enable_object_caching()
+        self._set_compiled_object(object_code)
+        self._bitcode = bitcode
+        self._finalize_final_module()
+        codegen._engine._defined_symbols.update(symbols)
+        return self
+
+    def _get_module_for_linking(self):
+        if self._bitcode is not None:
+            self._shared_module, self._bitcode = llvm.parse_bitcode(self._bitcode), None
+        return super()._get_module_for_linking()
+
+
+def _lazy_libdata(libdata: tuple, library) -> tuple:
+    """numba's serialized `library` (name, "object", (machine code, bitcode)) as
+    `_CachedLibrary.load` reads it: with the names of the symbols the library defines."""
+    name, _, data = libdata
+    module = library._get_module_for_linking()
+    symbols = tuple(g.name for group in (module.functions, module.global_variables)
+                    for g in group if not g.is_declaration)
+    return (name, _LAZY_OBJECT, (*data, symbols))
+
+
+def _environment(module: str | None, consts: list, name: str) -> Environment:
+    """The environment `name` of a function a cached kernel inlined (numba's, unpickled, would
+    import its module: numba.np.arrayobj and numba.cpython.unicode for most kernels, 0.03 s of
+    CPU). Compiled nopython code reads only an environment's constants; its globals (the
+    module's) serve object mode, so a module not imported yet gets a stand-in."""
+    env = lookup_environment(name)
+    if env is None:
+        env = Environment(vars(sys.modules[module]) if module in sys.modules else
+                          {"__name__": module})
+        env.consts[:] = consts
+        env.env_name = name
+        Environment._memo[name] = env
+    return env
+
+
 class _Impl(caching.CompileResultCacheImpl):
+    """numba's cache entry of a compiled kernel, its library stored as `_CachedLibrary` loads
+    it."""
+
     _locator_classes = [_ReadableLocator, *caching.CompileResultCacheImpl._locator_classes]
+
+    def reduce(self, cres):
+        libdata, *rest, envs = super().reduce(cres)
+        if libdata[1] != "object":
+            return (libdata, *rest, envs)
+        envs = tuple((e.globals.get("__name__"), e.consts, e.env_name) for e in envs)
+        return (_lazy_libdata(libdata, cres.library), *rest, envs)
+
+    def rebuild(self, target_context, payload):
+        if payload[0][1] != _LAZY_OBJECT:
+            return super().rebuild(target_context, payload)
+        # numba's CompileResult._rebuild, with the library loaded by `_CachedLibrary`
+        libdata, fndesc, env, signature, objectmode, lifted, typeann, reload_init, envs = payload
+        for init in reload_init or ():
+            init()
+        envs = tuple(_environment(*state) for state in envs)
+        library = _CachedLibrary.load(target_context.codegen(), libdata)
+        cres = compiler.CompileResult(
+            target_context=target_context, typing_context=target_context.typing_context,
+            library=library, environment=env,
+            entry_point=target_context.get_executable(library, fndesc, env), fndesc=fndesc,
+            type_annotation=typeann, signature=signature, objectmode=objectmode, lifted=lifted,
+            typing_error=None, call_helper=None, metadata=None, reload_init=reload_init,
+            referenced_envs=envs)
+        for referenced in envs:
+            library.codegen.set_env(referenced.env_name, referenced)
+        return cres
+
+
+def _start_runtime(target_context) -> None:
+    """numba's runtime (NRT) initialised, its LLVM library (which numba compiles in every
+    process: 0.025 s of CPU) loaded from the cache folder (`_runtime_library`)."""
+    compile_nrt = nrtdynmod.compile_nrt_functions
+    nrtdynmod.compile_nrt_functions = _runtime_library
+    try:
+        rtsys.initialize(target_context)  # calls it only the first time
+    finally:
+        nrtdynmod.compile_nrt_functions = compile_nrt
+
+
+def _runtime_library(target_context):
+    """NRT's library (numba's nrtdynmod.compile_nrt_functions) from ``nrt-<machine>.nbc`` in the
+    cache folder, else compiled and saved there; the machine is numba's key of a cache entry
+    (the host's triple, CPU and features)."""
+    codegen = target_context.codegen()
+    machine = hashlib.sha1(repr(codegen.magic_tuple()).encode()).hexdigest()[:16]
+    path = Path(numba.config.CACHE_DIR or ".") / f"nrt-{machine}.nbc"
+    if numba.config.CACHE_DIR:
+        try:
+            return _CachedLibrary.load(codegen, pickle.loads(path.read_bytes()))
+        except FileNotFoundError:
+            pass
+        except Exception as exc:  # noqa: BLE001 - unpickling raises many kinds
+            cache_trouble("cannot be read", exc)
+    module, library = nrtdynmod.create_nrt_module(target_context)
+    library.enable_object_caching()
+    library.add_ir_module(module)
+    library.finalize()
+    if numba.config.CACHE_DIR:
+        part = path.with_name(f"{path.name}.{os.getpid()}")
+        try:
+            part.write_bytes(pickle.dumps(_lazy_libdata(
+                library.serialize_using_object_code(), library), pickle.HIGHEST_PROTOCOL))
+            os.replace(part, path)
+        except OSError as exc:
+            part.unlink(missing_ok=True)
+            cache_trouble("cannot be written", exc)
+    return library
 
 
 class SafeCache(caching.FunctionCache):
@@ -194,9 +323,9 @@ class SafeCache(caching.FunctionCache):
         # implementations first: importing most of numba.np and numba.cpython, 0.15 s of CPU at
         # a run's first kernel. A loaded kernel is machine code and needs only the runtime (NRT)
         # it allocates arrays with; a compilation refreshes the registries itself
-        # (numba.core.compiler.CompilerBase).
+        # (numba.core.compiler.CompilerBase), and initialises NRT itself if it must.
         try:
-            rtsys.initialize(target_context)
+            _start_runtime(target_context)
             with self._guard_against_spurious_io_errors():
                 return self._load_overload(sig, target_context)
         except Exception as exc:  # noqa: BLE001 - unpickling raises many kinds

@@ -97,10 +97,12 @@ RUN = textwrap.dedent("""
     print(json.dumps({"modules": sorted(sys.modules), "deferred": sorted(
         name for name, module in sys.modules.items() if type(module).__name__ == "_LazyModule")}))
 """)
-# numba's: modules that only the refresh of its registries imports
+# numba's: modules that only the refresh of its registries imports, and the modules of the
+# functions kernels inline (np.empty's, say), whose environments fem.jit stands in for
 NOT_FOR_A_SMALL_RUN = ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph", "kvxopt",
                        "threadpoolctl", "numba.np.linalg", "numba.np.npyimpl",
-                       "numba.typed.typedlist", "matplotlib", "dask")
+                       "numba.typed.typedlist", "numba.np.arrayobj", "numba.cpython.unicode",
+                       "matplotlib", "dask")
 
 
 def test_a_run_of_the_building_imports_only_what_it_uses(tmp_path):
