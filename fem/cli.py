@@ -6,10 +6,12 @@ run); ``--debug`` shows the traceback instead.
 
 from __future__ import annotations
 
+import atexit
 import json
 import logging
 import os
 import sys
+import threading
 import traceback
 from pathlib import Path
 
@@ -335,3 +337,30 @@ def compile_kernels(debug):
 
     compile_shipped(echo=click.echo)
 
+
+
+def console() -> None:
+    """The ``fem`` command (the console script; tests call `main`). It ends without the
+    interpreter's teardown, which frees every object and module one at a time: 0.1 s of CPU once
+    numba and scipy are loaded, the cost of a thousand steps of the paper's building. Exit
+    handlers run and the streams are flushed first, so nothing is lost; with another thread
+    alive it exits the usual way, which waits for it."""
+    try:
+        main()
+    except SystemExit as stop:
+        code = stop.code
+    else:
+        code = 0
+    if threading.active_count() > 1:
+        sys.exit(code)
+    if not isinstance(code, int):  # sys.exit's rules: None is success, anything else printed
+        if code is not None:
+            print(code, file=sys.stderr)
+        code = 0 if code is None else 1
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (fem ... | head): nothing more to say
+            pass
+    os._exit(code)

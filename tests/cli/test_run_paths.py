@@ -23,7 +23,7 @@ from fem.script import ScriptError, run_script
 from tests.cli.test_safe_writes import wait_for_rows
 
 SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
-FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
+FEM = [sys.executable, "-c", "from fem.cli import console; console()"]  # the `fem` command
 
 
 def fem_run(*args, cwd=None, timeout=120):

@@ -19,7 +19,7 @@ from fem.results.lock import lock_path
 from fem.results.writer import temporary_path
 
 SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
-FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
+FEM = [sys.executable, "-c", "from fem.cli import console; console()"]  # the `fem` command
 
 
 def fem_run(out, *sets, limit=None, wait=True):

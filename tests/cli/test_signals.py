@@ -20,7 +20,7 @@ import fem.results
 from fem.results.writer import temporary_path
 
 SPRING = Path(__file__).parent / "scripts" / "spring_push.py"
-FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
+FEM = [sys.executable, "-c", "from fem.cli import console; console()"]  # the `fem` command
 FLUSH = 20
 
 

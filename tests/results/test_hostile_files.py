@@ -22,7 +22,7 @@ from fem.results.export import export_csv, layout
 from fem.transient import TransientAnalysis
 from tests.results.test_write_read import TIP, cantilever
 
-FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
+FEM = [sys.executable, "-c", "from fem.cli import console; console()"]  # the `fem` command
 
 
 def small_file(path, recorders=(), steps=3):

@@ -182,7 +182,7 @@ def test_ctrl_c_stops_the_study_and_keeps_the_finished_variants(tmp_path, stop, 
     leaves it ignored unless the program installs a handler), and for SIGHUP (the terminal
     closed) and SIGQUIT (Ctrl-\\), which stop a study as they stop a run."""
     out = tmp_path / "s.h5"
-    fem_cli = [sys.executable, "-c", "from fem.cli import main; main()"]
+    fem_cli = [sys.executable, "-c", "from fem.cli import console; console()"]
     proc = subprocess.Popen(
         [*fem_cli, "study", "run", str(SPRING), "--vary", "pause=0.0,0.0,0.1,0.1",
          "--set", "steps=200", "--out", str(out), "--workers", "1"],

@@ -29,7 +29,7 @@ from fem.script import run_script
 
 ROOT = Path(__file__).resolve().parents[2]
 SPRING = ROOT / "tests" / "cli" / "scripts" / "spring_push.py"
-FEM = [sys.executable, "-c", "from fem.cli import main; main()"]
+FEM = [sys.executable, "-c", "from fem.cli import console; console()"]  # the `fem` command
 
 TRIVIAL = '''
 from fem import Linear, Model, StaticAnalysis
