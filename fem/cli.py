@@ -338,11 +338,10 @@ def compile_kernels(debug):
     compile_shipped(echo=click.echo)
 
 
-
 def console() -> None:
     """The ``fem`` command (the console script; tests call `main`). It ends without the
     interpreter's teardown, which frees every object and module one at a time: 0.1 s of CPU once
-    numba and scipy are loaded, the cost of a thousand steps of the paper's building. Exit
+    numba and scipy are loaded, about a thousand steps of the paper's building. Exit
     handlers run and the streams are flushed first, so nothing is lost; with another thread
     alive it exits the usual way, which waits for it."""
     try:

@@ -13,6 +13,11 @@ defines a cached function, so a kernel would otherwise keep calling the old vers
 it imports from another module (a Bouc-Wen step, say) after that module changed. numba's
 ``CACHE_DIR`` setting is process-wide: other numba code run in the same process caches there too.
 
+A cached kernel is loaded as its machine code (`_CachedLibrary`): its LLVM bitcode is parsed
+only when a new compilation links it, the environments of the numba functions it inlined do not
+import their modules (`_environment`), and numba's runtime library is cached beside the kernels
+(`_runtime_library`), so a run's kernels load in about 0.02 s of CPU instead of 0.13.
+
 A cache that cannot be used never stops a run: a damaged cache file (a truncated or corrupt
 pickle), a full disk or a folder that cannot be written warns once on stderr, naming the folder
 to delete, and the kernels concerned are compiled in memory instead. A read-only cache folder
@@ -286,9 +291,10 @@ def _runtime_library(target_context):
     cache folder, else compiled and saved there; the machine is numba's key of a cache entry
     (the host's triple, CPU and features)."""
     codegen = target_context.codegen()
+    folder = numba.config.CACHE_DIR
     machine = hashlib.sha1(repr(codegen.magic_tuple()).encode()).hexdigest()[:16]
-    path = Path(numba.config.CACHE_DIR or ".") / f"nrt-{machine}.nbc"
-    if numba.config.CACHE_DIR:
+    path = Path(folder) / f"nrt-{machine}.nbc" if folder else None
+    if path is not None:
         try:
             return _CachedLibrary.load(codegen, pickle.loads(path.read_bytes()))
         except FileNotFoundError:
@@ -296,15 +302,15 @@ def _runtime_library(target_context):
         except Exception as exc:  # noqa: BLE001 - unpickling raises many kinds
             cache_trouble("cannot be read", exc)
     module, library = nrtdynmod.create_nrt_module(target_context)
-    library.enable_object_caching()
+    library.enable_object_caching()  # so that its machine code can be saved
     library.add_ir_module(module)
     library.finalize()
-    if numba.config.CACHE_DIR:
+    if path is not None:
         part = path.with_name(f"{path.name}.{os.getpid()}")
         try:
             part.write_bytes(pickle.dumps(_lazy_libdata(
                 library.serialize_using_object_code(), library), pickle.HIGHEST_PROTOCOL))
-            os.replace(part, path)
+            os.replace(part, path)  # whole or not at all, for a process reading it meanwhile
         except OSError as exc:
             part.unlink(missing_ok=True)
             cache_trouble("cannot be written", exc)
