@@ -646,10 +646,13 @@ class ResultsWriter:
         return self._shared_raw
 
     def _unshare_raw(self) -> None:
+        if not self._shared_raw:
+            return
         for name in self._shared_raw:
             table = self._tables[name]
             table.buffers["_raw"] = table.buffers["_raw"].copy()
         self._shared_raw.clear()
+        self._fast = None  # its copies skip those recorders: the next step makes new ones
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
         """The expression responses of the `n` buffered rows, from their raw state; the first

@@ -244,3 +244,28 @@ def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path, quantities):
     np.testing.assert_allclose(tip_ux, 2.0 * u[:, 0] - u[:, 1], rtol=1e-12)
     np.testing.assert_allclose(axial, mem_truss.data["axial_force"][:, 0, 0], rtol=1e-12)
     assert np.ptp(u[2:, 1]) > 0 and abs(u[3, 1]) > abs(u[1, 1])  # the new load acts
+
+
+def test_a_second_stage_on_the_same_domain_is_recorded_as_in_memory(tmp_path):
+    """Between stages the writer gives a node recorder sharing the responses' raw rows its own
+    buffer back (`end_stage`); the steps after it are still that recorder's (they were zeros
+    while the per-step copies made for the sharing were kept)."""
+    import fem.results
+    from fem.expressions import disp
+
+    m = frame_and_truss()
+    m.response("tip_ux", 2.0 * disp(2, "ux") - disp(2, "uy"), units="mm")
+    nodes = NodeRecorder("tip", ("displacement",), nodes=[1, 2])
+    mem = NodeRecorder("tip_mem", ("displacement",), nodes=[1, 2])
+    path = tmp_path / "two_stages.h5"
+    with ResultsWriter(path, m, [nodes]) as w:
+        StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem]).analyze(2)
+        first = m.domain()
+        w.end_stage()
+        w.begin_stage("second")
+        StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem]).analyze(2)
+        assert m.domain() is first and w._shared_raw == {"tip"}
+    with fem.results.open(path) as res:
+        got = res.get("tip", "displacement")
+    assert abs(got[-1, 1, 0]) > 0.01
+    np.testing.assert_allclose(got, mem.data["displacement"], rtol=1e-12, atol=1e-15)
