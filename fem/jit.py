@@ -51,10 +51,10 @@ OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 # what a compilation is, and roughly how long it takes (CPU on the project's 2-core machine, cold
-# cache, idle: `fem compile` 105 s in all, its building entries, element kernels and Newton
-# step, 28.3 s on the series bearings and 40.1 s on the native one, the native 2D bearing 36.7 s,
+# cache, idle: `fem compile` 98 s in all, its building entries, element kernels and Newton
+# step, 28.7 s on the series bearings and 35.8 s on the native one, the native 2D bearing 33.7 s,
 # the others then at most 1 s; a Newton step alone 17-18 s, so the building's kernels 11 s
-# (series) and 22 s (native); at load average 15 all of it about 1.3 times more). At exit the
+# (series) and 18 s (native); at load average 15 all of it about 1.3 times more). At exit the
 # process says how long it compiled (measured).
 NOTICES = {
     "kernels": "fem: compiling the element kernels of this model into the cache {folder} (once "
