@@ -38,12 +38,12 @@ MAIN = textwrap.dedent("""
               "arrayobj": "numba.np.arrayobj" in sys.modules}
     if sys.argv[1] == "new":  # a kernel compiled here, calling loaded ones: links their bitcode
         from fem.jit import kernel
+        total, ramp = kernels.total, kernels.ramp
 
         @kernel(cache=False)
         def both(n):
             return total(ramp(n)) + ramp(n)[-1]
 
-        total, ramp = kernels.total, kernels.ramp
         report["both"] = both(4)
     print(json.dumps(report))
 """)
