@@ -53,10 +53,15 @@ class DofLabel:
 
 @dataclass
 class State:
+    """Time, reduced displacements, velocities and accelerations; `ag`: the ground
+    acceleration (ndm,) the transient step that reached this state solved for, where known
+    (`Domain.snap_time`; a copy does not carry it)."""
+
     time: float
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
+    ag: np.ndarray | None = None
 
     def copy(self) -> State:
         return State(self.time, self.q.copy(), self.qd.copy(), self.qdd.copy())
@@ -317,6 +322,18 @@ class Domain:
         """Restart the clock (e.g. after gravity) keeping the committed displacements."""
         self.committed.time = self.trial.time = float(time)
 
+    def snap_time(self, time: float) -> None:
+        """Put the committed time onto `time`, a point of the step grid it misses by round-off
+        (the last sub-step's t + h); the ground acceleration the step computed stays that of
+        the committed state (kept as its `State.ag`), so recording it does not compute it
+        again."""
+        old = self.committed.time
+        self.reset_time(time)
+        last = self._last_ground_acceleration
+        if self.excitation_active and last is not None and last[0][0] == old:
+            self._last_ground_acceleration = ((self.committed.time, *last[0][1:]), *last[1:])
+            self.committed.ag = last[2]
+
     # ------------------------------------------------------------------ assembly
     def resisting_force(self, groups=None) -> np.ndarray:
         """Reduced internal force vector of the trial state (of `groups` only, if given). The
@@ -418,9 +435,19 @@ class Domain:
             return np.zeros(self.ndm)
         return self.ground_acceleration_at(self.committed.time)
 
+    def committed_ground_acceleration(self) -> np.ndarray:
+        """`ground_acceleration` uncopied, for a caller that copies it at once (the results
+        writer, every step): do not modify it."""
+        if not self.excitation_active:
+            return np.zeros(self.ndm)
+        return self._kept_ground_acceleration(self.committed.time)
+
     def ground_acceleration_at(self, time: float) -> np.ndarray:
         """`fem.groundmotion.ground_acceleration` at `time`; the last value is kept (a step
         asks for it for its load and again when its committed state is recorded)."""
+        return self._kept_ground_acceleration(time).copy()
+
+    def _kept_ground_acceleration(self, time: float) -> np.ndarray:
         excitations = self.model.excitations
         # the key names the excitations by id: they are the same objects while `last` holds
         # them (an id is unique among live objects)
@@ -429,7 +456,7 @@ class Domain:
         if last is None or last[0] != key:
             last = self._last_ground_acceleration = (
                 key, tuple(excitations), ground_acceleration(self, time))
-        return last[2].copy()
+        return last[2]
 
     def _blocks(self, groups):
         for b, g in enumerate(self.groups):

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -227,25 +228,24 @@ def hypot(*args) -> Expression:
     return Expression({Function("hypot", tuple(args)): 1.0})
 
 
-def _energy_values(view, terms: list) -> list:
-    """The energy terms `terms` of the step of `view` (NaN without energy bookkeeping)."""
-    energy = view.step_info.get("energy")
+def _energy_values(step_info: dict, terms: list) -> list:
+    """The energy terms `terms` of a step (its `step_info`; NaN without energy bookkeeping)."""
+    energy = step_info.get("energy")
     return [math.nan] * len(terms) if energy is None else [energy[t] for t in terms]
 
 
-def _capture_function(spans: list, reads: dict, domain):
-    """``capture(view, out)``: each read of `spans` ((start, stop, read(view))) into its span
-    of `out`, as one straight-line function (generated: the per-step cost of a results file
-    is this copy, so it is written without a loop or a call per reduced vector)."""
-    lines, names = ["def capture(view, out):", "    c = domain.committed"], {"domain": domain}
-    for k, (key, (a, b, read)) in enumerate(zip(reads, spans, strict=True)):
-        if key in ("q", "qd", "qdd"):
-            lines.append(f"    out[{a}:{b}] = c.{key}")
-        else:
-            names[f"read{k}"] = read
-            lines.append(f"    out[{a}:{b}] = read{k}(view)")
-    exec("\n".join(lines), names)  # noqa: S102 - our own text: slices and names above
-    return names["capture"]
+def _capture_code(spans: list, reads: dict, out: str, tag: str) -> tuple[list[str], dict]:
+    """The lines copying the segments `reads` names (key -> (size, code, objects)) into their
+    `spans` ((start, stop)) of the row `out`, over the names ``d`` (the domain) and ``c``
+    (its committed state); and the objects they use, named after `tag` and the segment."""
+    lines, names = [], {}
+    for k, ((size, code, objects), (a, b)) in enumerate(zip(reads.values(), spans,
+                                                              strict=True)):
+        for name, obj in objects.items():  # each segment's objects under its own names
+            names[f"{tag}{name}{k}"] = obj
+            code = re.sub(rf"\b{name}\b", f"{tag}{name}{k}", code)
+        lines.append(f"{out}[{a}:{b}] = {code}")
+    return lines, names
 
 
 def _sparse(matrix: np.ndarray):
@@ -293,34 +293,44 @@ class BulkResponses:
         reduced = {"displacement": "q", "velocity": "qd", "acceleration": "qdd",
                    "absolute_acceleration": "qdd"}
         imposed = bool(d.imposed_vectors)
-        # raw segments: key -> (size, reader(view) -> values), in the order of the row
+        # raw segments: key -> (size, code, objects), in the order of the row: `code` is the
+        # expression of the values over the domain `d`, its committed state `c` and
+        # `objects` (`_capture_code`)
         reads: dict = {}
         for ch in self.channels:
             q = ch.quantity
             if q in reduced:
                 name = reduced[q]
-                reads[name] = (d.nfree, lambda v, name=name: getattr(d.committed, name))
+                reads[name] = (d.nfree, f"c.{name}", {})
                 if q == "absolute_acceleration":
-                    reads["ag"] = (d.ndm, lambda v: d.ground_acceleration)
+                    reads["ag"] = (d.ndm, "d.committed_ground_acceleration() if c.ag is None "
+                                   "else c.ag", {})
                 if imposed and q in ("displacement", "velocity"):
-                    k = q == "velocity"
-                    reads["vp" if k else "up"] = (T_p.shape[1], lambda v, k=k:
-                                                  d.prescribed_values(v.time)[k])
+                    k = int(q == "velocity")
+                    reads["vp" if k else "up"] = (T_p.shape[1],
+                                                  f"d.prescribed_values(c.time)[{k}]", {})
         energy_terms = [ch.dof for ch in self.channels if ch.quantity == "energy"]
         if energy_terms:  # the step's energy terms asked for (NaN without bookkeeping)
-            reads["energy"] = (len(energy_terms), lambda v: _energy_values(v, energy_terms))
+            reads["energy"] = (len(energy_terms), "values(d.step_info, terms)",
+                               {"values": _energy_values, "terms": energy_terms})
         full_index = {ch: int(view._locate_nodal(ch.tag, ch.dof).index)
                       for ch in self.channels if ch.quantity not in ("element", "energy")}
         weights = self._reaction_weights(reads, full_index)
         element_column = self._element_reads(view, reads)
-        self._reads, start, offset = [], 0, {}
+        self._spans, start, offset = [], 0, {}
         self._keys = list(reads)
-        for key, (size, read) in reads.items():
+        for key, (size, _, _) in reads.items():
             offset[key] = start
-            self._reads.append((start, start + size, read))
+            self._spans.append((start, start + size))
             start += size
         self.width = start
-        self.capture = _capture_function(self._reads, reads, d)
+        self._segments = reads
+        lines, names = self.capture_code("out", "")
+        names["domain"] = d
+        # generated straight-line code: the per-step cost of a results file is this copy
+        exec("\n    ".join(["def capture(out):", "d = domain", "c = d.committed", *lines]),
+             names)  # noqa: S102 - our own text: slices and names
+        self.capture = names["capture"]
         M = np.zeros((self.width, len(self.channels)))
         for j, ch in enumerate(self.channels):
             if ch.quantity == "element":
@@ -344,6 +354,11 @@ class BulkResponses:
         self._channel_matrix = _sparse(M)
         self._compile_expressions()
 
+    def capture_code(self, out: str, tag: str) -> tuple[list[str], dict]:
+        """`capture` as lines of code (for a caller's generated function, `_capture_code`):
+        the raw row into the row named `out`, over the names ``d`` and ``c``."""
+        return _capture_code(self._spans, self._segments, out, tag)
+
     def reads_leading(self, other: BulkResponses) -> bool:
         """Whether this raw row is the first part of `other`'s: the same segments of nodal
         state (reduced vectors, ground acceleration, prescribed values, element forces, load
@@ -352,8 +367,8 @@ class BulkResponses:
         return n <= len(other._keys) and all(
             key == k and (a, b) == (a2, b2)
             and (key in ("q", "qd", "qdd", "ag", "up", "vp") or key[0] in ("force", "load"))
-            for key, k, (a, b, _), (a2, b2, _) in zip(self._keys, other._keys, self._reads,
-                                                        other._reads, strict=False))
+            for key, k, (a, b), (a2, b2) in zip(self._keys, other._keys, self._spans,
+                                                other._spans, strict=False))
 
     def _reaction_weights(self, reads: dict, full_index: dict) -> list:
         """Reactions as weights of raw segments: the forces of the element groups that touch
@@ -381,13 +396,13 @@ class BulkResponses:
             if np.any(w):
                 key = ("force", g)
                 # committed forces: finite (a step with others does not converge)
-                reads[key] = (idx.size, lambda v, group=group: group.resisting_force().ravel())
+                reads[key] = (idx.size, "group.resisting_force().ravel()", {"group": group})
                 out.append((key, w))
         for p, (pattern, _, full) in enumerate(d.load_vectors):
             w = -(full @ W)
             if np.any(w):
                 key = ("load", p)
-                reads[key] = (1, lambda v, pattern=pattern: pattern.series(d.trial.time))
+                reads[key] = (1, "series(d.trial.time)", {"series": pattern.series})
                 out.append((key, w[None, :]))
         return out
 
@@ -403,11 +418,19 @@ class BulkResponses:
         out = {}
         for key, (group, response, items) in by_read.items():
             ncomp = group.response_values(response).shape[1]
-            # positions in the response's (n, ncomp) values raveled: one `take` a step
+            # positions in the response's (n, ncomp) values raveled; a small response is
+            # copied whole (a `take` of the few asked for costs more: 2.6-3.2 against 2.0-2.1
+            # us a step, measured between steps of the paper's building)
             flat = np.array([r * ncomp + c for r, c, _ in items], np.int64)
-            reads[key] = (len(items), lambda v, g=group, r=response, i=flat:
-                          g.response_values(r).take(i))
-            out.update({ch: (key, k) for k, (_, _, ch) in enumerate(items)})
+            whole = group.n * ncomp <= max(64, 4 * len(items))
+            read = group.response_readers.get(response)  # the type's own: no lookup a step
+            code = "values(group, response)" if read is None else "read(group)"
+            reads[key] = (group.n * ncomp if whole else len(items),
+                          code + (".ravel()" if whole else ".take(index)"),
+                          {"values": type(group).response_values, "read": read,
+                           "group": group, "response": response, "index": flat})
+            out.update({ch: (key, int(flat[k]) if whole else k)
+                        for k, (_, _, ch) in enumerate(items)})
         return out
 
     def _compile_expressions(self) -> None:
@@ -439,8 +462,8 @@ class BulkResponses:
         self._constants = np.array([e.constant for e in self.expressions])
 
     # ------------------------------------------------------------------ per step, per block
-    # capture(view, out): copy the raw state of `view` (its committed state) into the row
-    # `out` (width,); made by `_capture_function` in `_compile`
+    # capture(out): copy the raw state (the domain's committed state) into the row
+    # `out` (width,); made in `_compile`
 
     def evaluate(self, raw: np.ndarray) -> np.ndarray:
         """Values (rows, expressions) of the raw rows `raw` (rows, width)."""

@@ -223,7 +223,7 @@ class TransientAnalysis:
             self.integrator.commit()
             done += size
             if done == ticks:
-                d.reset_time(t_end)  # the regular grid, free of round-off drift
+                d.snap_time(t_end)  # the regular grid, free of round-off drift
             if forces is not None:
                 self.energy.add(d, forces)
             iterations += its

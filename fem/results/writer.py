@@ -36,6 +36,7 @@ import os
 import socket
 import stat
 import time as _time
+import zlib
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -200,7 +201,7 @@ class _Table:
     """
 
     def __init__(self, group, columns: dict, rows_per_flush: int, reserve=None, *,
-                 scratch=None, in_place=(), derive=None, plain=()):
+                 scratch=None, in_place=(), derive=None, plain=(), packed=False):
         self.reserve = reserve  # called with the bytes a write-out needs, before it
         self.datasets, self.buffers = {}, {}
         scratch = scratch or {}  # name -> (shape, dtype): buffered per row, not stored
@@ -222,10 +223,14 @@ class _Table:
                                       chunks=(chunk, *shape), dtype=dtype, **filters)
             for k, v in (attrs or {}).items():
                 ds.attrs[k] = v
-            self.datasets[name] = ds
+            self.datasets[name] = _Rows(ds, chunk)
             self.buffers[name] = np.zeros((capacity, *shape), dtype)
         self._direct = [self.buffers[name] for name in self.direct]  # never replaced
         self.capacity, self.n, self.written = capacity, 0, 0
+        # `packed`: a row is one tuple of every column's value (numbers), put at `tuples[n]`
+        # before `append_row` and split into the columns at write-out: a step stores one
+        # tuple, where numpy would convert it (1-2 us a step)
+        self.tuples = [None] * capacity if packed else None
 
     @property
     def rows(self) -> int:
@@ -258,21 +263,56 @@ class _Table:
             return
         if reserve and self.reserve is not None:
             self.reserve(self.pending_bytes)
+        if self.tuples is not None:
+            packed = np.array(self.tuples[: self.n], np.float64)
+            for k, name in enumerate(self.datasets):
+                self.buffers[name][: self.n] = packed[:, k]
         if self.derive is not None:
             self.derive(self.buffers, self.n)
-        for name, ds in self.datasets.items():
-            _write_rows(ds, self.written, self.buffers[name][: self.n])
+        for name, rows in self.datasets.items():
+            rows.write(self.written, self.buffers[name][: self.n])
         self.written, self.n = self.written + self.n, 0
 
 
-def _write_rows(ds, start: int, rows: np.ndarray) -> None:
-    """Grow the chunked dataset `ds` to ``start + len(rows)`` rows and write `rows` (C-ordered,
-    of its dtype) from row `start`, through h5py's low-level interface (half the cost of
-    ``ds.resize``, ``ds[a:b] = rows``, whose selection and checks run in Python)."""
-    ds.id.set_extent((start + len(rows), *rows.shape[1:]))
-    space = ds.id.get_space()
-    space.select_hyperslab((start,) + (0,) * (rows.ndim - 1), rows.shape)
-    ds.id.write(h5py.h5s.create_simple(rows.shape), space, rows)
+class _Rows:
+    """Writes blocks of rows into the chunked dataset `ds` (chunks of `chunk` rows), through
+    h5py's low-level interface: whole chunks from a chunk boundary as they are stored
+    (``H5Dwrite_chunk``: no filter pipeline; the filters of `COMPRESSION`, shuffle and deflate,
+    applied here with zlib), the rest through HDF5's pipeline (a hyperslab). Measured on the
+    paper's building, 40 datasets, 8 blocks of 1000 rows: 60-100 us a block unfiltered and
+    130 us compressed through the pipeline, 15-20 and ~35 us written whole."""
+
+    def __init__(self, ds, chunk: int):
+        self.ds, self.id, self.chunk = ds, ds.id, int(chunk)
+        plist = ds.id.get_create_plist()
+        filters = [plist.get_filter(i)[:3] for i in range(plist.get_nfilters())]
+        # (filter id, flags, values): shuffle then deflate at a level, or none
+        self.level = None if not filters else filters[1][2][0] if (
+            len(filters) == 2 and filters[0][0] == h5py.h5z.FILTER_SHUFFLE
+            and filters[1][0] == h5py.h5z.FILTER_DEFLATE) else False  # False: the pipeline
+
+    def write(self, start: int, rows: np.ndarray) -> None:
+        """Grow the dataset to ``start + len(rows)`` rows and write `rows` (C-ordered, of its
+        dtype) from row `start`."""
+        n, chunk, dsid = len(rows), self.chunk, self.id
+        dsid.set_extent((start + n, *rows.shape[1:]))
+        done = n // chunk * chunk if self.level is not False and start % chunk == 0 else 0
+        zeros = (0,) * (rows.ndim - 1)
+        for a in range(0, done, chunk):
+            dsid.write_direct_chunk((start + a, *zeros), self._encode(rows[a:a + chunk]))
+        if done < n:
+            space = dsid.get_space()
+            space.select_hyperslab((start + done, *zeros), rows[done:].shape)
+            dsid.write(h5py.h5s.create_simple(rows[done:].shape), space, rows[done:])
+
+    def _encode(self, rows: np.ndarray):
+        """A chunk as stored: the raw bytes, or shuffled (byte k of every value together, as
+        HDF5's shuffle filter) and deflated (a zlib stream, as HDF5's deflate filter)."""
+        if self.level is None:
+            return rows
+        size = rows.dtype.itemsize
+        return zlib.compress(np.ascontiguousarray(rows.view(np.uint8).reshape(-1, size).T),
+                             self.level)
 
 
 def reserve(f, need: int) -> bool:
@@ -330,8 +370,8 @@ class ResultsWriter:
         self._check(model)
         self._node_plans: dict[str, BulkResponses] = {}  # node recorder -> its channels
         self._element_plans: dict[str, tuple] = {}  # element recorder -> `_element_plan`
-        self._shared_raw: set[str] = set()  # node recorders reading the responses' raw rows
-        self._fast = None if not self._step_responses and all(  # (domain, `_fast_rows`)
+        self._shared: dict[str, dict] = {}  # recorder -> its own buffers, while shared
+        self._fast = None if not self._step_responses and all(  # (domain, `_fast_step`)
             rec.every == 1 and type(rec) in (NodeRecorder, ElementRecorder)
             for rec in self.recorders) else False  # False: never
         self._t0 = _time.monotonic()
@@ -425,18 +465,17 @@ class ResultsWriter:
             "stage": ((), np.int32, None), "iterations": ((), np.int32, None),
             "dt": ((), np.float64, None), "substeps": ((), np.int32, None),
             "retries": ((), np.int32, None)}
-        # a step's seven values go into one float64 row (one copy a step; counts and step
-        # numbers are exact in it), split into the typed columns at write-out
-        self._main = _Table(f, columns, self.flush_every, self._make_room,
-                            scratch={"_row": ((len(columns),), np.float64)},
-                            in_place=(*columns, "_row"), derive=_unpacker(list(columns)))
+        # a step's seven values go into one tuple (counts and step numbers are exact in the
+        # float64 it becomes), split into the typed columns at write-out
+        self._main = _Table(f, columns, self.flush_every, self._make_room, in_place=columns,
+                            packed=True)
         group = f.create_group("responses", track_order=True)
         bulk = [r.name for r in self._bulk_responses]
         self._response_table = _Table(group, {
             r.name: ((), np.float64, {"units": r.units, "description": r.description})
             for r in self.responses}, self.flush_every, self._make_room,
             scratch={"_raw": ((self._bulk.width if bulk else 0,), np.float64),
-                     "_time": ((), np.float64)},
+                     "_time": ((), np.float64), "_row": ((), np.int64)},
             in_place=(*bulk, "_raw"), derive=self._derive_responses,
             plain=() if self.compress_values else [r.name for r in self.responses])
         self._tables = {}
@@ -493,11 +532,12 @@ class ResultsWriter:
                              "first_row": self.rows})  # capacity 1: written at once
         for rec in self.recorders:
             rec.restart()
+        self._drop_fast()
 
     def end_stage(self) -> None:
         """Give every recorder that skipped the stage's last step (``every`` > 1) that step."""
         self._require_open()
-        self._unshare_raw()
+        self._drop_fast()
         view = self._last_view  # the state and time of the last recorded step
         if view is None or self.rows == 0:
             return
@@ -515,7 +555,7 @@ class ResultsWriter:
             if plan.domain is not view.domain:  # refused if what it records changed
                 plan = self._node_plans[rec.name] = _replan(
                     table, lambda: _node_plan(rec, rec.layouts(view.domain), view.domain))
-            plan.capture(view, table.next_row("_raw"))
+            plan.capture(table.next_row("_raw"))
         elif type(rec) is ElementRecorder:
             domain, copies = self._element_plans.get(rec.name, (None, ()))
             if domain is not view.domain:
@@ -540,21 +580,19 @@ class ResultsWriter:
 
     def record(self, domain) -> None:
         """Append the committed state of `domain` (call after every committed step)."""
+        fast = self._fast
+        if fast and fast[0] is domain:
+            fast[1](domain)
+            return
         self._require_open()
         if self._stage < 0:
             self.begin_stage("analysis")
         view = StateView(domain)
         info, time = view.step_info, view.time
-        fast = self._fast
-        if fast and fast[0] is domain:
-            row = fast[1](view)
-        else:
-            row = self._record_rows(view)
-            if self._fast is not False:
-                self._fast = (domain, self._fast_rows())
+        row = self._record_rows(view)
         main = self._main
         dt, step = info.get("dt"), info.get("step")
-        main.buffers["_row"][main.n] = (
+        main.tuples[main.n] = (
             time, row + 1 if step is None else step, self._stage, _count(info.get("iterations")),
             math.nan if dt is None else dt, _count(info.get("substeps")),
             _count(info.get("retries")))
@@ -563,96 +601,131 @@ class ResultsWriter:
         if (row + 1 - self._rows_at_flush >= self.flush_every
                 or _time.monotonic() - self._last_flush >= self.flush_seconds):
             self.flush()
+        if self._fast is not False:
+            self._fast = (domain, self._fast_step())
 
     def _record_rows(self, view) -> int:
         """The rows of the responses and recorders of one step (`record`), any kind of
         either; returns the step's row."""
         domain, time = view.domain, view.time
         table = self._response_table
-        self._unshare_raw()
+        self._drop_fast()
         if self._bulk is not None:
             if self._bulk.domain is not domain:
                 self._bulk = _replan(table, lambda: self._bulk_plan(domain))
-            self._bulk.capture(view, table.next_row("_raw"))
+            self._bulk.capture(table.next_row("_raw"))
         if self._step_responses:
             values = {r.name: r.evaluate(view) for r in self._step_responses}
-            values["_time"] = time
             for r in self._limited:
                 if abs(values[r.name]) > r.limit and r.name not in self._warned:
                     self._limit_warning(r, values[r.name], time)
         due = [rec for rec in self.recorders if rec.every == 1 or rec.due()]
         row = self._main.rows
         if self._step_responses:
-            table.append(values)
+            table.append({**values, "_time": time, "_row": row})
         else:
-            table.append_row(time)
+            table.append_row(time, row)
         for rec in due:
             self._append_sample(rec, view, row)
         return row
 
-    def _fast_rows(self):
-        """``rows(view)``: what `_record_rows` does for the domain it last recorded, as one
-        generated straight-line function (the per-step cost of a results file is these
-        copies), when every response is an expression and every recorder a node or element
-        recorder of every step (`__init__` sets ``_fast`` False otherwise: `_record_rows`
-        then records every step)."""
-        main = self._main
-        names = {"main": main, "resp": self._response_table, "bulk": self._bulk}
-        lines = ["def rows(view):", "    time = view.time",
+    def _fast_step(self):
+        """``step(domain)``: what `record` does for the domain it last recorded, after the
+        first step, as one generated straight-line function (the per-step cost of a results
+        file is these copies), when every response is an expression and every recorder a node
+        or element recorder of every step (`__init__` sets ``_fast`` False otherwise:
+        `record` then records every step through `_record_rows`). The stage is fixed in it,
+        and tables share buffers (`_share_rows`): `begin_stage`, `end_stage`, `close` and the
+        general path drop it (`_drop_fast`)."""
+        t0 = self._response_table
+        names = {"writer": self, "main": self._main, "mrows": self._main.tuples,
+                 "monotonic": _time.monotonic, "nan": math.nan, "t0": t0}
+        lines = ["def step(d):", "    c = d.committed", "    time = c.time",
                  "    row = main.written + main.n"]
-
-        def table(k: int, fill: list[str], columns: str) -> None:
-            lines.extend([f"    n = t{k}.n", f"    b = t{k}.buffers", *fill,
-                          f"    {columns} = time{', row' if k else ''}",
-                          f"    t{k}.n = n = n + 1", f"    if n == t{k}.capacity:",
-                          f"        t{k}.write_out()"])
-
-        names["t0"] = self._response_table
-        shared = self._share_raw()
-        table(0, ['    bulk.capture(view, b["_raw"][n])'] if self._bulk is not None else [],
-              'b["_time"][n]')
+        lockstep = self._share_rows()
+        fills: dict[int, list[str]] = {}
         for k, rec in enumerate(self.recorders, 1):
-            names[f"t{k}"] = self._tables[rec.name]
+            names[f"t{k}"] = table = self._tables[rec.name]
             if type(rec) is NodeRecorder:
                 names[f"plan{k}"] = self._node_plans[rec.name]
-                fill = [] if rec.name in shared else [f'    plan{k}.capture(view, b["_raw"][n])']
+                fills[k] = [] if "_raw" in self._shared.get(rec.name, ()) else [
+                    f'    plan{k}.capture(t{k}.buffers["_raw"][n])']
             else:
-                fill = []
+                fills[k] = []
                 for j, (buffer, read, arg, rows) in enumerate(
                         self._element_plans[rec.name][1]):
                     names[f"buf{k}_{j}"], names[f"read{k}_{j}"] = buffer, read
                     names[f"arg{k}_{j}"], names[f"rows{k}_{j}"] = arg, rows
-                    fill.append(f"    buf{k}_{j}[n] = read{k}_{j}(arg{k}_{j})"
-                                + ("" if rows is None else f"[rows{k}_{j}]"))
-            table(k, fill, 'b["time"][n], b["row"][n]')
-        lines.append("    return row")
+                    fills[k].append(f"    buf{k}_{j}[n] = read{k}_{j}(arg{k}_{j})"
+                                    + ("" if rows is None else f"[rows{k}_{j}]"))
+        # the responses' table and the recorders' in lock step with it: one count, the time
+        # and row (and a node recorder's raw row) written once, in the responses' buffers
+        together = [k for k, rec in enumerate(self.recorders, 1) if rec.name in lockstep]
+        lines.extend(["    n = t0.n", "    b = t0.buffers"])
+        if self._bulk is not None:  # the raw row's copies, inlined
+            code, objects = self._bulk.capture_code("raw", "bulk_")
+            names.update(objects)
+            lines.extend(['    raw = b["_raw"][n]', *(f"    {line}" for line in code)])
+        lines.append('    b["_time"][n], b["_row"][n] = time, row')
+        for k in together:
+            lines.extend(fills[k])
+        lines.extend(["    n = n + 1", "    " + " = ".join(
+            f"t{k}.n" for k in [0, *together]) + " = n", "    if n == t0.capacity:",
+            *(f"        t{k}.write_out()" for k in [0, *together])])
+        for k in fills:  # the others, each with its own count
+            if k not in together:
+                lines.extend([f"    n = t{k}.n", f"    b = t{k}.buffers", *fills[k],
+                              '    b["time"][n], b["row"][n] = time, row',
+                              f"    t{k}.n = n = n + 1", f"    if n == t{k}.capacity:",
+                              f"        t{k}.write_out()"])
+        # the step table's row (`record`), its counts -1 and its dt NaN where not reported
+        lines.extend([
+            "    info = d.step_info", "    n = main.n", "    step = info.get('step')",
+            "    dt = info.get('dt')", "    its = info.get('iterations')",
+            "    sub = info.get('substeps')", "    ret = info.get('retries')",
+            f"    mrows[n] = (time, row + 1 if step is None else step, {self._stage}, "
+            "-1 if its is None else its, nan if dt is None else dt, "
+            "-1 if sub is None else sub, -1 if ret is None else ret)",
+            "    main.n = n = n + 1", "    if n == main.capacity:", "        main.write_out()",
+            "    writer.last_time = time",
+            "    if (row + 1 - writer._rows_at_flush >= writer.flush_every"
+            " or monotonic() - writer._last_flush >= writer.flush_seconds):",
+            "        writer.flush()"])
         exec("\n".join(lines), names)  # noqa: S102 - our own text: names and slices above
-        return names["rows"]
+        return names["step"]
 
-    def _share_raw(self) -> set[str]:
-        """The node recorders whose raw row is a leading part of the named responses' (the
-        same state, read alike: q, qdd, the ground acceleration, ...): their raw buffer becomes
-        a view of the responses', so that a step copies that state once (`_fast_rows`). Only
-        for tables filled in lock step (one row each step, the same capacity, as many rows
-        buffered); `_record_rows` gives each its own buffer back (`_unshare_raw`)."""
+    def _share_rows(self) -> set[str]:
+        """The recorders whose tables are filled in lock step with the responses' (one row
+        each step, the same capacity, as many rows buffered): their time and row columns
+        become views of the responses' ``_time`` and ``_row``, and a node recorder's raw row,
+        when it is a leading part of the responses' (the same state read alike: q, qdd, the
+        ground acceleration ...), a view of that, so that a step writes them once
+        (`_fast_step`). `_drop_fast` gives each table its own buffers back."""
         bulk, t0 = self._bulk, self._response_table
         for rec in self.recorders:
-            plan, table = self._node_plans.get(rec.name), self._tables[rec.name]
+            table = self._tables[rec.name]
+            if table.capacity != t0.capacity or table.n != t0.n:
+                continue
+            views = {"time": t0.buffers["_time"], "row": t0.buffers["_row"]}
+            plan = self._node_plans.get(rec.name)
             if (bulk is not None and plan is not None and plan.domain is bulk.domain
-                    and table.capacity == t0.capacity and table.n == t0.n
                     and plan.reads_leading(bulk)):
-                table.buffers["_raw"] = t0.buffers["_raw"][:, :plan.width]
-                self._shared_raw.add(rec.name)
-        return self._shared_raw
+                views["_raw"] = t0.buffers["_raw"][:, :plan.width]
+            self._shared[rec.name] = {key: table.buffers[key] for key in views}
+            table.buffers.update(views)
+        return set(self._shared)
 
-    def _unshare_raw(self) -> None:
-        if not self._shared_raw:
-            return
-        for name in self._shared_raw:
+    def _drop_fast(self) -> None:
+        """The next step records through `record`'s general path (and makes `_fast_step`
+        again); each table gets its own buffers back, holding its buffered rows."""
+        for name, own in self._shared.items():
             table = self._tables[name]
-            table.buffers["_raw"] = table.buffers["_raw"].copy()
-        self._shared_raw.clear()
-        self._fast = None  # its copies skip those recorders: the next step makes new ones
+            for key, buffer in own.items():
+                buffer[: table.n] = table.buffers[key][: table.n]
+                table.buffers[key] = buffer
+        self._shared.clear()
+        if self._fast is not False:
+            self._fast = None
 
     def _derive_responses(self, buffers: dict, n: int) -> None:
         """The expression responses of the `n` buffered rows, from their raw state; the first
@@ -730,6 +803,7 @@ class ResultsWriter:
         if status not in STATUSES[1:]:
             raise ValueError(f"final status must be one of {', '.join(STATUSES[1:])}, got "
                              f"{status!r}")
+        self._drop_fast()
         try:
             try:
                 self.flush()
@@ -799,16 +873,6 @@ def put_in_place(temp: Path, target: Path, complete: bool) -> Path:
         return temp
     os.replace(temp, target)
     return target
-
-
-def _unpacker(names: list[str]):
-    """``derive(buffers, n)`` of a table whose columns `names` are buffered packed, as the
-    columns of its scratch ``_row``: each column from its own (cast to the column's dtype)."""
-    def derive(buffers: dict, n: int) -> None:
-        packed = buffers["_row"][:n]
-        for k, name in enumerate(names):
-            buffers[name][:n] = packed[:, k]
-    return derive
 
 
 def _replan(table: _Table, make_plan) -> BulkResponses:

@@ -1,5 +1,6 @@
 """Recorders and named responses on their own (in memory), and their input checks."""
 
+import h5py
 import numpy as np
 import pytest
 from fem.integrators.load_control import LoadControl
@@ -205,6 +206,11 @@ def test_named_response_errors_name_the_response(tmp_path):
     assert m.domain() is m.domain()  # declaring responses does not rebuild the domain
 
 
+def shared_raw(writer) -> set[str]:
+    """The node recorders whose raw rows are, for now, the named responses' (`_share_rows`)."""
+    return {name for name, own in writer._shared.items() if "_raw" in own}
+
+
 @pytest.mark.parametrize("quantities", [("displacement", "reaction"), ("displacement",)])
 def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path, quantities):
     """The writer's per-step copies (one generated function per domain) follow a new domain:
@@ -230,7 +236,7 @@ def test_a_new_domain_midway_is_recorded_as_in_memory(tmp_path, quantities):
         m.pattern("down", series=Linear()).load(2, fy=-3.0 * P)
         StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem_nodes, mem_truss]).analyze(2)
         assert m.domain() is not first
-        assert w._shared_raw == ({"tip"} if quantities == ("displacement",) else set())
+        assert shared_raw(w) == ({"tip"} if quantities == ("displacement",) else set())
     with fem.results.open(path) as res:
         assert res.rows == 4
         got = {q: res.get("tip", q) for q in quantities}
@@ -264,8 +270,52 @@ def test_a_second_stage_on_the_same_domain_is_recorded_as_in_memory(tmp_path):
         w.end_stage()
         w.begin_stage("second")
         StaticAnalysis(m, LoadControl(0.25), recorders=[w, mem]).analyze(2)
-        assert m.domain() is first and w._shared_raw == {"tip"}
+        assert m.domain() is first and shared_raw(w) == {"tip"}
     with fem.results.open(path) as res:
         got = res.get("tip", "displacement")
     assert abs(got[-1, 1, 0]) > 0.01
     np.testing.assert_allclose(got, mem.data["displacement"], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("flush_seconds", [60.0, 1e-9])
+def test_tables_in_and_out_of_lock_step_are_recorded_as_in_memory(tmp_path, monkeypatch,
+                                                                   flush_seconds):
+    """Recorder tables filled in lock step with the named responses' share its time and row
+    (and a node recorder its raw row); one of a smaller capacity (a longer row) keeps its own
+    (`ResultsWriter._share_rows`). Blocks of whole chunks are written as chunks, a flush by
+    time (here every step) writes partial ones through HDF5's pipeline (`_Rows`): the files
+    hold the in-memory values either way."""
+    import fem.results
+    import fem.results.writer as writer
+    from fem.expressions import disp
+
+    monkeypatch.setattr(writer, "BUFFER_BYTES", 2000)  # the long row: 4 rows, the others 10
+    m = frame_and_truss()
+    m.response("tip_ux", 2.0 * disp(2, "ux") - disp(2, "uy"), units="mm")
+    quantities = ("displacement", "velocity", "acceleration", "reaction")
+    recorders = [NodeRecorder("tip", ("displacement",), nodes=[1, 2]),
+                 NodeRecorder("long", quantities, nodes=[1, 2, 3]),
+                 ElementRecorder("brace", type_name="truss")]
+    memory = [NodeRecorder("tip_mem", ("displacement",), nodes=[1, 2]),
+              NodeRecorder("long_mem", quantities, nodes=[1, 2, 3]),
+              ElementRecorder("brace_mem", type_name="truss")]
+    path = tmp_path / "blocks.h5"
+    with ResultsWriter(path, m, recorders, flush_every=10, flush_seconds=flush_seconds) as w:
+        StaticAnalysis(m, LoadControl(0.04), recorders=[w, *memory]).analyze(25)
+        assert [w._tables[r.name].capacity for r in recorders] == [10, 4, 10]
+        assert w._response_table.capacity == 10
+        assert {name: sorted(own) for name, own in w._shared.items()} == {
+            "tip": ["_raw", "row", "time"], "brace": ["row", "time"]}
+    with fem.results.open(path) as res:
+        assert res.rows == 25
+        for rec, mem in zip(recorders, memory, strict=True):
+            for q, values in mem.data.items():
+                np.testing.assert_allclose(res.get(rec.name, q), values, rtol=1e-13,
+                                           atol=1e-13)
+        u = memory[0].data["displacement"][:, 1]
+        np.testing.assert_allclose(res.response("tip_ux").values, 2.0 * u[:, 0] - u[:, 1],
+                                   rtol=1e-12)
+    with h5py.File(path, "r") as f:  # every step's time and row, in every table
+        for name in ("tip", "long", "brace"):
+            np.testing.assert_array_equal(f[f"recorders/{name}/row"][()], np.arange(25))
+            np.testing.assert_array_equal(f[f"recorders/{name}/time"][()], f["time"][()])

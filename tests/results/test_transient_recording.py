@@ -39,8 +39,9 @@ def test_absolute_acceleration_of_a_linear_sdof(tmp_path):
         assert scale > 100.0  # the mass does move
         np.testing.assert_allclose(absolute, -K * u / M, rtol=0, atol=1e-6 * scale)
         np.testing.assert_allclose(relative, absolute - ground(t), rtol=0, atol=1e-6 * scale)
+        # the step's a_g, computed at its t + h, which the grid time t misses by round-off
         np.testing.assert_allclose(res.node(1, "absolute_acceleration", "ux").values,
-                                   ground(t), rtol=1e-12)
+                                   ground(t), rtol=1e-12, atol=1e-14 * 2000.0)
         np.testing.assert_allclose(res.response("base_shear").values, K * u, rtol=1e-9,
                                    atol=1e-9)
         steps = res.steps()
