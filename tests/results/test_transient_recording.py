@@ -50,3 +50,32 @@ def test_absolute_acceleration_of_a_linear_sdof(tmp_path):
         assert np.all(steps["retries"] >= 0)
         (stage,) = res.stages
         assert stage.name == "shake" and stage.rows == 100
+
+
+def test_a_step_computes_its_ground_acceleration_once(tmp_path, monkeypatch):
+    """The ground acceleration a step's equilibrium was solved with (at its t + h) is kept as
+    the committed state's (`Domain.snap_time`, `State.ag`), and the results writer records it
+    without computing it again: one evaluation of the excitations a step, though the step
+    grid's time differs from t + h by round-off on some steps."""
+    import fem.domain
+
+    m = line_model(M, length=1000.0)
+    m.element("truss", 1, (1, 2), E=K, A=1000.0)
+    ground = Sine(period=0.3, amplitude=2000.0)
+    m.uniform_excitation("x", ground)
+    calls = []
+    evaluate = fem.domain.ground_acceleration
+    monkeypatch.setattr(fem.domain, "ground_acceleration",
+                        lambda d, t: calls.append(t) or evaluate(d, t))
+    rec = NodeRecorder("nodes", ("absolute_acceleration",), dofs="ux")
+    with ResultsWriter(tmp_path / "ag.h5", m, [rec]) as w:
+        analysis = TransientAnalysis(m, recorders=[w])
+        analysis.analyze(1.0, DT)
+        c = m.domain().committed
+        assert c.ag is not None and abs(c.ag[0] - ground(c.time)) <= 1e-12 * 2000.0
+    grid = np.arange(1, 101) * DT
+    assert len(calls) == 101  # the start and one a step
+    assert np.any(np.array(calls[1:]) != grid)  # t + h off the grid on some steps
+    with fem.results.open(tmp_path / "ag.h5") as res:
+        np.testing.assert_array_equal(res.node(1, "absolute_acceleration", "ux").values,
+                                      [float(ground(t)) for t in calls[1:]])
