@@ -283,13 +283,17 @@ class _Rows:
     130 us compressed through the pipeline, 15-20 and ~35 us written whole."""
 
     def __init__(self, ds, chunk: int):
-        self.ds, self.id, self.chunk = ds, ds.id, int(chunk)
+        self.id, self.chunk = ds.id, int(chunk)
         plist = ds.id.get_create_plist()
-        filters = [plist.get_filter(i)[:3] for i in range(plist.get_nfilters())]
-        # (filter id, flags, values): shuffle then deflate at a level, or none
-        self.level = None if not filters else filters[1][2][0] if (
-            len(filters) == 2 and filters[0][0] == h5py.h5z.FILTER_SHUFFLE
-            and filters[1][0] == h5py.h5z.FILTER_DEFLATE) else False  # False: the pipeline
+        filters = [plist.get_filter(i) for i in range(plist.get_nfilters())]  # (id, flags,
+        # values, name): none (level None), shuffle then deflate (the deflate level), or other
+        # filters, which only HDF5 applies (level False: every row through the pipeline)
+        if not filters:
+            self.level = None
+        elif [f[0] for f in filters] == [h5py.h5z.FILTER_SHUFFLE, h5py.h5z.FILTER_DEFLATE]:
+            self.level = int(filters[1][2][0])
+        else:
+            self.level = False
 
     def write(self, start: int, rows: np.ndarray) -> None:
         """Grow the dataset to ``start + len(rows)`` rows and write `rows` (C-ordered, of its
@@ -645,7 +649,7 @@ class ResultsWriter:
         lockstep = self._share_rows()
         fills: dict[int, list[str]] = {}
         for k, rec in enumerate(self.recorders, 1):
-            names[f"t{k}"] = table = self._tables[rec.name]
+            names[f"t{k}"] = self._tables[rec.name]
             if type(rec) is NodeRecorder:
                 names[f"plan{k}"] = self._node_plans[rec.name]
                 fills[k] = [] if "_raw" in self._shared.get(rec.name, ()) else [

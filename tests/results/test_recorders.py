@@ -319,3 +319,31 @@ def test_tables_in_and_out_of_lock_step_are_recorded_as_in_memory(tmp_path, monk
         for name in ("tip", "long", "brace"):
             np.testing.assert_array_equal(f[f"recorders/{name}/row"][()], np.arange(25))
             np.testing.assert_array_equal(f[f"recorders/{name}/time"][()], f["time"][()])
+
+
+def test_values_compressed_by_fem_read_back_exactly(tmp_path):
+    """With ``compress_values=True`` the float values are shuffled and deflated by fem as it
+    writes whole chunks (`_Rows`); HDF5's filters decode them to the very values of the
+    unfiltered file, in every dataset."""
+    from fem.expressions import disp
+
+    files = {}
+    for compress in (False, True):
+        m = frame_and_truss()
+        m.response("tip_ux", 2.0 * disp(2, "ux") - disp(2, "uy"), units="mm")
+        recorders = [NodeRecorder("tip", ("displacement", "reaction"), nodes=[1, 2, 3]),
+                     ElementRecorder("brace", type_name="truss")]
+        files[compress] = path = tmp_path / f"compress_{compress}.h5"
+        with ResultsWriter(path, m, recorders, flush_every=8, compress_values=compress) as w:
+            StaticAnalysis(m, LoadControl(0.05), recorders=[w]).analyze(20)  # 2 chunks + 4
+    with h5py.File(files[False], "r") as plain, h5py.File(files[True], "r") as packed:
+        names = []
+        plain.visititems(lambda name, obj: names.append(name)
+                         if isinstance(obj, h5py.Dataset) and obj.ndim and obj.maxshape[0]
+                         is None else None)
+        assert {"responses/tip_ux", "recorders/tip/displacement", "time"} <= set(names)
+        for name in names:
+            assert packed[name].compression == "gzip" and packed[name].shuffle, name
+            np.testing.assert_array_equal(packed[name][()], plain[name][()], err_msg=name)
+        assert plain["responses/tip_ux"].compression is None
+        assert np.ptp(plain["recorders/tip/displacement"][:, 1, 0]) > 0
