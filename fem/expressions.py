@@ -239,7 +239,7 @@ def _capture_code(spans: list, reads: dict, out: str, tag: str) -> tuple[list[st
     `spans` ((start, stop)) of the row `out`, over the names ``d`` (the domain) and ``c``
     (its committed state); and the objects they use, named after `tag` and the segment."""
     lines, names = [], {}
-    for k, ((size, code, objects), (a, b)) in enumerate(zip(reads.values(), spans,
+    for k, ((_, code, objects), (a, b)) in enumerate(zip(reads.values(), spans,
                                                               strict=True)):
         for name, obj in objects.items():  # each segment's objects under its own names
             names[f"{tag}{name}{k}"] = obj
