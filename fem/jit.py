@@ -12,6 +12,8 @@ uses this one (and of numba's version). numba checks only the time stamp of the 
 defines a cached function, so a kernel would otherwise keep calling the old version of a kernel
 it imports from another module (a Bouc-Wen step, say) after that module changed. numba's
 ``CACHE_DIR`` setting is process-wide: other numba code run in the same process caches there too.
+Making a new folder removes those of other digests that no process has used for `UNUSED_DAYS`
+days (`prune_unused`).
 
 A cached kernel is loaded as its machine code (`_CachedLibrary`): its LLVM bitcode is parsed
 only when a new compilation links it, the environments of the numba functions it inlined do not
@@ -35,6 +37,7 @@ import functools
 import hashlib
 import os
 import pickle
+import shutil
 import sys
 import time
 from collections import namedtuple
@@ -135,15 +138,42 @@ def _kernel_sources_digest(folders=None) -> str:
     return digest.hexdigest()[:16]
 
 
+UNUSED_DAYS = 30  # a kernel folder of other sources no process used for as long is removed
+
+
 def _set_cache_dir() -> None:
-    base = os.environ.get("NUMBA_CACHE_DIR") or Path(
-        os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "fem"
-    folder = Path(base) / f"kernels-{_kernel_sources_digest()}"
+    base = Path(os.environ.get("NUMBA_CACHE_DIR") or Path(
+        os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "fem")
+    folder = base / f"kernels-{_kernel_sources_digest()}"
+    new = not folder.is_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:  # not writable: numba's default (beside the sources)
         return
     numba.config.CACHE_DIR = str(folder)
+    try:
+        os.utime(folder)  # in use (`prune_unused` keeps it)
+    except OSError:  # a read-only cache, filled beforehand
+        pass
+    if new:
+        prune_unused(base, folder)
+
+
+def prune_unused(base: Path, keep: Path) -> list[Path]:
+    """Remove the kernel folders under `base` (``kernels-<digest>``, but `keep`) that no process
+    has used for `UNUSED_DAYS` days (a process touches its folder when it starts): each upgrade
+    or change of the kernel sources leaves one behind, about 18 MB. Run when a new folder is
+    made; returns the folders removed."""
+    limit, removed = time.time() - UNUSED_DAYS * 86400.0, []
+    for other in base.glob("kernels-*"):
+        try:
+            if (other != keep and other.is_dir() and not other.is_symlink()
+                    and other.stat().st_mtime < limit):
+                shutil.rmtree(other, ignore_errors=True)
+                removed.append(other)
+        except OSError:  # gone meanwhile, or not ours to read
+            pass
+    return removed
 
 
 _set_cache_dir()

@@ -102,3 +102,33 @@ def test_a_cache_folder_without_write_permission_is_read(project):
     finally:
         for p in folders:
             p.chmod(0o755)
+
+
+def test_a_new_kernel_folder_removes_the_long_unused_ones(tmp_path):
+    """A process that makes its kernel folder (new sources: an upgrade) removes the folders of
+    other sources no process has used for `fem.jit.UNUSED_DAYS` days, and keeps the recent
+    ones and anything else in the cache; a process using its folder keeps it recent."""
+    import time
+
+    from fem import jit
+
+    cache = tmp_path / "cache"
+    old, recent, other = cache / "kernels-0123456789abcdef", cache / "kernels-recent", \
+        cache / "notes"
+    for folder in (old, recent, other):
+        (folder / "sub").mkdir(parents=True)
+        (folder / "sub" / "index.nbi").write_bytes(b"x" * 100)
+    month = time.time() - (jit.UNUSED_DAYS + 1) * 86400.0
+    for folder in (old, other):
+        os.utime(folder, (month, month))
+    probe = "from fem import jit; print(jit.cache_folder())"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True,
+                         text=True, timeout=120, check=True)
+    mine = out.stdout.strip()
+    assert sorted(p.name for p in cache.iterdir()) == sorted(
+        [os.path.basename(mine), recent.name, other.name])
+    os.utime(mine, (month, month))  # a run started in it makes it recent again
+    subprocess.run([sys.executable, "-c", probe], env=env, check=True, timeout=120,
+                   capture_output=True)
+    assert os.stat(mine).st_mtime > time.time() - 3600
