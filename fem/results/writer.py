@@ -225,7 +225,8 @@ class _Table:
                 ds.attrs[k] = v
             self.datasets[name] = _Rows(ds, chunk)
             self.buffers[name] = np.zeros((capacity, *shape), dtype)
-        self._direct = [self.buffers[name] for name in self.direct]  # never replaced
+        self._direct = [self.buffers[name] for name in self.direct]  # their own (a table whose
+        # buffers `ResultsWriter._share_rows` swaps is filled without `append_row` meanwhile)
         self.capacity, self.n, self.written = capacity, 0, 0
         # `packed`: a row is one tuple of every column's value (numbers), put at `tuples[n]`
         # before `append_row` and split into the columns at write-out: a step stores one
