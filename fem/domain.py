@@ -431,9 +431,7 @@ class Domain:
     def ground_acceleration(self) -> np.ndarray:
         """Ground acceleration (ndm,) at the committed time, model units; zero without
         uniform excitation and outside transient analyses (absolute = relative + r a_g)."""
-        if not self.excitation_active:
-            return np.zeros(self.ndm)
-        return self.ground_acceleration_at(self.committed.time)
+        return self.committed_ground_acceleration().copy()
 
     def committed_ground_acceleration(self) -> np.ndarray:
         """`ground_acceleration` uncopied, for a caller that copies it at once (the results

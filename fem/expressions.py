@@ -424,11 +424,13 @@ class BulkResponses:
             flat = np.array([r * ncomp + c for r, c, _ in items], np.int64)
             whole = group.n * ncomp <= max(64, 4 * len(items))
             read = group.response_readers.get(response)  # the type's own: no lookup a step
+            objects = {"group": group} | ({"read": read} if read is not None else {
+                "values": type(group).response_values, "response": response})
             code = "values(group, response)" if read is None else "read(group)"
+            if not whole:
+                objects["index"] = flat
             reads[key] = (group.n * ncomp if whole else len(items),
-                          code + (".ravel()" if whole else ".take(index)"),
-                          {"values": type(group).response_values, "read": read,
-                           "group": group, "response": response, "index": flat})
+                          code + (".ravel()" if whole else ".take(index)"), objects)
             out.update({ch: (key, int(flat[k]) if whole else k)
                         for k, (_, _, ch) in enumerate(items)})
         return out
